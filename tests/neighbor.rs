@@ -106,19 +106,41 @@ fn check_no_contact_missed(
     let mut integ = lanes::integrate::from_kind(cfg.integrator.kind);
     integ.setup(&mut sys, &mut d);
     let all = brute_pairs(sys.len());
+    let mut wraps = 0;
+    let mut images = sys.image.clone();
     for step in 0..steps {
         integ.step(&mut sys, &mut d);
         let mut probe = sys.clone();
         probe.clear_forces();
         let b = contact_forces(&d.forces.pairs, &all, &mut probe);
+        d.forces.drag.apply(&mut probe, &d.forces.flow);
+        // The force field's own path (image codes followed through the wraps since the build).
         let mut listed = sys.clone();
-        listed.clear_forces();
-        let l = contact_forces(&d.forces.pairs, &d.forces.list.pairs, &mut listed);
+        let mut field = d.forces.clone();
+        field.compute(&mut listed);
         assert_eq!(
-            l.contacts, b.contacts,
+            field.stats.contacts, b.contacts,
             "{boundary:?} {kind:?} step {step}: the list misses contacts"
         );
+        for i in 0..sys.len() {
+            let diff = (listed.force[i] - probe.force[i]).norm();
+            assert!(
+                diff < 1e-12,
+                "{boundary:?} {kind:?} step {step} disk {i}: force differs from all pairs by {diff:e}"
+            );
+        }
+        wraps += sys
+            .image
+            .iter()
+            .zip(&images)
+            .filter(|(a, b)| a != b)
+            .count();
+        images = sys.image.clone();
     }
+    assert!(
+        wraps > 20,
+        "{boundary:?}: only {wraps} wraps were exercised"
+    );
     assert!(d.forces.list.builds > 10, "the test must exercise rebuilds");
 }
 

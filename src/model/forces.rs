@@ -9,7 +9,7 @@
 use super::{Drag, PairTable};
 use crate::boundary::{MinImage, Vec2};
 use crate::flow::Flow;
-use crate::neighbor::VerletList;
+use crate::neighbor::{ImageShifts, VerletList};
 use crate::system::System;
 use rayon::prelude::*;
 
@@ -94,7 +94,7 @@ impl ForceField {
                 sys,
             );
         } else {
-            self.stats = scatter_forces(&self.pairs, &self.list.pairs, per_atom_mass, sys);
+            self.stats = list_forces(&self.pairs, &self.list, per_atom_mass, sys);
         }
         self.drag.apply(sys, &self.flow);
     }
@@ -109,20 +109,55 @@ struct PairForce {
     stiffness: f64,
 }
 
-/// The force on i of pair (i, j), in LAMMPS `pair granular` arithmetic: n = d/r,
-/// vn = (v_i - v_j').n, F = k*delta - eta_n*meff*vn, f = n F, where j' is the image of j used by
-/// the minimum image (its velocity carries ny*tilt_rate). None when the disks do not touch.
+/// How the force loop finds the separation d = x_i - x_j' of pair k and the y period ny of the
+/// image j' it uses.
+trait Separation: Sync {
+    fn get(&self, k: usize, xi: Vec2, xj: Vec2) -> (Vec2, f64);
+}
+
+/// From the list's image codes: d = x_i - x_j - shift[code_k] (no rounding in the loop).
+struct ByCode<'a> {
+    codes: &'a [u8],
+    shifts: ImageShifts,
+}
+
+impl Separation for ByCode<'_> {
+    #[inline(always)]
+    fn get(&self, k: usize, xi: Vec2, xj: Vec2) -> (Vec2, f64) {
+        let c = self.codes[k] as usize;
+        let s = self.shifts.shift[c];
+        (
+            Vec2::new(xi.x - xj.x - s.x, xi.y - xj.y - s.y),
+            self.shifts.ny[c],
+        )
+    }
+}
+
+/// By the minimum image, for pairs without codes.
+struct ByMinImage(MinImage);
+
+impl Separation for ByMinImage {
+    #[inline(always)]
+    fn get(&self, _k: usize, xi: Vec2, xj: Vec2) -> (Vec2, f64) {
+        self.0.apply(xi - xj)
+    }
+}
+
+/// The force on i of pair (i, j) with separation d through the image j' of j (y period ny), in
+/// LAMMPS `pair granular` arithmetic: n = d/r, vn = (v_i - v_j').n, F = k*delta - eta_n*meff*vn,
+/// f = n F, where v_j' = v_j + ny tilt_rate e_x. None when the disks do not touch.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn pair_force(
     table: &PairTable,
-    image: &MinImage,
     tilt_rate: f64,
     per_atom_mass: bool,
     sys: &System,
     i: usize,
     j: usize,
+    d: Vec2,
+    ny: f64,
 ) -> Option<PairForce> {
-    let (d, ny) = image.apply(sys.pos[i] - sys.pos[j]);
     let rsq = d.x * d.x + d.y * d.y;
     let radsum = sys.radius[i] + sys.radius[j];
     if rsq >= radsum * radsum {
@@ -131,8 +166,9 @@ fn pair_force(
     let r = rsq.sqrt();
     let rinv = 1.0 / r;
     let n = Vec2::new(d.x * rinv, d.y * rinv);
-    let vj_x = sys.vel[j].x + ny * tilt_rate;
-    let vr = Vec2::new(sys.vel[i].x - vj_x, sys.vel[i].y - sys.vel[j].y);
+    let (vi, vj) = (sys.vel[i], sys.vel[j]);
+    let vj_x = vj.x + ny * tilt_rate;
+    let vr = Vec2::new(vi.x - vj_x, vi.y - vj.y);
     let vnnr = vr.x * n.x + vr.y * n.y;
     let c = table.get(sys.kind[i], sys.kind[j]);
     let delta = radsum - r;
@@ -172,26 +208,48 @@ fn has_per_atom_mass(sys: &System) -> bool {
     (0..sys.len()).any(|i| sys.mass[i] != sys.species[sys.kind[i]].mass)
 }
 
-/// Pair contact forces for the listed pairs on one thread: f_i += f, f_j -= f in pair order.
+/// Pair contact forces for the given pairs (minimum image) on one thread: f_i += f, f_j -= f
+/// in pair order.
 pub fn contact_forces(table: &PairTable, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
-    scatter_forces(table, pairs, per_atom_mass, sys)
+    let sep = ByMinImage(MinImage::new(&sys.cell));
+    scatter_forces(table, pairs, &sep, per_atom_mass, sys)
+}
+
+/// The listed pairs' forces on one thread, by the list's image codes when it has them.
+fn list_forces(
+    table: &PairTable,
+    list: &VerletList,
+    per_atom_mass: bool,
+    sys: &mut System,
+) -> ContactStats {
+    if list.codes.len() == list.pairs.len() {
+        let sep = ByCode {
+            codes: &list.codes,
+            shifts: ImageShifts::new(&sys.cell),
+        };
+        scatter_forces(table, &list.pairs, &sep, per_atom_mass, sys)
+    } else {
+        let sep = ByMinImage(MinImage::new(&sys.cell));
+        scatter_forces(table, &list.pairs, &sep, per_atom_mass, sys)
+    }
 }
 
 fn scatter_forces(
     table: &PairTable,
     pairs: &[[u32; 2]],
+    sep: &impl Separation,
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    let image = MinImage::new(&sys.cell);
     let tilt_rate = sys.cell.tilt_rate;
     let mut total = ContactStats::default();
-    for block in pairs.chunks(BLOCK) {
+    for (b, block) in pairs.chunks(BLOCK).enumerate() {
         let mut st = ContactStats::default();
-        for &[i, j] in block {
+        for (k, &[i, j]) in block.iter().enumerate() {
             let (i, j) = (i as usize, j as usize);
-            if let Some(p) = pair_force(table, &image, tilt_rate, per_atom_mass, sys, i, j) {
+            let (d, ny) = sep.get(b * BLOCK + k, sys.pos[i], sys.pos[j]);
+            if let Some(p) = pair_force(table, tilt_rate, per_atom_mass, sys, i, j, d, ny) {
                 sys.force[i] += p.f;
                 sys.force[j] -= p.f;
                 record(&mut st, &p, i, j);
@@ -211,7 +269,26 @@ fn contact_forces_parallel(
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    let image = MinImage::new(&sys.cell);
+    if list.codes.len() == list.pairs.len() {
+        let sep = ByCode {
+            codes: &list.codes,
+            shifts: ImageShifts::new(&sys.cell),
+        };
+        gathered_forces(table, list, &sep, buf, per_atom_mass, sys)
+    } else {
+        let sep = ByMinImage(MinImage::new(&sys.cell));
+        gathered_forces(table, list, &sep, buf, per_atom_mass, sys)
+    }
+}
+
+fn gathered_forces(
+    table: &PairTable,
+    list: &VerletList,
+    sep: &impl Separation,
+    buf: &mut Vec<Vec2>,
+    per_atom_mass: bool,
+    sys: &mut System,
+) -> ContactStats {
     let tilt_rate = sys.cell.tilt_rate;
     let pairs = &list.pairs;
     buf.clear();
@@ -220,12 +297,14 @@ fn contact_forces_parallel(
         let sys_ref: &System = sys;
         buf.par_chunks_mut(BLOCK)
             .zip(pairs.par_chunks(BLOCK))
-            .map(|(out, block)| {
+            .enumerate()
+            .map(|(b, (out, block))| {
                 let mut st = ContactStats::default();
-                for (slot, &[i, j]) in out.iter_mut().zip(block) {
+                for (k, (slot, &[i, j])) in out.iter_mut().zip(block).enumerate() {
                     let (i, j) = (i as usize, j as usize);
+                    let (d, ny) = sep.get(b * BLOCK + k, sys_ref.pos[i], sys_ref.pos[j]);
                     if let Some(p) =
-                        pair_force(table, &image, tilt_rate, per_atom_mass, sys_ref, i, j)
+                        pair_force(table, tilt_rate, per_atom_mass, sys_ref, i, j, d, ny)
                     {
                         *slot = p.f;
                         record(&mut st, &p, i, j);

@@ -11,12 +11,62 @@
 //! |A_i| + |A_j| + |s| (2 r_max + skin). So the list is rebuilt as soon as
 //! 2 max_i |A_i| + |s| (2 r_max + skin) >= skin. In a channel U(y) = u(y) dt with the flow's
 //! largest shear rate in place of |s|/dt; in a plain periodic cell U = 0.
+//!
+//! Every pair also carries the image of j it uses, as integer periods (nx, ny): the separation
+//! is d = x_i - x_j - (nx a + ny b) with a = (lx, 0), b = (tilt, ly), so the force loop needs no
+//! rounding. When a disk is wrapped (its image count changes by w) the codes of its pairs follow,
+//! (nx, ny) -= w for the first disk of a pair and += w for the second; a box flip (b changes by a
+//! multiple of a) rebuilds the list.
 
 use crate::boundary::Vec2;
 use crate::flow::Flow;
 use crate::model::forces::PARALLEL_MIN_PARTICLES;
 use crate::system::System;
 use rayon::prelude::*;
+
+/// Largest |nx|, |ny| of a pair's image code.
+const IMAGE_RANGE: i32 = 2;
+/// Number of image codes, (2 IMAGE_RANGE + 1)^2.
+pub const IMAGE_CODES: usize = ((2 * IMAGE_RANGE + 1) * (2 * IMAGE_RANGE + 1)) as usize;
+
+/// Code of the image x_j + nx a + ny b: (nx + 2) * 5 + (ny + 2); None outside |n| <= 2.
+fn image_code(nx: i32, ny: i32) -> Option<u8> {
+    let w = 2 * IMAGE_RANGE + 1;
+    (nx.abs() <= IMAGE_RANGE && ny.abs() <= IMAGE_RANGE)
+        .then(|| ((nx + IMAGE_RANGE) * w + ny + IMAGE_RANGE) as u8)
+}
+
+/// (nx, ny) of an image code.
+fn image_periods(code: u8) -> (i32, i32) {
+    let w = 2 * IMAGE_RANGE + 1;
+    let c = code as i32;
+    (c / w - IMAGE_RANGE, c % w - IMAGE_RANGE)
+}
+
+/// For the current cell, the shift nx a + ny b of every image code and its ny (the image's
+/// velocity is v_j + ny tilt_rate e_x).
+#[derive(Debug, Clone, Copy)]
+pub struct ImageShifts {
+    pub shift: [Vec2; IMAGE_CODES],
+    pub ny: [f64; IMAGE_CODES],
+}
+
+impl ImageShifts {
+    /// The shifts of `cell`'s periods.
+    pub fn new(cell: &crate::boundary::Cell) -> ImageShifts {
+        let mut s = ImageShifts {
+            shift: [Vec2::zeros(); IMAGE_CODES],
+            ny: [0.0; IMAGE_CODES],
+        };
+        for code in 0..IMAGE_CODES as u8 {
+            let (nx, ny) = image_periods(code);
+            let (nx, ny) = (nx as f64, ny as f64);
+            s.shift[code as usize] = Vec2::new(nx * cell.lx + ny * cell.tilt, ny * cell.ly);
+            s.ny[code as usize] = ny;
+        }
+        s
+    }
+}
 
 /// A half Verlet list (each pair once, as [i, j] with i the disk it was found from).
 #[derive(Debug, Clone, Default)]
@@ -25,11 +75,21 @@ pub struct VerletList {
     pub skin: f64,
     /// The pairs [i, j], each unordered pair once.
     pub pairs: Vec<[u32; 2]>,
+    /// Image code of each pair (see [`ImageShifts`]), valid for the current wrapped positions;
+    /// empty when some pair's image lies beyond the table (disks far outside the cell), and
+    /// then the force loop takes the minimum image.
+    pub codes: Vec<u8>,
     /// Number of builds so far.
     pub builds: u64,
     ref_unwrapped: Vec<Vec2>,
     ref_tilt_total: f64,
     ref_time: f64,
+    /// Box flips so far at the build, (tilt_total - tilt)/lx.
+    ref_flips: f64,
+    /// Image counts when the codes were last brought up to date.
+    code_image: Vec<[i32; 2]>,
+    /// Disks whose image counts changed since then (found by the displacement scan).
+    wrapped: Vec<u32>,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
@@ -52,46 +112,85 @@ impl VerletList {
         self.built = false;
     }
 
-    /// True when some contact could be missing from the list (see the module doc for the rule).
-    pub fn needs_rebuild(&self, sys: &System, flow: &Flow) -> bool {
+    /// True when some contact could be missing from the list (see the module doc for the rule),
+    /// or when the box flipped since the build. Also notes the disks wrapped since the codes
+    /// were last brought up to date.
+    fn needs_rebuild(&mut self, sys: &System, flow: &Flow) -> bool {
+        self.wrapped.clear();
         if !self.built || self.ref_unwrapped.len() != sys.len() {
             return true;
         }
         let c = &sys.cell;
+        if (flips(c) - self.ref_flips).abs() > 0.5 {
+            return true;
+        }
         let r_max = sys.species.iter().map(|s| s.radius).fold(0.0, f64::max);
         let dt = sys.time - self.ref_time;
         let s = (c.tilt_total - self.ref_tilt_total) / c.ly;
         let yc = c.y_center();
+        // Affine reference displacement U(y0) = gx * (y0 - yc) + u(y0) * dt: exactly one of
+        // the two terms is used.
         let periodic = c.y_periodic;
-        let nonaffine2 = |i: usize| {
-            let r0 = self.ref_unwrapped[i];
-            let mut a = sys.unwrapped(i) - r0;
-            a.x -= if periodic {
-                s * (r0.y - yc)
-            } else {
-                flow.velocity(r0.y) * dt
-            };
-            a.norm_squared()
+        let (lx, ly, tilt) = (c.lx, c.ly, c.tilt);
+        let nonaffine2 = |((x, im), r0): ((&Vec2, &[i32; 2]), &Vec2)| {
+            let (ix, iy) = (im[0] as f64, im[1] as f64);
+            let ax = x.x + ix * lx + iy * tilt - r0.x;
+            let ay = x.y + iy * ly - r0.y;
+            let ax = ax
+                - if periodic {
+                    s * (r0.y - yc)
+                } else {
+                    flow.velocity(r0.y) * dt
+                };
+            ax * ax + ay * ay
         };
         let max2 = if crate::system::parallel(sys.len()) {
-            (0..sys.len())
-                .into_par_iter()
+            sys.pos
+                .par_iter()
+                .zip(sys.image.par_iter())
+                .zip(self.ref_unwrapped.par_iter())
                 .map(nonaffine2)
                 .reduce(|| 0.0, f64::max)
         } else {
-            (0..sys.len()).map(nonaffine2).fold(0.0, f64::max)
+            let mut m = 0.0f64;
+            for a in sys.pos.iter().zip(&sys.image).zip(&self.ref_unwrapped) {
+                let a2 = nonaffine2(a);
+                if a2 > m {
+                    m = a2;
+                }
+            }
+            m
         };
         let lipschitz = if periodic {
             s.abs()
         } else {
             flow.max_shear_rate() * dt.abs()
         };
-        2.0 * max2.sqrt() + lipschitz * (2.0 * r_max + self.skin) >= self.skin
+        if 2.0 * max2.sqrt() + lipschitz * (2.0 * r_max + self.skin) >= self.skin {
+            return true;
+        }
+        let changed = |(i, (a, b)): (usize, (&[i32; 2], &[i32; 2]))| (a != b).then_some(i as u32);
+        if crate::system::parallel(sys.len()) {
+            self.wrapped = (sys.image.par_iter().zip(self.code_image.par_iter()))
+                .enumerate()
+                .filter_map(changed)
+                .collect();
+        } else {
+            self.wrapped.extend(
+                sys.image
+                    .iter()
+                    .zip(&self.code_image)
+                    .enumerate()
+                    .filter_map(changed),
+            );
+        }
+        false
     }
 
-    /// Rebuild if needed; returns true when it rebuilt.
+    /// Rebuild if needed, else bring the image codes of the wrapped disks' pairs up to date;
+    /// returns true when it rebuilt.
     pub fn update(&mut self, sys: &System, flow: &Flow) -> bool {
-        if self.needs_rebuild(sys, flow) {
+        if self.needs_rebuild(sys, flow) || !self.follow_wraps(sys) {
             self.build(sys);
             true
         } else {
@@ -99,10 +198,63 @@ impl VerletList {
         }
     }
 
+    /// Shift the codes of every pair of a wrapped disk by its change of image count; false when
+    /// a code leaves the table (then the list is rebuilt).
+    fn follow_wraps(&mut self, sys: &System) -> bool {
+        if self.codes.len() != self.pairs.len() {
+            return true; // minimum-image fallback: nothing to follow
+        }
+        for &i in &self.wrapped {
+            let i = i as usize;
+            let (now, then) = (sys.image[i], self.code_image[i]);
+            let (wx, wy) = (now[0] - then[0], now[1] - then[1]);
+            let (a, b) = (self.incidence_start[i], self.incidence_start[i + 1]);
+            for &e in &self.incidence_items[a as usize..b as usize] {
+                let k = (e >> 1) as usize;
+                let sign = if e & 1 == 0 { -1 } else { 1 };
+                let (nx, ny) = image_periods(self.codes[k]);
+                match image_code(nx + sign * wx, ny + sign * wy) {
+                    Some(code) => self.codes[k] = code,
+                    None => return false,
+                }
+            }
+            self.code_image[i] = now;
+        }
+        true
+    }
+
     /// Build the list from the current positions.
     pub fn build(&mut self, sys: &System) {
         self.build_pairs(sys);
+        self.build_codes(sys);
         self.build_incidence(sys.len());
+    }
+
+    /// Image codes of the pairs from the minimum image of the current positions (the listed
+    /// pairs are closer than half a period, so it is the image the search found).
+    fn build_codes(&mut self, sys: &System) {
+        let c = &sys.cell;
+        self.ref_flips = flips(c);
+        self.code_image.clear();
+        self.code_image.extend_from_slice(&sys.image);
+        self.codes.clear();
+        for &[i, j] in &self.pairs {
+            let d = sys.pos[i as usize] - sys.pos[j as usize];
+            let (ny, dx) = if c.y_periodic {
+                let ny = (d.y / c.ly).round();
+                (ny, d.x - ny * c.tilt)
+            } else {
+                (0.0, d.x)
+            };
+            let nx = (dx / c.lx).round();
+            match image_code(nx as i32, ny as i32) {
+                Some(code) => self.codes.push(code),
+                None => {
+                    self.codes.clear();
+                    return;
+                }
+            }
+        }
     }
 
     /// For every disk, the pairs it belongs to in pair order, as (pair index << 1 | second):
@@ -293,6 +445,11 @@ impl VerletList {
             }
         }
     }
+}
+
+/// Box flips so far, (tilt_total - tilt)/lx: changes by a whole number at each flip.
+fn flips(c: &crate::boundary::Cell) -> f64 {
+    (c.tilt_total - c.tilt) / c.lx
 }
 
 /// floor(x) as an integer without a libm call (|x| < 2^31).
