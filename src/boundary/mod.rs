@@ -105,7 +105,8 @@ impl Wrapper {
         }
     }
 
-    /// Wrap one particle (see [`Cell::wrap`]).
+    /// Wrap one particle (see [`Cell::wrap`]). A particle inside the cell is left untouched
+    /// (LAMMPS's round trip through fractional coordinates is only taken when it moves one).
     #[inline]
     pub fn wrap(&self, x: &mut Vec2, v: &mut Vec2, image: &mut [i32; 2]) {
         let (mut nx, mut ny) = (0, 0);
@@ -117,6 +118,11 @@ impl Wrapper {
         } else {
             (*x, Vec2::new(self.lx, self.ly))
         };
+        let inside_x = c.x >= 0.0 && c.x < hi.x;
+        let inside_y = !self.y_periodic || (c.y >= 0.0 && c.y < hi.y);
+        if inside_x && inside_y {
+            return;
+        }
         if c.x < 0.0 {
             c.x += hi.x;
             nx = -1;

@@ -18,7 +18,7 @@
 //! (nx, ny) -= w for the first disk of a pair and += w for the second; a box flip (b changes by a
 //! multiple of a) rebuilds the list.
 
-use crate::boundary::Vec2;
+use crate::boundary::{MinImage, Vec2, round_fast};
 use crate::flow::Flow;
 use crate::model::forces::PARALLEL_MIN_PARTICLES;
 use crate::system::System;
@@ -238,15 +238,11 @@ impl VerletList {
         self.code_image.clear();
         self.code_image.extend_from_slice(&sys.image);
         self.codes.clear();
+        let image = MinImage::new(c);
         for &[i, j] in &self.pairs {
-            let d = sys.pos[i as usize] - sys.pos[j as usize];
-            let (ny, dx) = if c.y_periodic {
-                let ny = (d.y / c.ly).round();
-                (ny, d.x - ny * c.tilt)
-            } else {
-                (0.0, d.x)
-            };
-            let nx = (dx / c.lx).round();
+            let raw = sys.pos[i as usize] - sys.pos[j as usize];
+            let (d, ny) = image.apply(raw);
+            let nx = round_fast((raw.x - d.x - ny * c.tilt) / c.lx);
             match image_code(nx as i32, ny as i32) {
                 Some(code) => self.codes.push(code),
                 None => {
@@ -300,8 +296,9 @@ impl VerletList {
         let r_max = sys.radius.iter().cloned().fold(0.0, f64::max);
         let r_min = sys.radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let cell = &sys.cell;
-        // Cells as large as the smallest search reach; disk i searches r_i + r_max + skin.
-        let target = r_min + r_max + self.skin;
+        // Every pair is found from its larger disk: disk i searches reach 2 r_i + skin for the
+        // disks no larger than itself, so cells are as large as the smallest reach.
+        let target = 2.0 * r_min + self.skin;
         let nx = (cell.lx / target).floor() as usize;
         let ny = (cell.ly / target).floor() as usize;
         let csx = cell.lx / nx.max(1) as f64;
@@ -337,11 +334,12 @@ impl VerletList {
             self.cell_items[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
         }
-        // Half stencil: from disk i, only rows at and above its own; in its own row only the
-        // disks "ahead" of it (the image of j higher, or level and to the right, or at the same
-        // point with the larger index), so every pair is found once. Disks are searched in
-        // fixed chunks (in parallel for large systems) and the chunks joined in order, so the
-        // list is the same at any thread count.
+        // Disk i takes the disks j smaller than itself in its whole reach and, among the disks
+        // of its own radius, a half stencil: the rows above its own, and in its own row the
+        // disks "ahead" of it (the image of j higher, or level and to the right, or at the
+        // same point with the larger index), so every pair is found once. Disks are searched
+        // in fixed chunks (in parallel for large systems) and the chunks joined in order, so
+        // the list is the same at any thread count.
         // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
         // reads memory in sequence and builds each candidate's image shift from the cell visit.
         let binned: Vec<[f64; 3]> = self
@@ -352,56 +350,63 @@ impl VerletList {
                 [xb(p.x), p.y, sys.radius[j as usize]]
             })
             .collect();
-        let (cell_start, cell_items, cell_of) = (&self.cell_start, &self.cell_items, &self.cell_of);
+        let (cell_start, cell_items, cell_of) = (
+            &self.cell_start[..],
+            &self.cell_items[..],
+            &self.cell_of[..],
+        );
+        let binned = &binned[..];
         let skin = self.skin;
-        let (lx, ly, tilt) = (cell.lx, cell.ly, cell.tilt);
-        let search = |i: usize, out: &mut Vec<[u32; 2]>| {
-            let pi = sys.pos[i];
-            let xi = xb(pi.x);
-            let ri = sys.radius[i];
-            let reach = ri + r_max + skin;
+        let (lx, ly, tilt, y_periodic) = (cell.lx, cell.ly, cell.tilt, cell.y_periodic);
+        let (pos, radius) = (&sys.pos[..], &sys.radius[..]);
+        // A `move` closure of copies: nothing it reads can alias the pairs it pushes, so the
+        // loop keeps its constants in registers.
+        let search = move |i: usize, out: &mut Vec<[u32; 2]>| {
+            let pi = pos[i];
+            let xi = pi.x - (pi.x / lx).floor() * lx;
+            let ri = radius[i];
+            let reach = 2.0 * ri + skin;
             let rows = -floor_i64(-reach / csy);
+            // Only a disk larger than the smallest has partners in the rows below.
+            let first_row = if ri > r_min { -rows } else { 0 };
             let cy = cell_of[i] as usize / nx;
-            for dy in 0..=rows {
+            for dy in first_row..=rows {
                 let mut row = cy as i64 + dy;
                 // Image of the row: y shift and the x shift of the sheared boundary.
                 let (mut sy, mut sx) = (0.0, 0.0);
-                if row >= ny as i64 {
-                    if !cell.y_periodic {
-                        break;
+                if row >= ny as i64 || row < 0 {
+                    if !y_periodic {
+                        continue;
                     }
-                    row -= ny as i64;
-                    sy = ly;
-                    sx = tilt;
+                    let up = if row < 0 { -1.0 } else { 1.0 };
+                    row -= up as i64 * ny as i64;
+                    sy = up * ly;
+                    sx = up * tilt;
                 }
                 let lo = floor_i64((xi - reach - sx) * inv_csx);
                 let hi = floor_i64((xi + reach - sx) * inv_csx);
                 let row_start = row as usize * nx;
-                for col in lo..=hi {
-                    // lo >= -2 nx and hi < 3 nx: wrap by conditional shifts, no division.
-                    let (mut col, mut shift) = (col, sx);
-                    while col < 0 {
-                        col += nx as i64;
-                        shift -= lx;
-                    }
-                    while col >= nx as i64 {
-                        col -= nx as i64;
-                        shift += lx;
-                    }
-                    let c = row_start + col as usize;
-                    let (a, b) = (cell_start[c] as usize, cell_start[c + 1] as usize);
+                // Columns lo..=hi as runs of whole periods: cells of one row are consecutive
+                // in the binned arrays, so each run is one contiguous range of disks.
+                let (below, own_row) = (dy < 0, dy == 0);
+                let nxi = nx as i64;
+                for w in lo.div_euclid(nxi)..=hi.div_euclid(nxi) {
+                    let c0 = (lo.max(w * nxi) - w * nxi) as usize;
+                    let c1 = (hi.min(w * nxi + nxi - 1) - w * nxi) as usize;
+                    let shift = sx + w as f64 * lx;
+                    let a = cell_start[row_start + c0] as usize;
+                    let b = cell_start[row_start + c1 + 1] as usize;
+                    // Branch-free acceptance (non-short-circuit `&`, `|`): equal radii take the
+                    // half stencil, which also excludes the disk itself.
                     for (q, &j) in binned[a..b].iter().zip(&cell_items[a..b]) {
+                        let rj = q[2];
                         let d = Vec2::new(xi - (q[0] + shift), pi.y - (q[1] + sy));
-                        // In its own row a disk takes only the disks ahead of it (this also
-                        // excludes the disk itself, at d = 0).
-                        if dy == 0
-                            && !(d.y < 0.0
-                                || (d.y == 0.0 && (d.x < 0.0 || (d.x == 0.0 && j as usize > i))))
-                        {
-                            continue;
-                        }
-                        let rc = ri + q[2] + skin;
-                        if d.x * d.x + d.y * d.y < rc * rc {
+                        let ahead = (d.y < 0.0)
+                            | ((d.y == 0.0) & ((d.x < 0.0) | ((d.x == 0.0) & (j as usize > i))));
+                        let half = !below & (!own_row | ahead);
+                        let rc = ri + rj + skin;
+                        let near = d.x * d.x + d.y * d.y < rc * rc;
+                        if near & ((rj < ri) | ((rj == ri) & half)) {
                             out.push([i as u32, j]);
                         }
                     }
