@@ -143,6 +143,63 @@ impl Separation for ByMinImage {
     }
 }
 
+/// The per-disk arrays the pair loop reads, all of one length n, with indices clamped to
+/// n - 1: the list holds only indices below n (it is rebuilt when the count changes), so the
+/// clamp never changes an index, and it lets the compiler drop every bounds check of the loop.
+struct Disks<'a> {
+    last: usize,
+    pos: &'a [Vec2],
+    vel: &'a [Vec2],
+    radius: &'a [f64],
+    kind: &'a [usize],
+    mass: &'a [f64],
+}
+
+impl<'a> Disks<'a> {
+    fn new(sys: &'a System) -> Disks<'a> {
+        Disks::split(
+            sys.len(),
+            &sys.pos,
+            &sys.vel,
+            &sys.radius,
+            &sys.kind,
+            &sys.mass,
+        )
+    }
+
+    /// The arrays of `sys` and its forces (sized n) as a mutable slice beside them.
+    fn with_forces(sys: &'a mut System) -> (Disks<'a>, &'a mut [Vec2]) {
+        let n = sys.len();
+        sys.force.resize(n, Vec2::zeros());
+        let d = Disks::split(n, &sys.pos, &sys.vel, &sys.radius, &sys.kind, &sys.mass);
+        (d, &mut sys.force[..n])
+    }
+
+    fn split(
+        n: usize,
+        pos: &'a [Vec2],
+        vel: &'a [Vec2],
+        radius: &'a [f64],
+        kind: &'a [usize],
+        mass: &'a [f64],
+    ) -> Disks<'a> {
+        Disks {
+            last: n.saturating_sub(1),
+            pos: &pos[..n],
+            vel: &vel[..n],
+            radius: &radius[..n],
+            kind: &kind[..n],
+            mass: &mass[..n],
+        }
+    }
+
+    /// The pair's indices, clamped (see the type's doc).
+    #[inline(always)]
+    fn index(&self, [i, j]: [u32; 2]) -> (usize, usize) {
+        ((i as usize).min(self.last), (j as usize).min(self.last))
+    }
+}
+
 /// The force on i of pair (i, j) with separation d through the image j' of j (y period ny), in
 /// LAMMPS `pair granular` arithmetic: n = d/r, vn = (v_i - v_j').n, F = k*delta - eta_n*meff*vn,
 /// f = n F, where v_j' = v_j + ny tilt_rate e_x. None when the disks do not touch.
@@ -152,7 +209,7 @@ fn pair_force(
     table: &PairTable,
     tilt_rate: f64,
     per_atom_mass: bool,
-    sys: &System,
+    sys: &Disks,
     i: usize,
     j: usize,
     d: Vec2,
@@ -243,15 +300,16 @@ fn scatter_forces(
     sys: &mut System,
 ) -> ContactStats {
     let tilt_rate = sys.cell.tilt_rate;
+    let (disks, force) = Disks::with_forces(sys);
     let mut total = ContactStats::default();
     for (b, block) in pairs.chunks(BLOCK).enumerate() {
         let mut st = ContactStats::default();
-        for (k, &[i, j]) in block.iter().enumerate() {
-            let (i, j) = (i as usize, j as usize);
-            let (d, ny) = sep.get(b * BLOCK + k, sys.pos[i], sys.pos[j]);
-            if let Some(p) = pair_force(table, tilt_rate, per_atom_mass, sys, i, j, d, ny) {
-                sys.force[i] += p.f;
-                sys.force[j] -= p.f;
+        for (k, &pair) in block.iter().enumerate() {
+            let (i, j) = disks.index(pair);
+            let (d, ny) = sep.get(b * BLOCK + k, disks.pos[i], disks.pos[j]);
+            if let Some(p) = pair_force(table, tilt_rate, per_atom_mass, &disks, i, j, d, ny) {
+                force[i] += p.f;
+                force[j] -= p.f;
                 record(&mut st, &p, i, j);
             }
         }
@@ -294,17 +352,17 @@ fn gathered_forces(
     buf.clear();
     buf.resize(pairs.len(), Vec2::zeros());
     let stats: Vec<ContactStats> = {
-        let sys_ref: &System = sys;
+        let disks = Disks::new(sys);
         buf.par_chunks_mut(BLOCK)
             .zip(pairs.par_chunks(BLOCK))
             .enumerate()
             .map(|(b, (out, block))| {
                 let mut st = ContactStats::default();
-                for (k, (slot, &[i, j])) in out.iter_mut().zip(block).enumerate() {
-                    let (i, j) = (i as usize, j as usize);
-                    let (d, ny) = sep.get(b * BLOCK + k, sys_ref.pos[i], sys_ref.pos[j]);
+                for (k, (slot, &pair)) in out.iter_mut().zip(block).enumerate() {
+                    let (i, j) = disks.index(pair);
+                    let (d, ny) = sep.get(b * BLOCK + k, disks.pos[i], disks.pos[j]);
                     if let Some(p) =
-                        pair_force(table, tilt_rate, per_atom_mass, sys_ref, i, j, d, ny)
+                        pair_force(table, tilt_rate, per_atom_mass, &disks, i, j, d, ny)
                     {
                         *slot = p.f;
                         record(&mut st, &p, i, j);

@@ -8,8 +8,9 @@
 //! strain since the build; then a pair's separation (through the image used) changes by
 //! A_i - A_j + s d_y(t0) e_x. A pair at |d_y(t0)| >= r_i + r_j + skin needs its y separation to
 //! shrink by the skin, |A_i| + |A_j| >= skin; a closer pair changes by at most
-//! |A_i| + |A_j| + |s| (2 r_max + skin). So the list is rebuilt as soon as
-//! 2 max_i |A_i| + |s| (2 r_max + skin) >= skin. In a channel U(y) = u(y) dt with the flow's
+//! |A_i| + |A_j| + |s| (r_i + r_j + skin). So the list is rebuilt as soon as
+//! q1 + q2 + |s| skin >= skin, with q_i = |A_i| + |s| r_i and q1 >= q2 the two largest (checked
+//! only once the cheaper bound 2 max_i |A_i| + |s| (2 r_max + skin) reaches the skin). In a channel U(y) = u(y) dt with the flow's
 //! largest shear rate in place of |s|/dt; in a plain periodic cell U = 0.
 //!
 //! Every pair also carries the image of j it uses, as integer periods (nx, ny): the separation
@@ -124,12 +125,10 @@ impl VerletList {
         if (flips(c) - self.ref_flips).abs() > 0.5 {
             return true;
         }
-        let r_max = sys.species.iter().map(|s| s.radius).fold(0.0, f64::max);
         let dt = sys.time - self.ref_time;
         let s = (c.tilt_total - self.ref_tilt_total) / c.ly;
         let yc = c.y_center();
-        // Affine reference displacement U(y0) = gx * (y0 - yc) + u(y0) * dt: exactly one of
-        // the two terms is used.
+        // Affine reference displacement U(y0) = s (y0 - yc) (Lees-Edwards) or u(y0) dt (channel).
         let periodic = c.y_periodic;
         let (lx, ly, tilt) = (c.lx, c.ly, c.tilt);
         let nonaffine2 = |((x, im), r0): ((&Vec2, &[i32; 2]), &Vec2)| {
@@ -144,7 +143,8 @@ impl VerletList {
                 };
             ax * ax + ay * ay
         };
-        let max2 = if crate::system::parallel(sys.len()) {
+        let parallel = crate::system::parallel(sys.len());
+        let max2 = if parallel {
             sys.pos
                 .par_iter()
                 .zip(sys.image.par_iter())
@@ -166,8 +166,32 @@ impl VerletList {
         } else {
             flow.max_shear_rate() * dt.abs()
         };
+        let r_max = sys.species.iter().map(|s| s.radius).fold(0.0, f64::max);
         if 2.0 * max2.sqrt() + lipschitz * (2.0 * r_max + self.skin) >= self.skin {
-            return true;
+            // The bound for the worst pair of the two fastest disks: with q_i = |A_i| + L r_i,
+            // every pair has |A_i| + |A_j| + L (r_i + r_j + skin) <= q1 + q2 + L skin, where
+            // q1 >= q2 are the two largest q (a sharper form of the same rule).
+            let q =
+                |(a, r): (((&Vec2, &[i32; 2]), &Vec2), &f64)| nonaffine2(a).sqrt() + lipschitz * *r;
+            let top2 = |(m1, m2): (f64, f64), v: f64| {
+                if v > m1 { (v, m1) } else { (m1, m2.max(v)) }
+            };
+            let items = sys.pos.iter().zip(&sys.image).zip(&self.ref_unwrapped);
+            let (q1, q2) = if parallel {
+                sys.pos
+                    .par_iter()
+                    .zip(sys.image.par_iter())
+                    .zip(self.ref_unwrapped.par_iter())
+                    .zip(sys.radius.par_iter())
+                    .map(q)
+                    .fold(|| (0.0, 0.0), top2)
+                    .reduce(|| (0.0, 0.0), |a, b| top2(top2(a, b.0), b.1))
+            } else {
+                items.zip(&sys.radius).map(q).fold((0.0, 0.0), top2)
+            };
+            if q1 + q2 + lipschitz * self.skin >= self.skin {
+                return true;
+            }
         }
         let changed = |(i, (a, b)): (usize, (&[i32; 2], &[i32; 2]))| (a != b).then_some(i as u32);
         if crate::system::parallel(sys.len()) {
@@ -313,7 +337,7 @@ impl VerletList {
         let inv_csx = 1.0 / csx;
         let ncell = nx * ny;
         // Counting sort of particles into cells.
-        let xb = |x: f64| x - (x / cell.lx).floor() * cell.lx;
+        let xb = |x: f64| x - floor_i64(x / cell.lx) as f64 * cell.lx;
         self.cell_of.clear();
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
@@ -363,7 +387,7 @@ impl VerletList {
         // loop keeps its constants in registers.
         let search = move |i: usize, out: &mut Vec<[u32; 2]>| {
             let pi = pos[i];
-            let xi = pi.x - (pi.x / lx).floor() * lx;
+            let xi = pi.x - floor_i64(pi.x / lx) as f64 * lx;
             let ri = radius[i];
             let reach = 2.0 * ri + skin;
             let rows = -floor_i64(-reach / csy);
@@ -390,7 +414,7 @@ impl VerletList {
                 // in the binned arrays, so each run is one contiguous range of disks.
                 let (below, own_row) = (dy < 0, dy == 0);
                 let nxi = nx as i64;
-                for w in lo.div_euclid(nxi)..=hi.div_euclid(nxi) {
+                for w in period(lo, nxi)..=period(hi, nxi) {
                     let c0 = (lo.max(w * nxi) - w * nxi) as usize;
                     let c1 = (hi.min(w * nxi + nxi - 1) - w * nxi) as usize;
                     let shift = sx + w as f64 * lx;
@@ -455,6 +479,22 @@ impl VerletList {
 /// Box flips so far, (tilt_total - tilt)/lx: changes by a whole number at each flip.
 fn flips(c: &crate::boundary::Cell) -> f64 {
     (c.tilt_total - c.tilt) / c.lx
+}
+
+/// The period w of column `col` of a row of `nx` cells, floor(col / nx), for |col| < 3 nx
+/// (comparisons instead of an integer division).
+#[inline(always)]
+fn period(col: i64, nx: i64) -> i64 {
+    let (mut c, mut w) = (col, 0);
+    while c < 0 {
+        c += nx;
+        w -= 1;
+    }
+    while c >= nx {
+        c -= nx;
+        w += 1;
+    }
+    w
 }
 
 /// floor(x) as an integer without a libm call (|x| < 2^31).
