@@ -5,7 +5,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lanes::config::IntegratorKind;
 use lanes::integrate::Integrator;
-use lanes::model::forces::contact_forces;
+use lanes::model::forces::listed_contact_forces;
 use lanes::simulation::{self, Stage};
 
 fn engine(c: &mut Criterion) {
@@ -25,7 +25,7 @@ fn engine(c: &mut Criterion) {
         let mut sys = state.clone();
         b.iter(|| {
             sys.clear_forces();
-            contact_forces(&table, &list.pairs, &mut sys)
+            listed_contact_forces(&table, &list, &mut sys)
         })
     });
     g.bench_function("neighbor_build", |b| {

@@ -273,7 +273,17 @@ pub fn contact_forces(table: &PairTable, pairs: &[[u32; 2]], sys: &mut System) -
     scatter_forces(table, pairs, &sep, per_atom_mass, sys)
 }
 
-/// The listed pairs' forces on one thread, by the list's image codes when it has them.
+/// The listed pairs' forces on one thread, by the list's image codes when it has them (the
+/// engine's path; the list must be up to date for `sys`).
+pub fn listed_contact_forces(
+    table: &PairTable,
+    list: &VerletList,
+    sys: &mut System,
+) -> ContactStats {
+    let per_atom_mass = has_per_atom_mass(sys);
+    list_forces(table, list, per_atom_mass, sys)
+}
+
 fn list_forces(
     table: &PairTable,
     list: &VerletList,
