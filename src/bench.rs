@@ -66,6 +66,8 @@ pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u6
     let mut d = simulation::dynamics(&c, &mut sys, stage);
     let mut integ = integrate::from_kind(kind);
     integ.setup(&mut sys, &mut d);
+    // As `lanes run` between its samples: contact count and deepest overlap only.
+    d.forces.full_stats = false;
     let b0 = d.forces.list.builds;
     let t = Instant::now();
     for _ in 0..steps {

@@ -154,15 +154,18 @@ pub fn execute(config: &Config, start: Start, opts: &RunOptions) -> Result<Summa
     let mut max_overlap: f64 = 0.0;
     let t_run = Instant::now();
     let mut failure = None;
+    let out = &config.output;
     for k in 1..=steps {
+        let sampled = k % out.sample_every == 0 || k == steps;
+        // The full contact statistics only for the steps that are sampled.
+        d.forces.full_stats = sampled;
         integ.step(&mut sys, &mut d);
         if let Err(e) = check_health(&sys, &d, overlap_limit) {
             failure = Some(e);
             break;
         }
         max_overlap = max_overlap.max(d.forces.stats.max_overlap_ratio);
-        let out = &config.output;
-        if k % out.sample_every == 0 || k == steps {
+        if sampled {
             let s = Sample::measure(&sys, &d, gdot);
             writeln!(ts.out, "{}", s.csv()).map_err(|e| ts.err(e))?;
             delta_series.push((s.strain, s.delta));

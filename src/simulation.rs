@@ -110,6 +110,8 @@ pub fn run_stage(config: &Config, sys: &mut System, stage: Stage) -> Result<()> 
     let mut d = dynamics(config, sys, stage);
     let mut integ = integrate::from_kind(config.integrator.kind);
     integ.setup(sys, &mut d);
+    // Nothing reads the virial of a preparation stage.
+    d.forces.full_stats = false;
     for _ in 0..stage.steps {
         integ.step(sys, &mut d);
         check_health(sys, &d, None)?;

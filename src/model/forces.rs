@@ -57,6 +57,10 @@ pub struct ForceField {
     pub list: VerletList,
     /// Statistics of the last evaluation.
     pub stats: ContactStats,
+    /// Whether the next evaluations gather the whole [`ContactStats`] (true) or only the
+    /// contact count and the deepest overlap (false: virial and elastic energy stay zero),
+    /// for the steps whose statistics nobody reads.
+    pub full_stats: bool,
     /// Per-pair force buffer of the multi-threaded path.
     pair_force: Vec<Vec2>,
     /// Whether some disk's mass differs from its species' (masses do not change within a
@@ -73,6 +77,7 @@ impl ForceField {
             flow,
             list,
             stats: ContactStats::default(),
+            full_stats: true,
             pair_force: vec![],
             per_atom_mass: None,
         }
@@ -87,6 +92,7 @@ impl ForceField {
             .get_or_insert_with(|| has_per_atom_mass(sys));
         if rayon::current_num_threads() > 1 && sys.len() >= PARALLEL_MIN_PARTICLES {
             self.stats = contact_forces_parallel(
+                self.full_stats,
                 &self.pairs,
                 &self.list,
                 &mut self.pair_force,
@@ -94,7 +100,7 @@ impl ForceField {
                 sys,
             );
         } else {
-            self.stats = list_forces(&self.pairs, &self.list, per_atom_mass, sys);
+            self.stats = list_forces(self.full_stats, &self.pairs, &self.list, per_atom_mass, sys);
         }
         self.drag.apply(sys, &self.flow);
     }
@@ -247,12 +253,16 @@ fn pair_force(
     })
 }
 
+/// Add a contact to the statistics: all of them when FULL, else the count and deepest overlap.
 #[inline(always)]
-fn record(st: &mut ContactStats, p: &PairForce, i: usize, j: usize) {
+fn record<const FULL: bool>(st: &mut ContactStats, p: &PairForce, i: usize, j: usize) {
     st.contacts += 1;
     if p.ratio > st.max_overlap_ratio {
         st.max_overlap_ratio = p.ratio;
         st.max_overlap_pair = [i, j];
+    }
+    if !FULL {
+        return;
     }
     st.virial[0] += p.d.x * p.f.x;
     st.virial[1] += p.d.x * p.f.y;
@@ -270,7 +280,7 @@ fn has_per_atom_mass(sys: &System) -> bool {
 pub fn contact_forces(table: &PairTable, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
     let sep = ByMinImage(MinImage::new(&sys.cell));
-    scatter_forces(table, pairs, &sep, per_atom_mass, sys)
+    scatter_forces::<true>(table, pairs, &sep, per_atom_mass, sys)
 }
 
 /// The listed pairs' forces on one thread, by the list's image codes when it has them (the
@@ -281,10 +291,11 @@ pub fn listed_contact_forces(
     sys: &mut System,
 ) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
-    list_forces(table, list, per_atom_mass, sys)
+    list_forces(true, table, list, per_atom_mass, sys)
 }
 
 fn list_forces(
+    full: bool,
     table: &PairTable,
     list: &VerletList,
     per_atom_mass: bool,
@@ -295,14 +306,30 @@ fn list_forces(
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        scatter_forces(table, &list.pairs, &sep, per_atom_mass, sys)
+        scatter_with(full, table, &list.pairs, &sep, per_atom_mass, sys)
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        scatter_forces(table, &list.pairs, &sep, per_atom_mass, sys)
+        scatter_with(full, table, &list.pairs, &sep, per_atom_mass, sys)
     }
 }
 
-fn scatter_forces(
+/// [`scatter_forces`] with the statistics chosen at run time.
+fn scatter_with(
+    full: bool,
+    table: &PairTable,
+    pairs: &[[u32; 2]],
+    sep: &impl Separation,
+    per_atom_mass: bool,
+    sys: &mut System,
+) -> ContactStats {
+    if full {
+        scatter_forces::<true>(table, pairs, sep, per_atom_mass, sys)
+    } else {
+        scatter_forces::<false>(table, pairs, sep, per_atom_mass, sys)
+    }
+}
+
+fn scatter_forces<const FULL: bool>(
     table: &PairTable,
     pairs: &[[u32; 2]],
     sep: &impl Separation,
@@ -320,7 +347,7 @@ fn scatter_forces(
             if let Some(p) = pair_force(table, tilt_rate, per_atom_mass, &disks, i, j, d, ny) {
                 force[i] += p.f;
                 force[j] -= p.f;
-                record(&mut st, &p, i, j);
+                record::<FULL>(&mut st, &p, i, j);
             }
         }
         total.merge(&st);
@@ -331,6 +358,7 @@ fn scatter_forces(
 /// The same on all threads: pair forces into a buffer by blocks, then every disk gathers its
 /// pair forces in pair order through the list's incidence index.
 fn contact_forces_parallel(
+    full: bool,
     table: &PairTable,
     list: &VerletList,
     buf: &mut Vec<Vec2>,
@@ -342,14 +370,22 @@ fn contact_forces_parallel(
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        gathered_forces(table, list, &sep, buf, per_atom_mass, sys)
+        if full {
+            gathered_forces::<true>(table, list, &sep, buf, per_atom_mass, sys)
+        } else {
+            gathered_forces::<false>(table, list, &sep, buf, per_atom_mass, sys)
+        }
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        gathered_forces(table, list, &sep, buf, per_atom_mass, sys)
+        if full {
+            gathered_forces::<true>(table, list, &sep, buf, per_atom_mass, sys)
+        } else {
+            gathered_forces::<false>(table, list, &sep, buf, per_atom_mass, sys)
+        }
     }
 }
 
-fn gathered_forces(
+fn gathered_forces<const FULL: bool>(
     table: &PairTable,
     list: &VerletList,
     sep: &impl Separation,
@@ -375,7 +411,7 @@ fn gathered_forces(
                         pair_force(table, tilt_rate, per_atom_mass, &disks, i, j, d, ny)
                     {
                         *slot = p.f;
-                        record(&mut st, &p, i, j);
+                        record::<FULL>(&mut st, &p, i, j);
                     }
                 }
                 st
