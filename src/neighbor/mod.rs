@@ -30,6 +30,9 @@ const IMAGE_RANGE: i32 = 2;
 /// Number of image codes, (2 IMAGE_RANGE + 1)^2.
 pub const IMAGE_CODES: usize = ((2 * IMAGE_RANGE + 1) * (2 * IMAGE_RANGE + 1)) as usize;
 
+/// Marks a pair whose image lies beyond the table.
+const NO_CODE: u8 = u8::MAX;
+
 /// Code of the image x_j + nx a + ny b: (nx + 2) * 5 + (ny + 2); None outside |n| <= 2.
 fn image_code(nx: i32, ny: i32) -> Option<u8> {
     let w = 2 * IMAGE_RANGE + 1;
@@ -249,8 +252,10 @@ impl VerletList {
 
     /// Build the list from the current positions.
     pub fn build(&mut self, sys: &System) {
+        self.ref_flips = flips(&sys.cell);
+        self.code_image.clear();
+        self.code_image.extend_from_slice(&sys.image);
         self.build_pairs(sys);
-        self.build_codes(sys);
         self.build_incidence(sys.len());
     }
 
@@ -258,9 +263,6 @@ impl VerletList {
     /// pairs are closer than half a period, so it is the image the search found).
     fn build_codes(&mut self, sys: &System) {
         let c = &sys.cell;
-        self.ref_flips = flips(c);
-        self.code_image.clear();
-        self.code_image.extend_from_slice(&sys.image);
         self.codes.clear();
         let image = MinImage::new(c);
         for &[i, j] in &self.pairs {
@@ -308,6 +310,7 @@ impl VerletList {
     fn build_pairs(&mut self, sys: &System) {
         let n = sys.len();
         self.pairs.clear();
+        self.codes.clear();
         self.builds += 1;
         self.built = true;
         self.ref_unwrapped.clear();
@@ -332,6 +335,7 @@ impl VerletList {
         let ky = (reach_max / csy).ceil() as usize;
         if nx < 2 * kx + 2 || ny < 2 * ky + 1 {
             self.build_all_pairs(sys);
+            self.build_codes(sys);
             return;
         }
         let inv_csx = 1.0 / csx;
@@ -366,12 +370,14 @@ impl VerletList {
         // the list is the same at any thread count.
         // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
         // reads memory in sequence and builds each candidate's image shift from the cell visit.
-        let binned: Vec<[f64; 3]> = self
+        // Also each disk's x period floor(x / lx), from which a pair's image code follows.
+        let binned: Vec<[f64; 4]> = self
             .cell_items
             .iter()
             .map(|&j| {
                 let p = sys.pos[j as usize];
-                [xb(p.x), p.y, sys.radius[j as usize]]
+                let f = floor_i64(p.x / cell.lx) as f64;
+                [p.x - f * cell.lx, p.y, sys.radius[j as usize], f]
             })
             .collect();
         let (cell_start, cell_items, cell_of) = (
@@ -385,9 +391,10 @@ impl VerletList {
         let (pos, radius) = (&sys.pos[..], &sys.radius[..]);
         // A `move` closure of copies: nothing it reads can alias the pairs it pushes, so the
         // loop keeps its constants in registers.
-        let search = move |i: usize, out: &mut Vec<[u32; 2]>| {
+        let search = move |i: usize, out: &mut Vec<[u32; 2]>, codes: &mut Vec<u8>| {
             let pi = pos[i];
-            let xi = pi.x - floor_i64(pi.x / lx) as f64 * lx;
+            let fi = floor_i64(pi.x / lx);
+            let xi = pi.x - fi as f64 * lx;
             let ri = radius[i];
             let reach = 2.0 * ri + skin;
             let rows = -floor_i64(-reach / csy);
@@ -397,15 +404,15 @@ impl VerletList {
             for dy in first_row..=rows {
                 let mut row = cy as i64 + dy;
                 // Image of the row: y shift and the x shift of the sheared boundary.
-                let (mut sy, mut sx) = (0.0, 0.0);
+                let (mut sy, mut sx, mut up) = (0.0, 0.0, 0);
                 if row >= ny as i64 || row < 0 {
                     if !y_periodic {
                         continue;
                     }
-                    let up = if row < 0 { -1.0 } else { 1.0 };
-                    row -= up as i64 * ny as i64;
-                    sy = up * ly;
-                    sx = up * tilt;
+                    up = if row < 0 { -1 } else { 1 };
+                    row -= up * ny as i64;
+                    sy = up as f64 * ly;
+                    sx = up as f64 * tilt;
                 }
                 let lo = floor_i64((xi - reach - sx) * inv_csx);
                 let hi = floor_i64((xi + reach - sx) * inv_csx);
@@ -432,6 +439,9 @@ impl VerletList {
                         let near = d.x * d.x + d.y * d.y < rc * rc;
                         if near & ((rj < ri) | ((rj == ri) & half)) {
                             out.push([i as u32, j]);
+                            // j's image: x_j + (w + fi - fj) a + up b.
+                            let nx = w + fi - q[3] as i64;
+                            codes.push(image_code(nx as i32, up as i32).unwrap_or(NO_CODE));
                         }
                     }
                 }
@@ -439,27 +449,35 @@ impl VerletList {
         };
         const CHUNK: usize = 4096;
         let chunks = n.div_ceil(CHUNK);
+        let mut codes = std::mem::take(&mut self.codes);
+        codes.clear();
         if n >= PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1 {
-            let parts: Vec<Vec<[u32; 2]>> = (0..chunks)
+            let parts: Vec<(Vec<[u32; 2]>, Vec<u8>)> = (0..chunks)
                 .into_par_iter()
                 .map(|c| {
                     let mut out = Vec::with_capacity(4 * CHUNK);
+                    let mut codes = Vec::with_capacity(4 * CHUNK);
                     for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                        search(i, &mut out);
+                        search(i, &mut out, &mut codes);
                     }
-                    out
+                    (out, codes)
                 })
                 .collect();
-            for p in parts {
+            for (p, c) in parts {
                 self.pairs.extend_from_slice(&p);
+                codes.extend_from_slice(&c);
             }
         } else {
             let mut out = std::mem::take(&mut self.pairs);
             for i in 0..n {
-                search(i, &mut out);
+                search(i, &mut out, &mut codes);
             }
             self.pairs = out;
         }
+        if codes.contains(&NO_CODE) {
+            codes.clear();
+        }
+        self.codes = codes;
     }
 
     fn build_all_pairs(&mut self, sys: &System) {

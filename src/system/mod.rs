@@ -13,6 +13,19 @@ pub fn parallel(n: usize) -> bool {
     n >= crate::model::forces::PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1
 }
 
+/// Z-order index of the square (cx, cy): the bits of cx and cy interleaved.
+fn morton(cx: u32, cy: u32) -> u64 {
+    let spread = |v: u32| {
+        let mut v = v as u64;
+        v = (v | (v << 16)) & 0x0000_ffff_0000_ffff;
+        v = (v | (v << 8)) & 0x00ff_00ff_00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
+        (v | (v << 1)) & 0x5555_5555_5555_5555
+    };
+    spread(cx) | (spread(cy) << 1)
+}
+
 /// One species: label, radius and mass in the engine's units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Species {
@@ -124,12 +137,9 @@ impl System {
                 placed.push((k, x, y));
             }
         }
-        // Number the disks in bands of height 8 along x, so that neighbours in space are
-        // neighbours in memory (the shear keeps the bands for a long time).
-        placed.sort_by(|a, b| {
-            let (ba, bb) = ((a.2 / 8.0).floor(), (b.2 / 8.0).floor());
-            ba.total_cmp(&bb).then(a.1.total_cmp(&b.1))
-        });
+        // Number the disks along a Z-order (Morton) curve over squares of side 4, so that
+        // neighbours in space are mostly neighbours in memory at any system size.
+        placed.sort_by_key(|&(_, x, y)| morton((x / 4.0) as u32, (y / 4.0) as u32));
         for (k, x, y) in placed {
             sys.push(k, Vec2::new(x, y), Vec2::zeros());
         }
@@ -225,5 +235,25 @@ impl System {
             .iter()
             .zip(&self.mass)
             .fold(Vec2::zeros(), |acc, (v, m)| acc + v * *m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::morton;
+
+    #[test]
+    fn morton_interleaves_bits() {
+        let cases = [
+            ((0, 0), 0),
+            ((1, 0), 1),
+            ((0, 1), 2),
+            ((1, 1), 3),
+            ((2, 0), 4),
+            ((3, 5), 39),
+        ];
+        for ((x, y), z) in cases {
+            assert_eq!(morton(x, y), z, "({x}, {y})");
+        }
     }
 }
