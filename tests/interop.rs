@@ -307,7 +307,16 @@ fn dump_opens_in_ovito_with_the_sheared_cell() {
         );
     }
     assert_eq!(v["radius"][1].as_f64().unwrap(), 3.5);
-    assert_eq!(v["first_position"][0].as_f64().unwrap(), sys.pos[0].x);
+    // The file holds the exact value (17 significant digits; lanes' own reader gets every bit
+    // back). OVITO's number parser is not correctly rounded: measured 1 ulp off for this value
+    // (7.862536722015133 read as 7.8625367220151325), like chemfiles' parser.
+    let seen = v["first_position"][0].as_f64().unwrap();
+    let ulps = (seen.to_bits() as i64 - sys.pos[0].x.to_bits() as i64).unsigned_abs();
+    assert!(
+        ulps <= 1,
+        "OVITO reads x = {seen}, lanes wrote {} ({ulps} ulps)",
+        sys.pos[0].x
+    );
 }
 
 #[test]
