@@ -339,18 +339,30 @@ fn scatter_forces<const FULL: bool>(
     let tilt_rate = sys.cell.tilt_rate;
     let (disks, force) = Disks::with_forces(sys);
     let mut total = ContactStats::default();
+    // The pairs of one first disk are consecutive in the list: their forces on it are summed
+    // in a register and added once (the gather of the threaded path sums them the same way).
+    let (mut current, mut acc) = (usize::MAX, Vec2::zeros());
     for (b, block) in pairs.chunks(BLOCK).enumerate() {
         let mut st = ContactStats::default();
         for (k, &pair) in block.iter().enumerate() {
             let (i, j) = disks.index(pair);
             let (d, ny) = sep.get(b * BLOCK + k, disks.pos[i], disks.pos[j]);
             if let Some(p) = pair_force(table, tilt_rate, per_atom_mass, &disks, i, j, d, ny) {
-                force[i] += p.f;
+                if i != current {
+                    if current != usize::MAX {
+                        force[current] += acc;
+                    }
+                    (current, acc) = (i, Vec2::zeros());
+                }
+                acc += p.f;
                 force[j] -= p.f;
                 record::<FULL>(&mut st, &p, i, j);
             }
         }
         total.merge(&st);
+    }
+    if current != usize::MAX {
+        force[current] += acc;
     }
     total
 }
@@ -426,13 +438,21 @@ fn gathered_forces<const FULL: bool>(
         .for_each(|(c, chunk)| {
             for (k, f) in chunk.iter_mut().enumerate() {
                 let i = c * 1024 + k;
+                // In pair order; the run of pairs where i is first (consecutive) summed apart.
+                let mut run: Option<Vec2> = None;
                 for &e in &items[start[i] as usize..start[i + 1] as usize] {
                     let pf = buf[(e >> 1) as usize];
                     if e & 1 == 0 {
-                        *f += pf;
+                        *run.get_or_insert(Vec2::zeros()) += pf;
                     } else {
+                        if let Some(r) = run.take() {
+                            *f += r;
+                        }
                         *f -= pf;
                     }
+                }
+                if let Some(r) = run {
+                    *f += r;
                 }
             }
         });

@@ -155,8 +155,14 @@ impl VerletList {
                 .map(nonaffine2)
                 .reduce(|| 0.0, f64::max)
         } else {
+            // One pass: the largest displacement, and the disks wrapped since the codes were
+            // last brought up to date.
             let mut m = 0.0f64;
-            for a in sys.pos.iter().zip(&sys.image).zip(&self.ref_unwrapped) {
+            let items = sys.pos.iter().zip(&sys.image).zip(&self.ref_unwrapped);
+            for (i, (a, then)) in items.zip(&self.code_image).enumerate() {
+                if a.0.1 != then {
+                    self.wrapped.push(i as u32);
+                }
                 let a2 = nonaffine2(a);
                 if a2 > m {
                     m = a2;
@@ -196,20 +202,13 @@ impl VerletList {
                 return true;
             }
         }
-        let changed = |(i, (a, b)): (usize, (&[i32; 2], &[i32; 2]))| (a != b).then_some(i as u32);
-        if crate::system::parallel(sys.len()) {
+        if parallel {
+            let changed =
+                |(i, (a, b)): (usize, (&[i32; 2], &[i32; 2]))| (a != b).then_some(i as u32);
             self.wrapped = (sys.image.par_iter().zip(self.code_image.par_iter()))
                 .enumerate()
                 .filter_map(changed)
                 .collect();
-        } else {
-            self.wrapped.extend(
-                sys.image
-                    .iter()
-                    .zip(&self.code_image)
-                    .enumerate()
-                    .filter_map(changed),
-            );
         }
         false
     }
