@@ -7,38 +7,21 @@ use crate::system::System;
 use rayon::prelude::*;
 
 /// Velocity Verlet; the tilt schedule of [`Dynamics`] decides exact or LAMMPS-lagged shear.
-#[derive(Debug, Clone, Default)]
-pub struct VelocityVerlet {
-    /// dtfm_i = (dt/2)/m_i, as LAMMPS computes it, for the dt it was made for (masses are fixed
-    /// while an integrator runs).
-    dtfm: Vec<f64>,
-    dtfm_dt: f64,
-}
-
-impl VelocityVerlet {
-    /// The per-disk half-kick factors for the current dt.
-    fn refresh(&mut self, sys: &System, dt: f64) {
-        if self.dtfm.len() != sys.len() || self.dtfm_dt != dt {
-            let dtf = 0.5 * dt;
-            self.dtfm = sys.mass.iter().map(|m| dtf / m).collect();
-            self.dtfm_dt = dt;
-        }
-    }
-}
+#[derive(Debug, Clone, Copy, Default)]
+pub struct VelocityVerlet;
 
 impl Integrator for VelocityVerlet {
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
-        self.dtfm.clear();
         sys.wrap_all();
         d.forces.compute(sys);
     }
 
     fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
-        self.refresh(sys, d.dt);
+        let dtf = 0.5 * d.dt;
         let dtv = d.dt;
         let par = crate::system::parallel(sys.len());
-        let kick_drift = |((x, v), (f, dtfm)): ((&mut Vec2, &mut Vec2), (&Vec2, &f64))| {
-            let dtfm = *dtfm;
+        let kick_drift = |((x, v), (f, m)): ((&mut Vec2, &mut Vec2), (&Vec2, &f64))| {
+            let dtfm = dtf / *m;
             v.x += dtfm * f.x;
             v.y += dtfm * f.y;
             x.x += dtv * v.x;
@@ -48,13 +31,13 @@ impl Integrator for VelocityVerlet {
             sys.pos
                 .par_iter_mut()
                 .zip(sys.vel.par_iter_mut())
-                .zip(sys.force.par_iter().zip(self.dtfm.par_iter()))
+                .zip(sys.force.par_iter().zip(sys.mass.par_iter()))
                 .for_each(kick_drift);
         } else {
             sys.pos
                 .iter_mut()
                 .zip(sys.vel.iter_mut())
-                .zip(sys.force.iter().zip(self.dtfm.iter()))
+                .zip(sys.force.iter().zip(sys.mass.iter()))
                 .for_each(kick_drift);
         }
         reflect_walls(sys, |_| {});
@@ -62,20 +45,20 @@ impl Integrator for VelocityVerlet {
         d.schedule.before_forces(sys, n, d.dt);
         sys.wrap_all();
         d.forces.compute(sys);
-        let kick = |(v, (f, dtfm)): (&mut Vec2, (&Vec2, &f64))| {
-            let dtfm = *dtfm;
+        let kick = |(v, (f, m)): (&mut Vec2, (&Vec2, &f64))| {
+            let dtfm = dtf / *m;
             v.x += dtfm * f.x;
             v.y += dtfm * f.y;
         };
         if par {
             sys.vel
                 .par_iter_mut()
-                .zip(sys.force.par_iter().zip(self.dtfm.par_iter()))
+                .zip(sys.force.par_iter().zip(sys.mass.par_iter()))
                 .for_each(kick);
         } else {
             sys.vel
                 .iter_mut()
-                .zip(sys.force.iter().zip(self.dtfm.iter()))
+                .zip(sys.force.iter().zip(sys.mass.iter()))
                 .for_each(kick);
         }
         sys.step = n;

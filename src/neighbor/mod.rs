@@ -34,17 +34,16 @@ pub const IMAGE_CODES: usize = ((2 * IMAGE_RANGE + 1) * (2 * IMAGE_RANGE + 1)) a
 const NO_CODE: u8 = u8::MAX;
 
 /// Code of the image x_j + nx a + ny b: (nx + 2) * 5 + (ny + 2); None outside |n| <= 2.
-fn image_code(nx: i32, ny: i32) -> Option<u8> {
-    let w = 2 * IMAGE_RANGE + 1;
-    (nx.abs() <= IMAGE_RANGE && ny.abs() <= IMAGE_RANGE)
-        .then(|| ((nx + IMAGE_RANGE) * w + ny + IMAGE_RANGE) as u8)
+fn image_code(nx: i64, ny: i64) -> Option<u8> {
+    let (r, w) = (IMAGE_RANGE as i64, 2 * IMAGE_RANGE as i64 + 1);
+    (nx.abs() <= r && ny.abs() <= r).then(|| ((nx + r) * w + ny + r) as u8)
 }
 
 /// (nx, ny) of an image code.
-fn image_periods(code: u8) -> (i32, i32) {
-    let w = 2 * IMAGE_RANGE + 1;
-    let c = code as i32;
-    (c / w - IMAGE_RANGE, c % w - IMAGE_RANGE)
+fn image_periods(code: u8) -> (i64, i64) {
+    let (r, w) = (IMAGE_RANGE as i64, 2 * IMAGE_RANGE as i64 + 1);
+    let c = code as i64;
+    (c / w - r, c % w - r)
 }
 
 /// For the current cell, the shift nx a + ny b of every image code and its ny (the image's
@@ -233,7 +232,10 @@ impl VerletList {
         for &i in &self.wrapped {
             let i = i as usize;
             let (now, then) = (sys.image[i], self.code_image[i]);
-            let (wx, wy) = (now[0] - then[0], now[1] - then[1]);
+            let (wx, wy) = (
+                now[0] as i64 - then[0] as i64,
+                now[1] as i64 - then[1] as i64,
+            );
             let (a, b) = (self.incidence_start[i], self.incidence_start[i + 1]);
             for &e in &self.incidence_items[a as usize..b as usize] {
                 let k = (e >> 1) as usize;
@@ -256,6 +258,10 @@ impl VerletList {
         self.code_image.extend_from_slice(&sys.image);
         self.build_pairs(sys);
         self.build_incidence(sys.len());
+        // Growth by doubling may leave up to twice the room needed; keep an eighth spare.
+        trim(&mut self.pairs);
+        trim(&mut self.codes);
+        trim(&mut self.incidence_items);
     }
 
     /// Image codes of the pairs from the minimum image of the current positions (the listed
@@ -268,7 +274,7 @@ impl VerletList {
             let raw = sys.pos[i as usize] - sys.pos[j as usize];
             let (d, ny) = image.apply(raw);
             let nx = round_fast((raw.x - d.x - ny * c.tilt) / c.lx);
-            match image_code(nx as i32, ny as i32) {
+            match image_code(nx as i64, ny as i64) {
                 Some(code) => self.codes.push(code),
                 None => {
                     self.codes.clear();
@@ -369,14 +375,23 @@ impl VerletList {
         // the list is the same at any thread count.
         // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
         // reads memory in sequence and builds each candidate's image shift from the cell visit.
-        // Also each disk's x period floor(x / lx), from which a pair's image code follows.
-        let binned: Vec<[f64; 4]> = self
+        let binned: Vec<[f64; 3]> = self
             .cell_items
             .iter()
             .map(|&j| {
                 let p = sys.pos[j as usize];
-                let f = floor_i64(p.x / cell.lx) as f64;
-                [p.x - f * cell.lx, p.y, sys.radius[j as usize], f]
+                [xb(p.x), p.y, sys.radius[j as usize]]
+            })
+            .collect();
+        // Beside them each disk's x period floor(x / lx) (-1, 0 or 1 for a wrapped disk), from
+        // which a pair's image code follows; a disk far outside gets i8::MIN, whose pairs have
+        // no code (the list then falls back to the minimum image).
+        let periods: Vec<i8> = self
+            .cell_items
+            .iter()
+            .map(|&j| {
+                let f = floor_i64(sys.pos[j as usize].x / cell.lx);
+                if f.abs() <= 100 { f as i8 } else { i8::MIN }
             })
             .collect();
         let (cell_start, cell_items, cell_of) = (
@@ -384,7 +399,7 @@ impl VerletList {
             &self.cell_items[..],
             &self.cell_of[..],
         );
-        let binned = &binned[..];
+        let (binned, periods) = (&binned[..], &periods[..]);
         let skin = self.skin;
         let (lx, ly, tilt, y_periodic) = (cell.lx, cell.ly, cell.tilt, cell.y_periodic);
         let (pos, radius) = (&sys.pos[..], &sys.radius[..]);
@@ -428,7 +443,11 @@ impl VerletList {
                     let b = cell_start[row_start + c1 + 1] as usize;
                     // Branch-free acceptance (non-short-circuit `&`, `|`): equal radii take the
                     // half stencil, which also excludes the disk itself.
-                    for (q, &j) in binned[a..b].iter().zip(&cell_items[a..b]) {
+                    let run = binned[a..b]
+                        .iter()
+                        .zip(&cell_items[a..b])
+                        .zip(&periods[a..b]);
+                    for ((q, &j), &fj) in run {
                         let rj = q[2];
                         let d = Vec2::new(xi - (q[0] + shift), pi.y - (q[1] + sy));
                         let ahead = (d.y < 0.0)
@@ -439,8 +458,8 @@ impl VerletList {
                         if near & ((rj < ri) | ((rj == ri) & half)) {
                             out.push([i as u32, j]);
                             // j's image: x_j + (w + fi - fj) a + up b.
-                            let nx = w + fi - q[3] as i64;
-                            codes.push(image_code(nx as i32, up as i32).unwrap_or(NO_CODE));
+                            let nx = w + fi - fj as i64;
+                            codes.push(image_code(nx, up).unwrap_or(NO_CODE));
                         }
                     }
                 }
@@ -490,6 +509,14 @@ impl VerletList {
                 }
             }
         }
+    }
+}
+
+/// Release a vector's capacity beyond an eighth over its length.
+fn trim<T>(v: &mut Vec<T>) {
+    let keep = v.len() + v.len() / 8 + 64;
+    if v.capacity() > keep + v.len() / 8 {
+        v.shrink_to(keep);
     }
 }
 
