@@ -382,18 +382,28 @@ fn contact_forces_parallel(
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        if full {
-            gathered_forces::<true>(table, list, &sep, buf, per_atom_mass, sys)
-        } else {
-            gathered_forces::<false>(table, list, &sep, buf, per_atom_mass, sys)
-        }
+        gather_with(full, table, list, &sep, buf, per_atom_mass, sys)
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        if full {
-            gathered_forces::<true>(table, list, &sep, buf, per_atom_mass, sys)
-        } else {
-            gathered_forces::<false>(table, list, &sep, buf, per_atom_mass, sys)
-        }
+        gather_with(full, table, list, &sep, buf, per_atom_mass, sys)
+    }
+}
+
+/// [`gathered_forces`] with the statistics chosen at run time.
+#[allow(clippy::too_many_arguments)]
+fn gather_with(
+    full: bool,
+    table: &PairTable,
+    list: &VerletList,
+    sep: &impl Separation,
+    buf: &mut Vec<Vec2>,
+    per_atom_mass: bool,
+    sys: &mut System,
+) -> ContactStats {
+    if full {
+        gathered_forces::<true>(table, list, sep, buf, per_atom_mass, sys)
+    } else {
+        gathered_forces::<false>(table, list, sep, buf, per_atom_mass, sys)
     }
 }
 
