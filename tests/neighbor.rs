@@ -190,3 +190,43 @@ fn walls_and_small_boxes_fall_back_to_all_pairs() {
         .collect();
     assert_eq!(list.pairs, all);
 }
+
+/// Disks shifted by whole periods far outside the cell: the pairs' images lie beyond the code
+/// table, the list falls back to the minimum image, and the forces are still those of all pairs.
+#[test]
+fn far_images_fall_back_to_the_minimum_image() {
+    let (cfg, mut sys) = common::dense(40.0, 36.0, 0.6, 11, BoundaryKind::LeesEdwards);
+    sys.set_tilt(3.0);
+    sys.wrap_all();
+    let lx = sys.cell.lx;
+    for (k, p) in sys.pos.iter_mut().enumerate() {
+        p.x += (k % 7) as f64 * 4.0 * lx;
+    }
+    let mut d = dynamics(
+        &cfg,
+        &mut sys,
+        Stage {
+            restitution: 0.8,
+            fluid: false,
+            steps: 1,
+        },
+    );
+    d.forces.list.build(&sys);
+    assert!(
+        d.forces.list.codes.is_empty(),
+        "images up to 24 periods away cannot all be coded"
+    );
+    let mut listed = sys.clone();
+    listed.clear_forces();
+    let l =
+        lanes::model::forces::listed_contact_forces(&d.forces.pairs, &d.forces.list, &mut listed);
+    let mut brute = sys.clone();
+    brute.clear_forces();
+    let b = contact_forces(&d.forces.pairs, &brute_pairs(brute.len()), &mut brute);
+    assert!(b.contacts > 100);
+    assert_eq!(l.contacts, b.contacts);
+    for i in 0..sys.len() {
+        let diff = (listed.force[i] - brute.force[i]).norm();
+        assert!(diff < 1e-12, "disk {i}: {diff:e}");
+    }
+}
