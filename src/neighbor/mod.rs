@@ -1,5 +1,7 @@
 //! Neighbour search: a cell list builds a Verlet list of pairs closer than r_i + r_j + skin,
 //! Lees-Edwards aware (rows across the sheared boundary are searched at the offset columns).
+//! Each pair is found from its larger disk, which searches 2 r_i + skin on cells of
+//! 2 r_min + skin (a half stencil among disks of equal radius).
 //!
 //! Rebuild rule (never misses a contact, and does not rebuild for the affine motion of the flow):
 //! a pair outside the list was at least r_i + r_j + skin apart at the build. With u the
@@ -10,8 +12,9 @@
 //! shrink by the skin, |A_i| + |A_j| >= skin; a closer pair changes by at most
 //! |A_i| + |A_j| + |s| (r_i + r_j + skin). So the list is rebuilt as soon as
 //! q1 + q2 + |s| skin >= skin, with q_i = |A_i| + |s| r_i and q1 >= q2 the two largest (checked
-//! only once the cheaper bound 2 max_i |A_i| + |s| (2 r_max + skin) reaches the skin). In a channel U(y) = u(y) dt with the flow's
-//! largest shear rate in place of |s|/dt; in a plain periodic cell U = 0.
+//! only once the cheaper bound 2 max_i |A_i| + |s| (2 r_max + skin) reaches the skin). In a
+//! channel U(y) = u(y) dt with the flow's largest shear rate in place of |s|/dt; in a plain
+//! periodic cell U = 0.
 //!
 //! Every pair also carries the image of j it uses, as integer periods (nx, ny): the separation
 //! is d = x_i - x_j - (nx a + ny b) with a = (lx, 0), b = (tilt, ly), so the force loop needs no
