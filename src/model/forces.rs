@@ -211,10 +211,9 @@ impl<'a> Disks<'a> {
 /// f = n F, where v_j' = v_j + ny tilt_rate e_x. None when the disks do not touch.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn pair_force(
+fn pair_force<const PER_ATOM_MASS: bool>(
     table: &PairTable,
     tilt_rate: f64,
-    per_atom_mass: bool,
     sys: &Disks,
     i: usize,
     j: usize,
@@ -236,7 +235,7 @@ fn pair_force(
     let c = table.get(sys.kind[i], sys.kind[j]);
     let delta = radsum - r;
     let fne = c.stiffness * delta;
-    let damping = if per_atom_mass {
+    let damping = if PER_ATOM_MASS {
         let (mi, mj) = (sys.mass[i], sys.mass[j]);
         c.damping_ratio * (mi * mj / (mi + mj))
     } else {
@@ -280,7 +279,7 @@ fn has_per_atom_mass(sys: &System) -> bool {
 pub fn contact_forces(table: &PairTable, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
     let sep = ByMinImage(MinImage::new(&sys.cell));
-    scatter_forces::<true>(table, pairs, &sep, per_atom_mass, sys)
+    scatter_with(true, table, pairs, &sep, per_atom_mass, sys)
 }
 
 /// The listed pairs' forces on one thread, by the list's image codes when it has them (the
@@ -322,18 +321,18 @@ fn scatter_with(
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    if full {
-        scatter_forces::<true>(table, pairs, sep, per_atom_mass, sys)
-    } else {
-        scatter_forces::<false>(table, pairs, sep, per_atom_mass, sys)
+    match (full, per_atom_mass) {
+        (true, true) => scatter_forces::<true, true>(table, pairs, sep, sys),
+        (true, false) => scatter_forces::<true, false>(table, pairs, sep, sys),
+        (false, true) => scatter_forces::<false, true>(table, pairs, sep, sys),
+        (false, false) => scatter_forces::<false, false>(table, pairs, sep, sys),
     }
 }
 
-fn scatter_forces<const FULL: bool>(
+fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool>(
     table: &PairTable,
     pairs: &[[u32; 2]],
     sep: &impl Separation,
-    per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
     let tilt_rate = sys.cell.tilt_rate;
@@ -347,7 +346,7 @@ fn scatter_forces<const FULL: bool>(
         for (k, &pair) in block.iter().enumerate() {
             let (i, j) = disks.index(pair);
             let (d, ny) = sep.get(b * BLOCK + k, disks.pos[i], disks.pos[j]);
-            if let Some(p) = pair_force(table, tilt_rate, per_atom_mass, &disks, i, j, d, ny) {
+            if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny) {
                 if i != current {
                     if current != usize::MAX {
                         force[current] += acc;
@@ -400,19 +399,19 @@ fn gather_with(
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    if full {
-        gathered_forces::<true>(table, list, sep, buf, per_atom_mass, sys)
-    } else {
-        gathered_forces::<false>(table, list, sep, buf, per_atom_mass, sys)
+    match (full, per_atom_mass) {
+        (true, true) => gathered_forces::<true, true>(table, list, sep, buf, sys),
+        (true, false) => gathered_forces::<true, false>(table, list, sep, buf, sys),
+        (false, true) => gathered_forces::<false, true>(table, list, sep, buf, sys),
+        (false, false) => gathered_forces::<false, false>(table, list, sep, buf, sys),
     }
 }
 
-fn gathered_forces<const FULL: bool>(
+fn gathered_forces<const FULL: bool, const PER_ATOM_MASS: bool>(
     table: &PairTable,
     list: &VerletList,
     sep: &impl Separation,
     buf: &mut Vec<Vec2>,
-    per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
     let tilt_rate = sys.cell.tilt_rate;
@@ -430,7 +429,7 @@ fn gathered_forces<const FULL: bool>(
                     let (i, j) = disks.index(pair);
                     let (d, ny) = sep.get(b * BLOCK + k, disks.pos[i], disks.pos[j]);
                     if let Some(p) =
-                        pair_force(table, tilt_rate, per_atom_mass, &disks, i, j, d, ny)
+                        pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny)
                     {
                         *slot = p.f;
                         record::<FULL>(&mut st, &p, i, j);
