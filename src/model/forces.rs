@@ -61,8 +61,8 @@ pub struct ForceField {
     /// contact count and the deepest overlap (false: virial and elastic energy stay zero),
     /// for the steps whose statistics nobody reads.
     pub full_stats: bool,
-    /// Per-pair force buffer of the multi-threaded path.
-    pair_force: Vec<Vec2>,
+    /// Forces of the second half of the pairs (the two-halves path of large systems).
+    partial_force: Vec<Vec2>,
     /// Whether some disk's mass differs from its species' (masses do not change within a
     /// stage, so this is found once, on the first evaluation).
     per_atom_mass: Option<bool>,
@@ -78,7 +78,7 @@ impl ForceField {
             list,
             stats: ContactStats::default(),
             full_stats: true,
-            pair_force: vec![],
+            partial_force: vec![],
             per_atom_mass: None,
         }
     }
@@ -90,12 +90,12 @@ impl ForceField {
         let per_atom_mass = *self
             .per_atom_mass
             .get_or_insert_with(|| has_per_atom_mass(sys));
-        if rayon::current_num_threads() > 1 && sys.len() >= PARALLEL_MIN_PARTICLES {
-            self.stats = contact_forces_parallel(
+        if sys.len() >= PARALLEL_MIN_PARTICLES {
+            self.stats = contact_forces_halves(
                 self.full_stats,
                 &self.pairs,
                 &self.list,
-                &mut self.pair_force,
+                &mut self.partial_force,
                 per_atom_mass,
                 sys,
             );
@@ -162,17 +162,6 @@ struct Disks<'a> {
 }
 
 impl<'a> Disks<'a> {
-    fn new(sys: &'a System) -> Disks<'a> {
-        Disks::split(
-            sys.len(),
-            &sys.pos,
-            &sys.vel,
-            &sys.radius,
-            &sys.kind,
-            &sys.mass,
-        )
-    }
-
     /// The arrays of `sys` and its forces (sized n) as a mutable slice beside them.
     fn with_forces(sys: &'a mut System) -> (Disks<'a>, &'a mut [Vec2]) {
         let n = sys.len();
@@ -321,22 +310,53 @@ fn scatter_with(
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    match (full, per_atom_mass) {
-        (true, true) => scatter_forces::<true, true>(table, pairs, sep, sys),
-        (true, false) => scatter_forces::<true, false>(table, pairs, sep, sys),
-        (false, true) => scatter_forces::<false, true>(table, pairs, sep, sys),
-        (false, false) => scatter_forces::<false, false>(table, pairs, sep, sys),
+    let tilt_rate = sys.cell.tilt_rate;
+    let (disks, force) = Disks::with_forces(sys);
+    let job = Scatter {
+        table,
+        pairs,
+        offset: 0,
+        sep,
+        tilt_rate,
+        disks: &disks,
+    };
+    job.run(full, per_atom_mass, force)
+}
+
+/// One scatter of listed pairs (starting at list index `offset`) into a force array.
+struct Scatter<'a, S: Separation> {
+    table: &'a PairTable,
+    pairs: &'a [[u32; 2]],
+    offset: usize,
+    sep: &'a S,
+    tilt_rate: f64,
+    disks: &'a Disks<'a>,
+}
+
+impl<S: Separation> Scatter<'_, S> {
+    /// Run the variant for the statistics and masses chosen at run time.
+    fn run(&self, full: bool, per_atom_mass: bool, force: &mut [Vec2]) -> ContactStats {
+        match (full, per_atom_mass) {
+            (true, true) => scatter_forces::<true, true, S>(self, force),
+            (true, false) => scatter_forces::<true, false, S>(self, force),
+            (false, true) => scatter_forces::<false, true, S>(self, force),
+            (false, false) => scatter_forces::<false, false, S>(self, force),
+        }
     }
 }
 
-fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool>(
-    table: &PairTable,
-    pairs: &[[u32; 2]],
-    sep: &impl Separation,
-    sys: &mut System,
+fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
+    job: &Scatter<S>,
+    force: &mut [Vec2],
 ) -> ContactStats {
-    let tilt_rate = sys.cell.tilt_rate;
-    let (disks, force) = Disks::with_forces(sys);
+    let Scatter {
+        table,
+        pairs,
+        offset,
+        sep,
+        tilt_rate,
+        disks,
+    } = *job;
     let mut total = ContactStats::default();
     // The pairs of one first disk are consecutive in the list: their forces on it are summed
     // in a register and added once (the gather of the threaded path sums them the same way).
@@ -345,8 +365,8 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool>(
         let mut st = ContactStats::default();
         for (k, &pair) in block.iter().enumerate() {
             let (i, j) = disks.index(pair);
-            let (d, ny) = sep.get(b * BLOCK + k, disks.pos[i], disks.pos[j]);
-            if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny) {
+            let (d, ny) = sep.get(offset + b * BLOCK + k, disks.pos[i], disks.pos[j]);
+            if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, disks, i, j, d, ny) {
                 if i != current {
                     if current != usize::MAX {
                         force[current] += acc;
@@ -366,13 +386,14 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool>(
     total
 }
 
-/// The same on all threads: pair forces into a buffer by blocks, then every disk gathers its
-/// pair forces in pair order through the list's incidence index.
-fn contact_forces_parallel(
+/// Large systems: the pairs in two fixed halves (split at a block boundary), scattered side by
+/// side into the forces and a second array, which is then added. The halves do not depend on
+/// the thread count, so one thread (running them in turn) gives the same bits as two.
+fn contact_forces_halves(
     full: bool,
     table: &PairTable,
     list: &VerletList,
-    buf: &mut Vec<Vec2>,
+    partial: &mut Vec<Vec2>,
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
@@ -381,93 +402,47 @@ fn contact_forces_parallel(
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        gather_with(full, table, list, &sep, buf, per_atom_mass, sys)
+        halves(full, table, &list.pairs, &sep, partial, per_atom_mass, sys)
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        gather_with(full, table, list, &sep, buf, per_atom_mass, sys)
+        halves(full, table, &list.pairs, &sep, partial, per_atom_mass, sys)
     }
 }
 
-/// [`gathered_forces`] with the statistics chosen at run time.
 #[allow(clippy::too_many_arguments)]
-fn gather_with(
+fn halves(
     full: bool,
     table: &PairTable,
-    list: &VerletList,
+    pairs: &[[u32; 2]],
     sep: &impl Separation,
-    buf: &mut Vec<Vec2>,
+    partial: &mut Vec<Vec2>,
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    match (full, per_atom_mass) {
-        (true, true) => gathered_forces::<true, true>(table, list, sep, buf, sys),
-        (true, false) => gathered_forces::<true, false>(table, list, sep, buf, sys),
-        (false, true) => gathered_forces::<false, true>(table, list, sep, buf, sys),
-        (false, false) => gathered_forces::<false, false>(table, list, sep, buf, sys),
-    }
-}
-
-fn gathered_forces<const FULL: bool, const PER_ATOM_MASS: bool>(
-    table: &PairTable,
-    list: &VerletList,
-    sep: &impl Separation,
-    buf: &mut Vec<Vec2>,
-    sys: &mut System,
-) -> ContactStats {
     let tilt_rate = sys.cell.tilt_rate;
-    let pairs = &list.pairs;
-    buf.clear();
-    buf.resize(pairs.len(), Vec2::zeros());
-    let stats: Vec<ContactStats> = {
-        let disks = Disks::new(sys);
-        buf.par_chunks_mut(BLOCK)
-            .zip(pairs.par_chunks(BLOCK))
-            .enumerate()
-            .map(|(b, (out, block))| {
-                let mut st = ContactStats::default();
-                for (k, (slot, &pair)) in out.iter_mut().zip(block).enumerate() {
-                    let (i, j) = disks.index(pair);
-                    let (d, ny) = sep.get(b * BLOCK + k, disks.pos[i], disks.pos[j]);
-                    if let Some(p) =
-                        pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny)
-                    {
-                        *slot = p.f;
-                        record::<FULL>(&mut st, &p, i, j);
-                    }
-                }
-                st
-            })
-            .collect()
+    let n = sys.len();
+    let half = ((pairs.len() / 2).div_ceil(BLOCK) * BLOCK).min(pairs.len());
+    partial.clear();
+    partial.resize(n, Vec2::zeros());
+    let (disks, force) = Disks::with_forces(sys);
+    let job = |pairs, offset| Scatter {
+        table,
+        pairs,
+        offset,
+        sep,
+        tilt_rate,
+        disks: &disks,
     };
-    let (start, items) = list.incidence();
-    let buf: &[Vec2] = buf;
-    sys.force
-        .par_chunks_mut(1024)
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            for (k, f) in chunk.iter_mut().enumerate() {
-                let i = c * 1024 + k;
-                // In pair order; the run of pairs where i is first (consecutive) summed apart.
-                let mut run: Option<Vec2> = None;
-                for &e in &items[start[i] as usize..start[i + 1] as usize] {
-                    let pf = buf[(e >> 1) as usize];
-                    if e & 1 == 0 {
-                        *run.get_or_insert(Vec2::zeros()) += pf;
-                    } else {
-                        if let Some(r) = run.take() {
-                            *f += r;
-                        }
-                        *f -= pf;
-                    }
-                }
-                if let Some(r) = run {
-                    *f += r;
-                }
-            }
-        });
-    let mut total = ContactStats::default();
-    for st in &stats {
-        total.merge(st);
-    }
+    let (first, second) = (job(&pairs[..half], 0), job(&pairs[half..], half));
+    let (a, b) = rayon::join(
+        || first.run(full, per_atom_mass, force),
+        || second.run(full, per_atom_mass, partial),
+    );
+    force
+        .par_chunks_mut(4096)
+        .zip(partial.par_chunks(4096))
+        .for_each(|(f, p)| f.iter_mut().zip(p).for_each(|(f, p)| *f += *p));
+    let mut total = a;
+    total.merge(&b);
     total
 }
