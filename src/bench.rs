@@ -142,6 +142,23 @@ pub fn peak_rss() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// Give the memory freed by a finished run back to the system, so that the peak RSS is that of
+/// the largest single run: each run allocates on the threads of its own pool, and glibc keeps
+/// the freed memory of every thread's arena resident (without this the three runs at 10^6 disks
+/// add up to 535 B/disk, where each alone peaks below 400).
+fn release_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        unsafe extern "C" {
+            fn malloc_trim(pad: usize) -> i32;
+        }
+        // SAFETY: glibc's malloc_trim only returns free heap pages to the kernel.
+        unsafe {
+            malloc_trim(0);
+        }
+    }
+}
+
 /// Run `f` on a pool of `threads` threads.
 pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()
@@ -164,7 +181,9 @@ pub fn run(
     let (verlet, builds) = with_threads(1, || {
         time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
     });
+    release_free_memory();
     let (gear, _) = with_threads(1, || time_engine(&cfg, &state, IntegratorKind::Gear, steps));
+    release_free_memory();
     let (parallel, _) = with_threads(threads, || {
         time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
     });
