@@ -2,9 +2,8 @@
 //! statistics (count, deepest overlap, virial) that the analysis and the blow-up check read.
 //!
 //! Deterministic at any thread count: statistics are reduced over fixed blocks of pairs in
-//! order, and every disk's force is the sum of its pair forces in pair order, whether the pairs
-//! are scattered directly (one thread) or gathered per disk through the list's incidence index
-//! (several threads). Both give the same bits.
+//! order, and every disk's force is the sum of its pair forces in pair order; large systems
+//! split the list into two fixed halves (summed apart, then added), whatever the thread count.
 
 use super::{Drag, PairTable};
 use crate::boundary::{MinImage, Vec2};
@@ -90,18 +89,14 @@ impl ForceField {
         let per_atom_mass = *self
             .per_atom_mass
             .get_or_insert_with(|| has_per_atom_mass(sys));
-        if sys.len() >= PARALLEL_MIN_PARTICLES {
-            self.stats = contact_forces_halves(
-                self.full_stats,
-                &self.pairs,
-                &self.list,
-                &mut self.partial_force,
-                per_atom_mass,
-                sys,
-            );
-        } else {
-            self.stats = list_forces(self.full_stats, &self.pairs, &self.list, per_atom_mass, sys);
-        }
+        self.stats = list_forces(
+            self.full_stats,
+            &self.pairs,
+            &self.list,
+            &mut self.partial_force,
+            per_atom_mass,
+            sys,
+        );
         self.drag.apply(sys, &self.flow);
     }
 }
@@ -166,26 +161,15 @@ impl<'a> Disks<'a> {
     fn with_forces(sys: &'a mut System) -> (Disks<'a>, &'a mut [Vec2]) {
         let n = sys.len();
         sys.force.resize(n, Vec2::zeros());
-        let d = Disks::split(n, &sys.pos, &sys.vel, &sys.radius, &sys.kind, &sys.mass);
-        (d, &mut sys.force[..n])
-    }
-
-    fn split(
-        n: usize,
-        pos: &'a [Vec2],
-        vel: &'a [Vec2],
-        radius: &'a [f64],
-        kind: &'a [usize],
-        mass: &'a [f64],
-    ) -> Disks<'a> {
-        Disks {
+        let d = Disks {
             last: n.saturating_sub(1),
-            pos: &pos[..n],
-            vel: &vel[..n],
-            radius: &radius[..n],
-            kind: &kind[..n],
-            mass: &mass[..n],
-        }
+            pos: &sys.pos[..n],
+            vel: &sys.vel[..n],
+            radius: &sys.radius[..n],
+            kind: &sys.kind[..n],
+            mass: &sys.mass[..n],
+        };
+        (d, &mut sys.force[..n])
     }
 
     /// The pair's indices, clamped (see the type's doc).
@@ -279,25 +263,29 @@ pub fn listed_contact_forces(
     sys: &mut System,
 ) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
-    list_forces(true, table, list, per_atom_mass, sys)
+    list_forces(true, table, list, &mut vec![], per_atom_mass, sys)
 }
 
+/// The listed pairs' forces, by the list's image codes when it has them: on one scatter below
+/// PARALLEL_MIN_PARTICLES disks, in two halves above (`partial` holds the second half's).
 fn list_forces(
     full: bool,
     table: &PairTable,
     list: &VerletList,
+    partial: &mut Vec<Vec2>,
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    if list.codes.len() == list.pairs.len() {
+    let pairs = &list.pairs;
+    if list.codes.len() == pairs.len() {
         let sep = ByCode {
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        scatter_with(full, table, &list.pairs, &sep, per_atom_mass, sys)
+        halves(full, table, pairs, &sep, partial, per_atom_mass, sys)
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        scatter_with(full, table, &list.pairs, &sep, per_atom_mass, sys)
+        halves(full, table, pairs, &sep, partial, per_atom_mass, sys)
     }
 }
 
@@ -359,7 +347,7 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
     } = *job;
     let mut total = ContactStats::default();
     // The pairs of one first disk are consecutive in the list: their forces on it are summed
-    // in a register and added once (the gather of the threaded path sums them the same way).
+    // in a register and added once.
     let (mut current, mut acc) = (usize::MAX, Vec2::zeros());
     for (b, block) in pairs.chunks(BLOCK).enumerate() {
         let mut st = ContactStats::default();
@@ -386,29 +374,10 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
     total
 }
 
-/// Large systems: the pairs in two fixed halves (split at a block boundary), scattered side by
-/// side into the forces and a second array, which is then added. The halves do not depend on
-/// the thread count, so one thread (running them in turn) gives the same bits as two.
-fn contact_forces_halves(
-    full: bool,
-    table: &PairTable,
-    list: &VerletList,
-    partial: &mut Vec<Vec2>,
-    per_atom_mass: bool,
-    sys: &mut System,
-) -> ContactStats {
-    if list.codes.len() == list.pairs.len() {
-        let sep = ByCode {
-            codes: &list.codes,
-            shifts: ImageShifts::new(&sys.cell),
-        };
-        halves(full, table, &list.pairs, &sep, partial, per_atom_mass, sys)
-    } else {
-        let sep = ByMinImage(MinImage::new(&sys.cell));
-        halves(full, table, &list.pairs, &sep, partial, per_atom_mass, sys)
-    }
-}
-
+/// Below PARALLEL_MIN_PARTICLES disks one scatter. Above, the pairs in two fixed halves (split
+/// at a block boundary), scattered side by side into the forces and a second array, which is
+/// then added. The halves do not depend on the thread count, so one thread (running them in
+/// turn) gives the same bits as two.
 #[allow(clippy::too_many_arguments)]
 fn halves(
     full: bool,
@@ -419,6 +388,9 @@ fn halves(
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
+    if sys.len() < PARALLEL_MIN_PARTICLES {
+        return scatter_with(full, table, pairs, sep, per_atom_mass, sys);
+    }
     let tilt_rate = sys.cell.tilt_rate;
     let n = sys.len();
     let half = ((pairs.len() / 2).div_ceil(BLOCK) * BLOCK).min(pairs.len());

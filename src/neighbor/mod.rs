@@ -287,12 +287,6 @@ impl VerletList {
         }
     }
 
-    /// For every disk, the pairs it belongs to in pair order, as (pair index << 1 | second):
-    /// (start offsets per disk, entries).
-    pub fn incidence(&self) -> (&[u32], &[u32]) {
-        (&self.incidence_start, &self.incidence_items)
-    }
-
     fn build_incidence(&mut self, n: usize) {
         self.incidence_start.clear();
         self.incidence_start.resize(n + 1, 0);
