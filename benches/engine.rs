@@ -4,7 +4,6 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lanes::config::IntegratorKind;
-use lanes::integrate::Integrator;
 use lanes::model::forces::listed_contact_forces;
 use lanes::simulation::{self, Stage};
 

@@ -155,8 +155,10 @@ pub fn prepare(config: &Config) -> Result<System> {
     Ok(sys)
 }
 
-/// Set every velocity to the local flow velocity u(y_i) e_x and reset time and step.
+/// Wrap every disk into the cell, set every velocity to the local flow velocity u(y_i) e_x
+/// and reset time and step.
 pub fn start_flow(config: &Config, sys: &mut System) {
+    sys.wrap_all();
     let flow = flow_of(config, sys.cell.ly);
     for i in 0..sys.len() {
         sys.vel[i] = Vec2::new(flow.velocity(sys.pos[i].y), 0.0);

@@ -74,6 +74,60 @@ fn dump_round_trips_through_chemfiles_and_own_reader() {
     );
 }
 
+/// Between list builds disks may lie outside the cell; dumps and data files hold them wrapped
+/// (as LAMMPS would after its next wrap), the same unwrapped positions and image velocities.
+#[test]
+fn disks_outside_the_cell_are_written_wrapped() {
+    let mut sys = sheared_state();
+    let (lx, ly) = (sys.cell.lx, sys.cell.ly);
+    // Move every third disk past a side, the top or the bottom, as a drift between builds does.
+    let moved: Vec<usize> = (0..sys.len()).step_by(3).collect();
+    for (k, &i) in moved.iter().enumerate() {
+        let p = &mut sys.pos[i];
+        match k % 3 {
+            0 => p.x += lx,
+            1 => p.y = ly + 0.25,
+            _ => p.y = -0.25,
+        }
+    }
+    let before: Vec<Vec2> = (0..sys.len()).map(|i| sys.unwrapped(i)).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.lammpstrj");
+    let mut f = std::fs::File::create(&path).unwrap();
+    dump::write_frame(&mut f, &sys, 0).unwrap();
+    drop(f);
+    let own = &dump::read_frames(&path).unwrap()[0];
+    let data_path = dir.path().join("t.data");
+    std::fs::write(&data_path, data::to_data_string(&sys)).unwrap();
+    let data = data::read_data(&data_path).unwrap();
+    let mut wrapped = sys.clone();
+    wrapped.wrap_all();
+    for (i, b) in before.iter().enumerate() {
+        let lamda = sys.cell.to_lamda(own.pos[i]);
+        assert!(
+            (0.0..1.0).contains(&lamda.x) && (0.0..1.0).contains(&lamda.y),
+            "disk {i} written outside the cell at {:?}",
+            own.pos[i]
+        );
+        assert_eq!(own.pos[i], wrapped.pos[i]);
+        assert_eq!(own.vel.as_ref().unwrap()[i], wrapped.vel[i]);
+        assert_eq!(data.pos[i], wrapped.pos[i]);
+        assert_eq!(data.vel[i], wrapped.vel[i]);
+        let [ix, iy] = own.image.as_ref().unwrap()[i];
+        let u = own.pos[i] + Vec2::new(ix as f64 * lx + iy as f64 * sys.cell.tilt, iy as f64 * ly);
+        assert!(
+            (u - b).amax() < 1e-12,
+            "disk {i}: unwrapped position moved"
+        );
+    }
+    // The disks moved across y are written with the image's velocity, v_x -+ tilt_rate.
+    let i = moved[1];
+    assert_eq!(
+        own.vel.as_ref().unwrap()[i].x,
+        sys.vel[i].x - sys.cell.tilt_rate
+    );
+}
+
 #[test]
 fn data_file_round_trips() {
     let sys = sheared_state();

@@ -106,15 +106,15 @@ fn check_no_contact_missed(
     let mut integ = lanes::integrate::from_kind(cfg.integrator.kind);
     integ.setup(&mut sys, &mut d);
     let all = brute_pairs(sys.len());
-    let mut wraps = 0;
-    let mut images = sys.image.clone();
+    // Force evaluations of disks lying outside the cell (positions are wrapped only at builds).
+    let mut outside = 0;
     for step in 0..steps {
         integ.step(&mut sys, &mut d);
         let mut probe = sys.clone();
         probe.clear_forces();
         let b = contact_forces(&d.forces.pairs, &all, &mut probe);
         d.forces.drag.apply(&mut probe, &d.forces.flow);
-        // The force field's own path (image codes followed through the wraps since the build).
+        // The force field's own path (image codes of the build, disks moved on continuously).
         let mut listed = sys.clone();
         let mut field = d.forces.clone();
         field.compute(&mut listed);
@@ -129,17 +129,13 @@ fn check_no_contact_missed(
                 "{boundary:?} {kind:?} step {step} disk {i}: force differs from all pairs by {diff:e}"
             );
         }
-        wraps += sys
-            .image
-            .iter()
-            .zip(&images)
-            .filter(|(a, b)| a != b)
+        outside += (sys.wrapped_states().zip(&sys.pos))
+            .filter(|((x, _, _), p)| x != *p)
             .count();
-        images = sys.image.clone();
     }
     assert!(
-        wraps > 20,
-        "{boundary:?}: only {wraps} wraps were exercised"
+        outside > 20,
+        "{boundary:?}: only {outside} forces on disks outside the cell were checked"
     );
     assert!(d.forces.list.builds > 10, "the test must exercise rebuilds");
 }

@@ -44,8 +44,8 @@ impl Strips {
         let mut vx_sum = vec![0.0; n];
         let mut count = vec![0usize; n];
         let periodic = sys.cell.y_periodic;
-        for i in 0..sys.len() {
-            let (y, r, k) = (sys.pos[i].y, sys.radius[i], sys.kind[i]);
+        for (i, (x, v, _)) in sys.wrapped_states().enumerate() {
+            let (y, r, k) = (x.y, sys.radius[i], sys.kind[i]);
             let first = ((y - r) / h).floor() as i64;
             let last = ((y + r) / h).floor() as i64;
             for m in first..=last {
@@ -61,7 +61,7 @@ impl Strips {
                 area_fraction[k][s] += a / strip_area;
             }
             let c = ((y / h).floor() as i64).clamp(0, n as i64 - 1) as usize;
-            vx_sum[c] += sys.vel[i].x;
+            vx_sum[c] += v.x;
             count[c] += 1;
         }
         let mean_vx = vx_sum
@@ -114,10 +114,10 @@ pub fn fluctuation_kinetic_energy(sys: &System, flow: &Flow) -> f64 {
         .sum()
 }
 
-/// Total kinetic energy sum m v^2 / 2 (lab frame).
+/// Total kinetic energy sum m v^2 / 2 (lab frame, each disk's image in the cell).
 pub fn kinetic_energy(sys: &System) -> f64 {
-    (0..sys.len())
-        .map(|i| 0.5 * sys.mass[i] * sys.vel[i].norm_squared())
+    (sys.wrapped_states().zip(&sys.mass))
+        .map(|((_, v, _), m)| 0.5 * m * v.norm_squared())
         .sum()
 }
 

@@ -105,6 +105,13 @@ impl Wrapper {
         }
     }
 
+    /// A wrapped copy of one particle's position, velocity and image counts (see [`wrap`](Self::wrap)).
+    #[inline]
+    pub fn wrapped(&self, mut x: Vec2, mut v: Vec2, mut image: [i32; 2]) -> (Vec2, Vec2, [i32; 2]) {
+        self.wrap(&mut x, &mut v, &mut image);
+        (x, v, image)
+    }
+
     /// Wrap one particle (see [`Cell::wrap`]). A particle inside the cell is left untouched
     /// (LAMMPS's round trip through fractional coordinates is only taken when it moves one).
     #[inline]

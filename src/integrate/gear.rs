@@ -24,7 +24,6 @@ pub struct Gear {
 
 impl Integrator for Gear {
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
-        sys.wrap_all();
         d.forces.compute(sys);
         let n = sys.len();
         self.acc = (0..n).map(|i| sys.force[i] / sys.mass[i]).collect();
@@ -45,7 +44,6 @@ impl Integrator for Gear {
         self.reflect(sys);
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, dt);
-        sys.wrap_all();
         d.forces.compute(sys);
         let [c0, c1, c2, c3, c4] = GEAR_COEFFS;
         for i in 0..sys.len() {

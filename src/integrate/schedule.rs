@@ -27,6 +27,8 @@ pub struct Deform {
     pub tilt_stop: f64,
     /// Tilt to flip to at the start of the next step.
     pub pending_flip: Option<f64>,
+    /// The tilt of the last force evaluation (the end of a step moves the tilt on after it).
+    pub forces_tilt: f64,
 }
 
 impl TiltSchedule {
@@ -47,6 +49,7 @@ impl TiltSchedule {
             tilt_start,
             tilt_stop,
             pending_flip: None,
+            forces_tilt: tilt_start,
         })
     }
 
@@ -60,7 +63,7 @@ impl TiltSchedule {
         }
     }
 
-    /// Called after the drift of step `n` (the step being completed), before wrapping and the
+    /// Called after the drift of step `n` (the step being completed), before the
     /// force evaluation.
     pub fn before_forces(&mut self, sys: &mut System, n: u64, dt: f64) {
         match self {
@@ -84,11 +87,22 @@ impl TiltSchedule {
         }
     }
 
+    /// `cell` as the last force evaluation saw it (LAMMPS wraps atoms with that tilt: compare
+    /// with LAMMPS's positions after wrapping in this cell).
+    pub fn forces_cell(&self, cell: &crate::boundary::Cell) -> crate::boundary::Cell {
+        let mut c = cell.clone();
+        if let TiltSchedule::LammpsDeform(d) = self {
+            c.tilt = d.forces_tilt;
+        }
+        c
+    }
+
     /// Called at the end of step `n` (LAMMPS `FixDeform::end_of_step`).
     pub fn end_of_step(&mut self, sys: &mut System, n: u64) {
         let TiltSchedule::LammpsDeform(d) = self else {
             return;
         };
+        d.forces_tilt = sys.cell.tilt;
         let mut delta = (n - d.begin) as f64;
         if delta != 0.0 {
             delta /= (d.end - d.begin) as f64;

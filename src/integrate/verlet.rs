@@ -1,5 +1,6 @@
-//! Velocity Verlet in LAMMPS's order (`fix nve`): v += dt/2 f/m; x += dt v; walls; wrap;
-//! forces from x(n+1) and the half-step velocity; v += dt/2 f/m.
+//! Velocity Verlet in LAMMPS's order (`fix nve`): v += dt/2 f/m; x += dt v; walls; forces from
+//! x(n+1) and the half-step velocity (wrapping and rebuilding the list when it needs it, as
+//! LAMMPS on its reneighbouring steps); v += dt/2 f/m.
 
 use super::{Dynamics, Integrator, reflect_walls};
 use crate::boundary::Vec2;
@@ -12,7 +13,6 @@ pub struct VelocityVerlet;
 
 impl Integrator for VelocityVerlet {
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
-        sys.wrap_all();
         d.forces.compute(sys);
     }
 
@@ -43,7 +43,6 @@ impl Integrator for VelocityVerlet {
         reflect_walls(sys, |_| {});
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, d.dt);
-        sys.wrap_all();
         d.forces.compute(sys);
         let kick = |(v, (f, m)): (&mut Vec2, (&Vec2, &f64))| {
             let dtfm = dtf / *m;

@@ -36,7 +36,8 @@ pub fn to_data_string(sys: &System) -> String {
         let _ = writeln!(s, "{} {} {} xy xz yz", g17(c.tilt), g17(0.0), g17(0.0));
     }
     let _ = writeln!(s, "\nAtoms # sphere\n");
-    for i in 0..sys.len() {
+    let wrapped: Vec<_> = sys.wrapped_states().collect();
+    for (i, (x, _, image)) in wrapped.iter().enumerate() {
         let r = sys.radius[i];
         let _ = writeln!(
             s,
@@ -45,21 +46,15 @@ pub fn to_data_string(sys: &System) -> String {
             sys.kind[i] + 1,
             g17(2.0 * r),
             g17(density_for_mass(r, sys.mass[i])),
-            g17(sys.pos[i].x),
-            g17(sys.pos[i].y),
-            sys.image[i][0],
-            sys.image[i][1]
+            g17(x.x),
+            g17(x.y),
+            image[0],
+            image[1]
         );
     }
     let _ = writeln!(s, "\nVelocities\n");
-    for i in 0..sys.len() {
-        let _ = writeln!(
-            s,
-            "{} {} {} 0 0 0 0",
-            i + 1,
-            g17(sys.vel[i].x),
-            g17(sys.vel[i].y)
-        );
+    for (i, (_, v, _)) in wrapped.iter().enumerate() {
+        let _ = writeln!(s, "{} {} {} 0 0 0 0", i + 1, g17(v.x), g17(v.y));
     }
     s
 }

@@ -35,8 +35,7 @@ pub fn write_frame(out: &mut impl Write, sys: &System, timestep: u64) -> std::io
         writeln!(out, "{} {}", g17(-0.5), g17(0.5))?;
     }
     writeln!(out, "ITEM: ATOMS {COLUMNS}")?;
-    for i in 0..sys.len() {
-        let (x, v) = (sys.pos[i], sys.vel[i]);
+    for (i, (x, v, image)) in sys.wrapped_states().enumerate() {
         writeln!(
             out,
             "{} {} {} {} {} {} 0 {} {} 0 {} {}",
@@ -48,8 +47,8 @@ pub fn write_frame(out: &mut impl Write, sys: &System, timestep: u64) -> std::io
             g17(x.y),
             g17(v.x),
             g17(v.y),
-            sys.image[i][0],
-            sys.image[i][1]
+            image[0],
+            image[1]
         )?;
     }
     Ok(())

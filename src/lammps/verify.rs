@@ -5,7 +5,7 @@
 use super::deck::{self, DeckOptions, Segment};
 use super::runner;
 use crate::analysis;
-use crate::boundary::Vec2;
+use crate::boundary::{Vec2, Wrapper};
 use crate::config::{BoundaryKind, Config, FlowKind, IntegratorKind, SpeciesConfig};
 use crate::error::{Error, Result};
 use crate::integrate::{self, Integrator};
@@ -162,13 +162,27 @@ impl Case {
 /// The engine's run of a case (LAMMPS-compatible stepping), frames every `dump_every` steps.
 pub fn engine_frames(case: &Case) -> Vec<EngineFrame> {
     let (mut sys, mut d, mut integ) = case.stepper(IntegratorKind::LammpsVerlet);
-    let frame = |sys: &System, d: &integrate::Dynamics| EngineFrame {
-        step: sys.step,
-        pos: sys.pos.clone(),
-        vel: sys.vel.clone(),
-        kinetic_energy: analysis::kinetic_energy(sys),
-        delta: analysis::delta(sys),
-        pressure_xy: d.forces.stats.virial[1] / sys.cell.area(),
+    // The engine wraps at its list builds, LAMMPS (`check no`) at every step, in the cell of
+    // that step's forces: the frames are compared wrapped in that cell.
+    let frame = |sys: &System, d: &integrate::Dynamics| {
+        let w = Wrapper::new(&d.schedule.forces_cell(&sys.cell));
+        let (pos, vel): (Vec<Vec2>, Vec<Vec2>) = (sys.pos.iter().zip(&sys.vel).zip(&sys.image))
+            .map(|((x, v), im)| {
+                let (x, v, _) = w.wrapped(*x, *v, *im);
+                (x, v)
+            })
+            .unzip();
+        let kinetic_energy = (vel.iter().zip(&sys.mass))
+            .map(|(v, m)| 0.5 * m * v.norm_squared())
+            .sum();
+        EngineFrame {
+            step: sys.step,
+            pos,
+            vel,
+            kinetic_energy,
+            delta: analysis::delta(sys),
+            pressure_xy: d.forces.stats.virial[1] / sys.cell.area(),
+        }
     };
     let mut frames = vec![frame(&sys, &d)];
     for k in 1..=case.steps {
@@ -642,11 +656,9 @@ pub fn gear_vs_lammps(case: &Case, dts: &[f64], dir: &Path) -> Result<Vec<OrderR
             position: 0.0,
             velocity: 0.0,
         };
-        for i in 0..sys.len() {
-            row.position = row
-                .position
-                .max(sys.cell.min_image(lf.pos[i] - sys.pos[i]).0.amax());
-            row.velocity = row.velocity.max((vel[i] - sys.vel[i]).amax());
+        for (i, (x, v, _)) in sys.wrapped_states().enumerate() {
+            row.position = row.position.max(sys.cell.min_image(lf.pos[i] - x).0.amax());
+            row.velocity = row.velocity.max((vel[i] - v).amax());
         }
         rows.push(row);
     }

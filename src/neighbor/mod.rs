@@ -18,9 +18,10 @@
 //!
 //! Every pair also carries the image of j it uses, as integer periods (nx, ny): the separation
 //! is d = x_i - x_j - (nx a + ny b) with a = (lx, 0), b = (tilt, ly), so the force loop needs no
-//! rounding. When a disk is wrapped (its image count changes by w) the codes of its pairs follow,
-//! (nx, ny) -= w for the first disk of a pair and += w for the second; a box flip (b changes by a
-//! multiple of a) rebuilds the list.
+//! rounding. As in LAMMPS (`Domain::pbc` on reneighbouring steps only), positions are wrapped
+//! into the cell only when the list is built: between builds every disk moves continuously (a
+//! disk may lie up to a skin outside the cell), so the codes stay valid until the next build,
+//! and a box flip (b changes by a multiple of a) rebuilds the list.
 
 use crate::boundary::{MinImage, Vec2, round_fast};
 use crate::flow::Flow;
@@ -87,20 +88,15 @@ pub struct VerletList {
     pub codes: Vec<u8>,
     /// Number of builds so far.
     pub builds: u64,
-    ref_unwrapped: Vec<Vec2>,
+    /// Positions at the build (wrapped into the cell).
+    ref_pos: Vec<Vec2>,
     ref_tilt_total: f64,
     ref_time: f64,
     /// Box flips so far at the build, (tilt_total - tilt)/lx.
     ref_flips: f64,
-    /// Image counts when the codes were last brought up to date.
-    code_image: Vec<[i32; 2]>,
-    /// Disks whose image counts changed since then (found by the displacement scan).
-    wrapped: Vec<u32>,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
-    incidence_start: Vec<u32>,
-    incidence_items: Vec<u32>,
     built: bool,
 }
 
@@ -119,11 +115,9 @@ impl VerletList {
     }
 
     /// True when some contact could be missing from the list (see the module doc for the rule),
-    /// or when the box flipped since the build. Also notes the disks wrapped since the codes
-    /// were last brought up to date.
-    fn needs_rebuild(&mut self, sys: &System, flow: &Flow) -> bool {
-        self.wrapped.clear();
-        if !self.built || self.ref_unwrapped.len() != sys.len() {
+    /// or when the box flipped since the build.
+    fn needs_rebuild(&self, sys: &System, flow: &Flow) -> bool {
+        if !self.built || self.ref_pos.len() != sys.len() {
             return true;
         }
         let c = &sys.cell;
@@ -133,39 +127,27 @@ impl VerletList {
         let dt = sys.time - self.ref_time;
         let s = (c.tilt_total - self.ref_tilt_total) / c.ly;
         let yc = c.y_center();
-        // Affine reference displacement U(y0) = s (y0 - yc) (Lees-Edwards) or u(y0) dt (channel).
+        // The non-affine displacement A = x - x0 - U(y0) e_x since the build, with the affine
+        // reference U(y0) = s (y0 - yc) (Lees-Edwards) or u(y0) dt (channel): positions are
+        // not wrapped between builds, so x - x0 is the displacement itself.
         let periodic = c.y_periodic;
-        let (lx, ly, tilt) = (c.lx, c.ly, c.tilt);
-        let nonaffine2 = |((x, im), r0): ((&Vec2, &[i32; 2]), &Vec2)| {
-            let (ix, iy) = (im[0] as f64, im[1] as f64);
-            let ax = x.x + ix * lx + iy * tilt - r0.x;
-            let ay = x.y + iy * ly - r0.y;
-            let ax = ax
-                - if periodic {
-                    s * (r0.y - yc)
-                } else {
-                    flow.velocity(r0.y) * dt
-                };
+        let nonaffine2 = |(x, x0): (&Vec2, &Vec2)| {
+            let u = if periodic {
+                s * (x0.y - yc)
+            } else {
+                flow.velocity(x0.y) * dt
+            };
+            let (ax, ay) = (x.x - x0.x - u, x.y - x0.y);
             ax * ax + ay * ay
         };
         let parallel = crate::system::parallel(sys.len());
         let max2 = if parallel {
-            sys.pos
-                .par_iter()
-                .zip(sys.image.par_iter())
-                .zip(self.ref_unwrapped.par_iter())
+            (sys.pos.par_iter().zip(self.ref_pos.par_iter()))
                 .map(nonaffine2)
                 .reduce(|| 0.0, f64::max)
         } else {
-            // One pass: the largest displacement, and the disks wrapped since the codes were
-            // last brought up to date.
             let mut m = 0.0f64;
-            let items = sys.pos.iter().zip(&sys.image).zip(&self.ref_unwrapped);
-            for (i, (a, then)) in items.zip(&self.code_image).enumerate() {
-                if a.0.1 != then {
-                    self.wrapped.push(i as u32);
-                }
-                let a2 = nonaffine2(a);
+            for a2 in sys.pos.iter().zip(&self.ref_pos).map(nonaffine2) {
                 if a2 > m {
                     m = a2;
                 }
@@ -178,93 +160,50 @@ impl VerletList {
             flow.max_shear_rate() * dt.abs()
         };
         let r_max = sys.species.iter().map(|s| s.radius).fold(0.0, f64::max);
-        if 2.0 * max2.sqrt() + lipschitz * (2.0 * r_max + self.skin) >= self.skin {
-            // The bound for the worst pair of the two fastest disks: with q_i = |A_i| + L r_i,
-            // every pair has |A_i| + |A_j| + L (r_i + r_j + skin) <= q1 + q2 + L skin, where
-            // q1 >= q2 are the two largest q (a sharper form of the same rule).
-            let q =
-                |(a, r): (((&Vec2, &[i32; 2]), &Vec2), &f64)| nonaffine2(a).sqrt() + lipschitz * *r;
-            let top2 = |(m1, m2): (f64, f64), v: f64| {
-                if v > m1 { (v, m1) } else { (m1, m2.max(v)) }
-            };
-            let items = sys.pos.iter().zip(&sys.image).zip(&self.ref_unwrapped);
-            let (q1, q2) = if parallel {
-                sys.pos
-                    .par_iter()
-                    .zip(sys.image.par_iter())
-                    .zip(self.ref_unwrapped.par_iter())
-                    .zip(sys.radius.par_iter())
-                    .map(q)
-                    .fold(|| (0.0, 0.0), top2)
-                    .reduce(|| (0.0, 0.0), |a, b| top2(top2(a, b.0), b.1))
-            } else {
-                items.zip(&sys.radius).map(q).fold((0.0, 0.0), top2)
-            };
-            if q1 + q2 + lipschitz * self.skin >= self.skin {
-                return true;
-            }
+        if 2.0 * max2.sqrt() + lipschitz * (2.0 * r_max + self.skin) < self.skin {
+            return false;
         }
-        if parallel {
-            let changed =
-                |(i, (a, b)): (usize, (&[i32; 2], &[i32; 2]))| (a != b).then_some(i as u32);
-            self.wrapped = (sys.image.par_iter().zip(self.code_image.par_iter()))
-                .enumerate()
-                .filter_map(changed)
-                .collect();
-        }
-        false
-    }
-
-    /// Rebuild if needed, else bring the image codes of the wrapped disks' pairs up to date;
-    /// returns true when it rebuilt.
-    pub fn update(&mut self, sys: &System, flow: &Flow) -> bool {
-        if self.needs_rebuild(sys, flow) || !self.follow_wraps(sys) {
-            self.build(sys);
-            true
+        // The bound for the worst pair of the two fastest disks: with q_i = |A_i| + L r_i,
+        // every pair has |A_i| + |A_j| + L (r_i + r_j + skin) <= q1 + q2 + L skin, where
+        // q1 >= q2 are the two largest q (a sharper form of the same rule).
+        let q = |(a, r): ((&Vec2, &Vec2), &f64)| nonaffine2(a).sqrt() + lipschitz * *r;
+        let top2 = |(m1, m2): (f64, f64), v: f64| {
+            if v > m1 { (v, m1) } else { (m1, m2.max(v)) }
+        };
+        let (q1, q2) = if parallel {
+            (sys.pos.par_iter().zip(self.ref_pos.par_iter()))
+                .zip(sys.radius.par_iter())
+                .map(q)
+                .fold(|| (0.0, 0.0), top2)
+                .reduce(|| (0.0, 0.0), |a, b| top2(top2(a, b.0), b.1))
         } else {
-            false
-        }
+            (sys.pos.iter().zip(&self.ref_pos))
+                .zip(&sys.radius)
+                .map(q)
+                .fold((0.0, 0.0), top2)
+        };
+        q1 + q2 + lipschitz * self.skin >= self.skin
     }
 
-    /// Shift the codes of every pair of a wrapped disk by its change of image count; false when
-    /// a code leaves the table (then the list is rebuilt).
-    fn follow_wraps(&mut self, sys: &System) -> bool {
-        if self.codes.len() != self.pairs.len() {
-            return true; // minimum-image fallback: nothing to follow
+    /// If some contact could be missing, wrap every disk into the cell and rebuild; returns
+    /// true when it rebuilt.
+    pub fn update(&mut self, sys: &mut System, flow: &Flow) -> bool {
+        if !self.needs_rebuild(sys, flow) {
+            return false;
         }
-        for &i in &self.wrapped {
-            let i = i as usize;
-            let (now, then) = (sys.image[i], self.code_image[i]);
-            let (wx, wy) = (
-                now[0] as i64 - then[0] as i64,
-                now[1] as i64 - then[1] as i64,
-            );
-            let (a, b) = (self.incidence_start[i], self.incidence_start[i + 1]);
-            for &e in &self.incidence_items[a as usize..b as usize] {
-                let k = (e >> 1) as usize;
-                let sign = if e & 1 == 0 { -1 } else { 1 };
-                let (nx, ny) = image_periods(self.codes[k]);
-                match image_code(nx + sign * wx, ny + sign * wy) {
-                    Some(code) => self.codes[k] = code,
-                    None => return false,
-                }
-            }
-            self.code_image[i] = now;
-        }
+        sys.wrap_all();
+        self.build(sys);
         true
     }
 
-    /// Build the list from the current positions.
+    /// Build the list from the current positions (as they are: [`update`](Self::update) wraps
+    /// them first).
     pub fn build(&mut self, sys: &System) {
         self.ref_flips = flips(&sys.cell);
-        self.code_image.clear();
-        self.code_image.extend_from_slice(&sys.image);
         self.build_pairs(sys);
-        self.build_incidence(sys.len());
         // Growth by doubling may leave up to twice the room needed; keep an eighth spare.
         trim(&mut self.pairs);
         trim(&mut self.codes);
-        trim(&mut self.incidence_items);
     }
 
     /// Image codes of the pairs from the minimum image of the current positions (the listed
@@ -287,36 +226,14 @@ impl VerletList {
         }
     }
 
-    fn build_incidence(&mut self, n: usize) {
-        self.incidence_start.clear();
-        self.incidence_start.resize(n + 1, 0);
-        for &[i, j] in &self.pairs {
-            self.incidence_start[i as usize + 1] += 1;
-            self.incidence_start[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            self.incidence_start[k + 1] += self.incidence_start[k];
-        }
-        self.incidence_items.clear();
-        self.incidence_items.resize(2 * self.pairs.len(), 0);
-        let mut fill = self.incidence_start.clone();
-        for (k, &[i, j]) in self.pairs.iter().enumerate() {
-            let k = k as u32;
-            self.incidence_items[fill[i as usize] as usize] = k << 1;
-            fill[i as usize] += 1;
-            self.incidence_items[fill[j as usize] as usize] = (k << 1) | 1;
-            fill[j as usize] += 1;
-        }
-    }
-
     fn build_pairs(&mut self, sys: &System) {
         let n = sys.len();
         self.pairs.clear();
         self.codes.clear();
         self.builds += 1;
         self.built = true;
-        self.ref_unwrapped.clear();
-        self.ref_unwrapped.extend((0..n).map(|i| sys.unwrapped(i)));
+        self.ref_pos.clear();
+        self.ref_pos.extend_from_slice(&sys.pos);
         self.ref_tilt_total = sys.cell.tilt_total;
         self.ref_time = sys.time;
         if n < 2 {

@@ -48,10 +48,9 @@ pub fn snapshot(sys: &System, path: &Path, pixels: u32, v_scale: f64, title: &st
                 && px.1 - r <= (height - margin) as i32
         };
         let (big, _) = sys.big_and_small();
-        for i in 0..sys.len() {
-            let p = sys.pos[i];
+        for (i, (p, v, _)) in sys.wrapped_states().enumerate() {
             let x0 = p.x - (p.x / c.lx).floor() * c.lx;
-            let shade = (1.0 - (sys.vel[i].x.abs() / v_scale).min(1.0)) * 0.85;
+            let shade = (1.0 - (v.x.abs() / v_scale).min(1.0)) * 0.85;
             let g = (shade * 255.0) as u8;
             let fill = RGBColor(g, g, g);
             let r = (sys.radius[i] * scale).max(1.0) as i32;

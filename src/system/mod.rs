@@ -169,6 +169,16 @@ impl System {
         )
     }
 
+    /// Every particle as a wrap would leave it: (position in the cell, velocity of that image,
+    /// image counts), in index order. Positions are wrapped only at neighbour-list builds (as
+    /// LAMMPS wraps only on reneighbouring steps), so outputs that expect disks inside the cell
+    /// read them through this.
+    pub fn wrapped_states(&self) -> impl Iterator<Item = (Vec2, Vec2, [i32; 2])> + '_ {
+        let w = crate::boundary::Wrapper::new(&self.cell);
+        (self.pos.iter().zip(&self.vel).zip(&self.image))
+            .map(move |((x, v), im)| w.wrapped(*x, *v, *im))
+    }
+
     /// Wrap every particle into the cell (LAMMPS `Domain::pbc` semantics).
     pub fn wrap_all(&mut self) {
         let w = crate::boundary::Wrapper::new(&self.cell);
