@@ -115,10 +115,7 @@ fn disks_outside_the_cell_are_written_wrapped() {
         assert_eq!(data.vel[i], wrapped.vel[i]);
         let [ix, iy] = own.image.as_ref().unwrap()[i];
         let u = own.pos[i] + Vec2::new(ix as f64 * lx + iy as f64 * sys.cell.tilt, iy as f64 * ly);
-        assert!(
-            (u - b).amax() < 1e-12,
-            "disk {i}: unwrapped position moved"
-        );
+        assert!((u - b).amax() < 1e-12, "disk {i}: unwrapped position moved");
     }
     // The disks moved across y are written with the image's velocity, v_x -+ tilt_rate.
     let i = moved[1];

@@ -171,7 +171,7 @@ fn no_contact_missed_under_shear() {
 }
 
 #[test]
-fn walls_and_small_boxes_fall_back_to_all_pairs() {
+fn walls_and_small_boxes_fall_back_to_all_pairs_contacts_first() {
     let (_, sys) = common::dense(16.0, 16.0, 0.5, 1, BoundaryKind::Walls);
     let mut list = lanes::neighbor::VerletList::new(0.5);
     list.build(&sys);
@@ -184,7 +184,22 @@ fn walls_and_small_boxes_fall_back_to_all_pairs() {
             d.norm() < sys.radius[i as usize] + sys.radius[j as usize] + 0.5
         })
         .collect();
-    assert_eq!(list.pairs, all);
+    let mut listed = list.pairs.clone();
+    listed.sort();
+    assert_eq!(listed, all);
+    // Touching pairs first (one chunk here), each part in build order.
+    let touching = |&[i, j]: &[u32; 2]| {
+        let (d, _) = sys
+            .cell
+            .min_image(sys.pos[i as usize] - sys.pos[j as usize]);
+        d.norm() < sys.radius[i as usize] + sys.radius[j as usize]
+    };
+    let contacts = list.pairs.iter().take_while(|p| touching(p)).count();
+    assert!(contacts > 10, "only {contacts} contacts");
+    assert!(list.pairs[contacts..].iter().all(|p| !touching(p)));
+    for part in [&list.pairs[..contacts], &list.pairs[contacts..]] {
+        assert!(part.is_sorted(), "each part keeps the build order");
+    }
 }
 
 /// Disks shifted by whole periods far outside the cell: the pairs' images lie beyond the code

@@ -110,27 +110,30 @@ struct PairForce {
     stiffness: f64,
 }
 
-/// How the force loop finds the separation d = x_i - x_j' of pair k and the y period ny of the
-/// image j' it uses.
+/// How the force loop finds the separation d = x_i - x_j' of a pair and the y period ny of the
+/// image j' it uses, from the pair's image code.
 trait Separation: Sync {
-    fn get(&self, k: usize, xi: Vec2, xj: Vec2) -> (Vec2, f64);
+    /// The image codes of the pairs from list index `offset` on, `len` of them (None: the
+    /// separation uses no codes, and `get` is given 0).
+    fn codes(&self, offset: usize, len: usize) -> Option<&[u8]>;
+    fn get(&self, code: u8, xi: Vec2, xj: Vec2) -> (Vec2, f64);
 }
 
-/// From the list's image codes: d = x_i - x_j - shift[code_k] (no rounding in the loop).
+/// From the list's image codes: d = x_i - x_j - shift[code] (no rounding in the loop).
 struct ByCode<'a> {
     codes: &'a [u8],
     shifts: ImageShifts,
 }
 
 impl Separation for ByCode<'_> {
+    fn codes(&self, offset: usize, len: usize) -> Option<&[u8]> {
+        Some(&self.codes[offset..offset + len])
+    }
+
     #[inline(always)]
-    fn get(&self, k: usize, xi: Vec2, xj: Vec2) -> (Vec2, f64) {
-        let c = self.codes[k] as usize;
-        let s = self.shifts.shift[c];
-        (
-            Vec2::new(xi.x - xj.x - s.x, xi.y - xj.y - s.y),
-            self.shifts.ny[c],
-        )
+    fn get(&self, code: u8, xi: Vec2, xj: Vec2) -> (Vec2, f64) {
+        let (s, ny) = self.shifts.get(code);
+        (Vec2::new(xi.x - xj.x - s.x, xi.y - xj.y - s.y), ny)
     }
 }
 
@@ -138,17 +141,19 @@ impl Separation for ByCode<'_> {
 struct ByMinImage(MinImage);
 
 impl Separation for ByMinImage {
+    fn codes(&self, _offset: usize, _len: usize) -> Option<&[u8]> {
+        None
+    }
+
     #[inline(always)]
-    fn get(&self, _k: usize, xi: Vec2, xj: Vec2) -> (Vec2, f64) {
+    fn get(&self, _code: u8, xi: Vec2, xj: Vec2) -> (Vec2, f64) {
         self.0.apply(xi - xj)
     }
 }
 
-/// The per-disk arrays the pair loop reads, all of one length n, with indices clamped to
-/// n - 1: the list holds only indices below n (it is rebuilt when the count changes), so the
-/// clamp never changes an index, and it lets the compiler drop every bounds check of the loop.
+/// The per-disk arrays the pair loop reads.
+#[derive(Clone, Copy)]
 struct Disks<'a> {
-    last: usize,
     pos: &'a [Vec2],
     vel: &'a [Vec2],
     radius: &'a [f64],
@@ -162,14 +167,40 @@ impl<'a> Disks<'a> {
         let n = sys.len();
         sys.force.resize(n, Vec2::zeros());
         let d = Disks {
-            last: n.saturating_sub(1),
-            pos: &sys.pos[..n],
-            vel: &sys.vel[..n],
-            radius: &sys.radius[..n],
-            kind: &sys.kind[..n],
-            mass: &sys.mass[..n],
+            pos: &sys.pos,
+            vel: &sys.vel,
+            radius: &sys.radius,
+            kind: &sys.kind,
+            mass: &sys.mass,
         };
         (d, &mut sys.force[..n])
+    }
+}
+
+/// The per-disk arrays cut to one length n, held by value in the loop (so no store to the
+/// forces can alias them), with indices clamped to n - 1: the list holds only indices below n
+/// (it is rebuilt when the count changes), so the clamp never changes an index, and it lets the
+/// compiler drop every bounds check of the loop.
+#[derive(Clone, Copy)]
+struct Local<'a> {
+    last: usize,
+    d: Disks<'a>,
+}
+
+impl<'a> Local<'a> {
+    /// `d` cut to `n >= 1` disks.
+    #[inline(always)]
+    fn new(d: &Disks<'a>, n: usize) -> Local<'a> {
+        Local {
+            last: n - 1,
+            d: Disks {
+                pos: &d.pos[..n],
+                vel: &d.vel[..n],
+                radius: &d.radius[..n],
+                kind: &d.kind[..n],
+                mass: &d.mass[..n],
+            },
+        }
     }
 
     /// The pair's indices, clamped (see the type's doc).
@@ -187,12 +218,13 @@ impl<'a> Disks<'a> {
 fn pair_force<const PER_ATOM_MASS: bool>(
     table: &PairTable,
     tilt_rate: f64,
-    sys: &Disks,
+    sys: &Local,
     i: usize,
     j: usize,
     d: Vec2,
     ny: f64,
 ) -> Option<PairForce> {
+    let sys = &sys.d;
     let rsq = d.x * d.x + d.y * d.y;
     let radsum = sys.radius[i] + sys.radius[j];
     if rsq >= radsum * radsum {
@@ -345,19 +377,57 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
         tilt_rate,
         disks,
     } = *job;
+    let n = force.len();
+    if n == 0 {
+        return ContactStats::default();
+    }
+    let local = Local::new(disks, n);
+    match sep.codes(offset, pairs.len()) {
+        Some(codes) => scatter_loop::<FULL, PER_ATOM_MASS, S>(
+            table,
+            pairs.iter().zip(codes.iter().copied()),
+            sep,
+            tilt_rate,
+            &local,
+            force,
+        ),
+        None => scatter_loop::<FULL, PER_ATOM_MASS, S>(
+            table,
+            pairs.iter().zip(std::iter::repeat(0)),
+            sep,
+            tilt_rate,
+            &local,
+            force,
+        ),
+    }
+}
+
+/// The loop over (pair, image code): f_i += f, f_j -= f in pair order, statistics merged per
+/// fixed block of pairs.
+#[inline(always)]
+fn scatter_loop<'p, const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
+    table: &PairTable,
+    mut items: impl Iterator<Item = (&'p [u32; 2], u8)>,
+    sep: &S,
+    tilt_rate: f64,
+    disks: &Local,
+    force: &mut [Vec2],
+) -> ContactStats {
     let mut total = ContactStats::default();
     // The pairs of one first disk are consecutive in the list: their forces on it are summed
     // in a register and added once.
     let (mut current, mut acc) = (usize::MAX, Vec2::zeros());
-    for (b, block) in pairs.chunks(BLOCK).enumerate() {
+    loop {
         let mut st = ContactStats::default();
-        for (k, &pair) in block.iter().enumerate() {
+        let mut count = 0;
+        for (&pair, code) in items.by_ref().take(BLOCK) {
+            count += 1;
             let (i, j) = disks.index(pair);
-            let (d, ny) = sep.get(offset + b * BLOCK + k, disks.pos[i], disks.pos[j]);
+            let (d, ny) = sep.get(code, disks.d.pos[i], disks.d.pos[j]);
             if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, disks, i, j, d, ny) {
                 if i != current {
                     if current != usize::MAX {
-                        force[current] += acc;
+                        force[current.min(disks.last)] += acc;
                     }
                     (current, acc) = (i, Vec2::zeros());
                 }
@@ -367,6 +437,9 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
             }
         }
         total.merge(&st);
+        if count < BLOCK {
+            break;
+        }
     }
     if current != usize::MAX {
         force[current] += acc;
