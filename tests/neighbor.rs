@@ -241,3 +241,61 @@ fn far_images_fall_back_to_the_minimum_image() {
         assert!(diff < 1e-12, "disk {i}: {diff:e}");
     }
 }
+
+/// Rows of disks sliding past each other with the flow, v = u(y) exactly: the non-affine
+/// displacement stays zero and only the shear brings the rows into contact, so the list must be
+/// rebuilt on the affine term of the rule alone (with that term dropped this test fails).
+#[test]
+fn shear_alone_never_hides_a_contact() {
+    use lanes::boundary::Cell;
+    use lanes::config::FlowKind;
+    use lanes::system::{Species, System};
+    let (rows, per_row, h, w) = (8, 12, 1.7, 3.0);
+    let (lx, ly, gdot) = (per_row as f64 * w, rows as f64 * h, 0.05);
+    let mut cfg = lanes::config::Config::default();
+    cfg.system.boundary = BoundaryKind::LeesEdwards;
+    cfg.system.box_size = [lx, ly];
+    cfg.fluid.flow = FlowKind::Shear;
+    cfg.fluid.shear_rate = gdot;
+    cfg.integrator.skin = 0.2;
+    let disk = Species {
+        name: "a".into(),
+        radius: 1.0,
+        mass: std::f64::consts::PI,
+    };
+    let mut sys = System::new(Cell::lees_edwards(lx, ly, gdot), vec![disk]);
+    for r in 0..rows {
+        let y = (r as f64 + 0.5) * h;
+        for k in 0..per_row {
+            let x = (k as f64 + 0.5 * (r % 2) as f64) * w;
+            sys.push(0, Vec2::new(x, y), Vec2::new(gdot * (y - 0.5 * ly), 0.0));
+        }
+    }
+    let steps = 100;
+    let mut d = dynamics(
+        &cfg,
+        &mut sys,
+        Stage {
+            restitution: 0.8,
+            fluid: true,
+            steps,
+        },
+    );
+    let mut integ = lanes::integrate::from_kind(IntegratorKind::Verlet);
+    integ.setup(&mut sys, &mut d);
+    assert_eq!(d.forces.stats.contacts, 0, "the rows start apart");
+    let all = brute_pairs(sys.len());
+    let mut touched = 0;
+    for step in 0..steps {
+        integ.step(&mut sys, &mut d);
+        let mut probe = sys.clone();
+        probe.clear_forces();
+        let b = contact_forces(&d.forces.pairs, &all, &mut probe);
+        assert_eq!(
+            d.forces.stats.contacts, b.contacts,
+            "step {step}: the list misses contacts brought by the shear"
+        );
+        touched = touched.max(b.contacts);
+    }
+    assert!(touched > 50, "the rows must collide ({touched} contacts)");
+}

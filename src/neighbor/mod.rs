@@ -4,17 +4,17 @@
 //! 2 r_min + skin (a half stencil among disks of equal radius).
 //!
 //! Rebuild rule (never misses a contact, and does not rebuild for the affine motion of the flow):
-//! a pair outside the list was at least r_i + r_j + skin apart at the build. With u the
-//! unwrapped positions and U(y) an affine reference displacement since the build, write
-//! du_i = A_i + U(y_i0) e_x. For a Lees-Edwards cell U(y) = s (y - y_c) with s = d tilt / L_y the
-//! strain since the build; then a pair's separation (through the image used) changes by
-//! A_i - A_j + s d_y(t0) e_x. A pair at |d_y(t0)| >= r_i + r_j + skin needs its y separation to
-//! shrink by the skin, |A_i| + |A_j| >= skin; a closer pair changes by at most
-//! |A_i| + |A_j| + |s| (r_i + r_j + skin). So the list is rebuilt as soon as
-//! q1 + q2 + |s| skin >= skin, with q_i = |A_i| + |s| r_i and q1 >= q2 the two largest (checked
-//! only once the cheaper bound 2 max_i |A_i| + |s| (2 r_max + skin) reaches the skin). In a
-//! channel U(y) = u(y) dt with the flow's largest shear rate in place of |s|/dt; in a plain
-//! periodic cell U = 0.
+//! a pair outside the list was at least R = r_i + r_j + skin apart at the build (d0, through
+//! the image it uses). Write each disk's displacement since the build as A_i + U(y_i0) e_x with
+//! U an affine reference: U(y) = s (y - y_c) in a Lees-Edwards cell (s = d tilt / L_y, the
+//! strain since the build), u(y) dt in a channel, 0 in a plain periodic cell. Then the
+//! separation is d = M d0 + A_i - A_j with M = [[1, s], [0, 1]] (in a channel s = u'(y*) dt for
+//! some y* between the two disks, |s| <= max |u'| dt), and |M d0| >= sigma(s) |d0| with
+//! sigma(s) = sqrt(1 + s^2/4) - |s|/2 its smallest singular value. Such a pair can touch only
+//! once |A_i| + |A_j| + lambda R >= skin with lambda = 1 - sigma(|s|) <= |s|/2. So the list is
+//! rebuilt as soon as q1 + q2 + lambda skin >= skin, with q_i = |A_i| + lambda r_i and q1 >= q2
+//! the two largest (checked only once the cheaper bound 2 max_i |A_i| + lambda (2 r_max + skin)
+//! reaches the skin).
 //!
 //! Every pair also carries the image of j it uses, as integer periods (nx, ny): the separation
 //! is d = x_i - x_j - (nx a + ny b) with a = (lx, 0), b = (tilt, ly), so the force loop needs no
@@ -168,19 +168,20 @@ impl VerletList {
             }
             m
         };
-        let lipschitz = if periodic {
+        let strain = if periodic {
             s.abs()
         } else {
             flow.max_shear_rate() * dt.abs()
         };
+        let lambda = shrink(strain);
         let r_max = sys.species.iter().map(|s| s.radius).fold(0.0, f64::max);
-        if 2.0 * max2.sqrt() + lipschitz * (2.0 * r_max + self.skin) < self.skin {
+        if 2.0 * max2.sqrt() + lambda * (2.0 * r_max + self.skin) < self.skin {
             return false;
         }
-        // The bound for the worst pair of the two fastest disks: with q_i = |A_i| + L r_i,
-        // every pair has |A_i| + |A_j| + L (r_i + r_j + skin) <= q1 + q2 + L skin, where
-        // q1 >= q2 are the two largest q (a sharper form of the same rule).
-        let q = |(a, r): ((&Vec2, &Vec2), &f64)| nonaffine2(a).sqrt() + lipschitz * *r;
+        // The bound for the worst pair of the two fastest disks: with q_i = |A_i| + lambda r_i,
+        // every pair has |A_i| + |A_j| + lambda (r_i + r_j + skin) <= q1 + q2 + lambda skin,
+        // where q1 >= q2 are the two largest q (a sharper form of the same rule).
+        let q = |(a, r): ((&Vec2, &Vec2), &f64)| nonaffine2(a).sqrt() + lambda * *r;
         let top2 = |(m1, m2): (f64, f64), v: f64| {
             if v > m1 { (v, m1) } else { (m1, m2.max(v)) }
         };
@@ -196,7 +197,7 @@ impl VerletList {
                 .map(q)
                 .fold((0.0, 0.0), top2)
         };
-        q1 + q2 + lipschitz * self.skin >= self.skin
+        q1 + q2 + lambda * self.skin >= self.skin
     }
 
     /// If some contact could be missing, wrap every disk into the cell and rebuild; returns
@@ -481,6 +482,14 @@ impl VerletList {
     }
 }
 
+/// 1 - sigma(s), sigma(s) = sqrt(1 + s^2/4) - |s|/2 the smallest singular value of the shear
+/// [[1, s], [0, 1]]: a shear of strain s shortens no vector by more than this fraction of its
+/// length. Written as |s|/2 - (s^2/4) / (1 + sqrt(1 + s^2/4)) (no cancellation); <= |s|/2.
+fn shrink(s: f64) -> f64 {
+    let h = 0.5 * s.abs();
+    h - h * h / (1.0 + (1.0 + h * h).sqrt())
+}
+
 /// Release a vector's capacity beyond an eighth over its length.
 fn trim<T>(v: &mut Vec<T>) {
     let keep = v.len() + v.len() / 8 + 64;
@@ -515,4 +524,33 @@ fn period(col: i64, nx: i64) -> i64 {
 fn floor_i64(x: f64) -> i64 {
     let t = x as i64;
     if (t as f64) > x { t - 1 } else { t }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1 - shrink(s) is the smallest singular value of the shear: no vector is shortened more,
+    /// and some vector is shortened exactly that much.
+    #[test]
+    fn shrink_is_one_minus_the_smallest_singular_value_of_the_shear() {
+        for s in [0.0, 1e-6, 0.01, 0.065, 0.3, -0.3, 1.0, -2.5] {
+            let sigma = 1.0 - shrink(s);
+            let mut least = f64::INFINITY;
+            for k in 0..100_000 {
+                let phi = k as f64 * std::f64::consts::TAU / 100_000.0;
+                let (dx, dy) = (phi.cos(), phi.sin());
+                least = least.min(((dx + s * dy).powi(2) + dy * dy).sqrt());
+            }
+            assert!(
+                least >= sigma * (1.0 - 1e-14),
+                "s {s}: |M d| = {least} < {sigma}"
+            );
+            assert!(
+                least - sigma < 1e-8,
+                "s {s}: bound {sigma} not tight ({least})"
+            );
+            assert!(shrink(s) <= 0.5 * s.abs());
+        }
+    }
 }
