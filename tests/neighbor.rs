@@ -272,17 +272,13 @@ fn shear_alone_never_hides_a_contact() {
         }
     }
     let steps = 100;
-    let mut d = dynamics(
-        &cfg,
-        &mut sys,
-        Stage {
-            restitution: 0.8,
-            fluid: true,
-            steps,
-        },
-    );
-    let mut integ = lanes::integrate::from_kind(IntegratorKind::Verlet);
-    integ.setup(&mut sys, &mut d);
+    cfg.integrator.kind = IntegratorKind::Verlet;
+    let stage = Stage {
+        restitution: 0.8,
+        fluid: true,
+        steps,
+    };
+    let (mut d, mut integ) = common::stepper(&cfg, &mut sys, stage);
     assert_eq!(d.forces.stats.contacts, 0, "the rows start apart");
     let all = brute_pairs(sys.len());
     let mut touched = 0;
