@@ -1,6 +1,6 @@
 //! The Verlet list gives exactly the brute-force forces on dense states with Lees-Edwards
-//! offsets (pairs across the sheared boundary included), never misses a contact while shearing,
-//! and the pair forces conserve momentum.
+//! offsets (pairs across the sheared boundary included, species or per-disk masses), never
+//! misses a contact while shearing, and the pair forces conserve momentum.
 
 mod common;
 use lanes::boundary::Vec2;
@@ -28,6 +28,12 @@ fn list_forces_equal_all_pairs_with_lees_edwards_offsets() {
         sys.cell.tilt_rate = 0.36;
         for v in &mut sys.vel {
             *v = Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+        }
+        if seed % 2 == 1 {
+            // Per-disk masses: the loops' variant with a reduced mass per pair.
+            for m in &mut sys.mass {
+                *m *= 0.5 + rng.random::<f64>();
+            }
         }
         sys.wrap_all();
         let mut d = dynamics(

@@ -5,15 +5,21 @@
 //! order, and every disk's force is the sum of its pair forces in pair order; large systems
 //! split the list into two fixed halves (summed apart, then added), whatever the thread count.
 
-use super::{Drag, PairTable};
+use super::{Drag, PairCoeffs, PairTable};
 use crate::boundary::{MinImage, Vec2};
 use crate::flow::Flow;
-use crate::neighbor::{ImageShifts, VerletList};
+use crate::neighbor::{CHUNK, ImageShifts, VerletList};
 use crate::system::System;
 use rayon::prelude::*;
+use std::borrow::Cow;
+use wide::f64x4 as F64s;
 
-/// Pairs per statistics block (fixed, so reductions do not depend on the thread count).
-const BLOCK: usize = 4096;
+/// Pairs per vector step of the loop's head.
+const LANES: usize = 4;
+
+/// Pairs per statistics block (fixed, so reductions do not depend on the thread count): the
+/// list's chunks, each with its pairs touching at the build first.
+const BLOCK: usize = CHUNK;
 /// Smallest system for which the force evaluation runs on several threads.
 pub const PARALLEL_MIN_PARTICLES: usize = 20_000;
 
@@ -113,9 +119,9 @@ struct PairForce {
 /// How the force loop finds the separation d = x_i - x_j' of a pair and the y period ny of the
 /// image j' it uses, from the pair's image code.
 trait Separation: Sync {
-    /// The image codes of the pairs from list index `offset` on, `len` of them (None: the
-    /// separation uses no codes, and `get` is given 0).
-    fn codes(&self, offset: usize, len: usize) -> Option<&[u8]>;
+    /// The image codes of the pairs from list index `offset` on, `len` of them (zeros when the
+    /// separation uses no codes).
+    fn codes(&self, offset: usize, len: usize) -> Cow<'_, [u8]>;
     fn get(&self, code: u8, xi: Vec2, xj: Vec2) -> (Vec2, f64);
 }
 
@@ -126,8 +132,8 @@ struct ByCode<'a> {
 }
 
 impl Separation for ByCode<'_> {
-    fn codes(&self, offset: usize, len: usize) -> Option<&[u8]> {
-        Some(&self.codes[offset..offset + len])
+    fn codes(&self, offset: usize, len: usize) -> Cow<'_, [u8]> {
+        Cow::Borrowed(&self.codes[offset..offset + len])
     }
 
     #[inline(always)]
@@ -141,8 +147,8 @@ impl Separation for ByCode<'_> {
 struct ByMinImage(MinImage);
 
 impl Separation for ByMinImage {
-    fn codes(&self, _offset: usize, _len: usize) -> Option<&[u8]> {
-        None
+    fn codes(&self, _offset: usize, len: usize) -> Cow<'_, [u8]> {
+        Cow::Owned(vec![0; len])
     }
 
     #[inline(always)]
@@ -257,6 +263,66 @@ fn pair_force<const PER_ATOM_MASS: bool>(
     })
 }
 
+/// [`pair_force`] for LANES pairs at once in vector lanes (`wide`'s f64x4: packed square
+/// roots and divisions), with the same arithmetic lane by lane, so each lane gives the bits of
+/// `pair_force`. None for a lane whose disks do not touch.
+#[inline(always)]
+fn pair_forces_lanes<const PER_ATOM_MASS: bool, S: Separation>(
+    table: &PairTable,
+    tilt_rate: f64,
+    sys: &Local,
+    sep: &S,
+    ij: [(usize, usize); LANES],
+    codes: [u8; LANES],
+) -> [Option<PairForce>; LANES] {
+    let s = &sys.d;
+    let sepn: [(Vec2, f64); LANES] =
+        std::array::from_fn(|l| sep.get(codes[l], s.pos[ij[l].0], s.pos[ij[l].1]));
+    let lanes = |f: &dyn Fn(usize) -> f64| F64s::new(std::array::from_fn(f));
+    let (dx, dy) = (lanes(&|l| sepn[l].0.x), lanes(&|l| sepn[l].0.y));
+    let rsq = dx * dx + dy * dy;
+    let radsum = lanes(&|l| s.radius[ij[l].0]) + lanes(&|l| s.radius[ij[l].1]);
+    let touch = {
+        let (q, c) = (rsq.to_array(), (radsum * radsum).to_array());
+        std::array::from_fn::<bool, LANES, _>(|l| q[l] < c[l])
+    };
+    let r = rsq.sqrt();
+    let rinv = F64s::ONE / r;
+    let (nx, ny) = (dx * rinv, dy * rinv);
+    let vj_x = lanes(&|l| s.vel[ij[l].1].x) + lanes(&|l| sepn[l].1) * F64s::splat(tilt_rate);
+    let vr_x = lanes(&|l| s.vel[ij[l].0].x) - vj_x;
+    let vr_y = lanes(&|l| s.vel[ij[l].0].y) - lanes(&|l| s.vel[ij[l].1].y);
+    let vnnr = vr_x * nx + vr_y * ny;
+    let c: [&PairCoeffs; LANES] =
+        std::array::from_fn(|l| table.get(s.kind[ij[l].0], s.kind[ij[l].1]));
+    let delta = radsum - r;
+    let stiffness = lanes(&|l| c[l].stiffness);
+    let fne = stiffness * delta;
+    let damping = if PER_ATOM_MASS {
+        let meff = |l: usize| {
+            let (mi, mj) = (s.mass[ij[l].0], s.mass[ij[l].1]);
+            mi * mj / (mi + mj)
+        };
+        lanes(&|l| c[l].damping_ratio) * lanes(&meff)
+    } else {
+        lanes(&|l| c[l].damping)
+    };
+    let fdamp = -damping * vnnr;
+    let ftot = fne + fdamp;
+    let (fx, fy) = ((nx * ftot).to_array(), (ny * ftot).to_array());
+    let ratio = (delta * lanes(&|l| c[l].inv_min_radius)).to_array();
+    let (delta, stiffness) = (delta.to_array(), stiffness.to_array());
+    std::array::from_fn(|l| {
+        touch[l].then(|| PairForce {
+            f: Vec2::new(fx[l], fy[l]),
+            d: sepn[l].0,
+            delta: delta[l],
+            ratio: ratio[l],
+            stiffness: stiffness[l],
+        })
+    })
+}
+
 /// Add a contact to the statistics: all of them when FULL, else the count and deepest overlap.
 #[inline(always)]
 fn record<const FULL: bool>(st: &mut ContactStats, p: &PairForce, i: usize, j: usize) {
@@ -284,7 +350,7 @@ fn has_per_atom_mass(sys: &System) -> bool {
 pub fn contact_forces(table: &PairTable, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
     let sep = ByMinImage(MinImage::new(&sys.cell));
-    scatter_with(true, table, pairs, &sep, per_atom_mass, sys)
+    scatter_with(true, table, (pairs, &[]), &sep, per_atom_mass, sys)
 }
 
 /// The listed pairs' forces on one thread, by the list's image codes when it has them (the
@@ -314,18 +380,37 @@ fn list_forces(
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        halves(full, table, pairs, &sep, partial, per_atom_mass, sys)
+        halves(
+            full,
+            table,
+            (pairs, &list.contacts),
+            &sep,
+            partial,
+            per_atom_mass,
+            sys,
+        )
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        halves(full, table, pairs, &sep, partial, per_atom_mass, sys)
+        halves(
+            full,
+            table,
+            (pairs, &list.contacts),
+            &sep,
+            partial,
+            per_atom_mass,
+            sys,
+        )
     }
 }
+
+/// The pairs and, per chunk, how many of its first pairs touched at the build.
+type Listed<'a> = (&'a [[u32; 2]], &'a [u32]);
 
 /// [`scatter_forces`] with the statistics chosen at run time.
 fn scatter_with(
     full: bool,
     table: &PairTable,
-    pairs: &[[u32; 2]],
+    (pairs, contacts): Listed,
     sep: &impl Separation,
     per_atom_mass: bool,
     sys: &mut System,
@@ -335,6 +420,7 @@ fn scatter_with(
     let job = Scatter {
         table,
         pairs,
+        contacts,
         offset: 0,
         sep,
         tilt_rate,
@@ -347,6 +433,8 @@ fn scatter_with(
 struct Scatter<'a, S: Separation> {
     table: &'a PairTable,
     pairs: &'a [[u32; 2]],
+    /// Per chunk of the pairs, how many of its first pairs touched at the build (may be empty).
+    contacts: &'a [u32],
     offset: usize,
     sep: &'a S,
     tilt_rate: f64,
@@ -372,59 +460,49 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
     let Scatter {
         table,
         pairs,
+        contacts,
         offset,
         sep,
         tilt_rate,
         disks,
     } = *job;
     let n = force.len();
-    if n == 0 {
-        return ContactStats::default();
-    }
-    let local = Local::new(disks, n);
-    match sep.codes(offset, pairs.len()) {
-        Some(codes) => scatter_loop::<FULL, PER_ATOM_MASS, S>(
-            table,
-            pairs.iter().zip(codes.iter().copied()),
-            sep,
-            tilt_rate,
-            &local,
-            force,
-        ),
-        None => scatter_loop::<FULL, PER_ATOM_MASS, S>(
-            table,
-            pairs.iter().zip(std::iter::repeat(0)),
-            sep,
-            tilt_rate,
-            &local,
-            force,
-        ),
-    }
-}
-
-/// The loop over (pair, image code): f_i += f, f_j -= f in pair order, statistics merged per
-/// fixed block of pairs.
-#[inline(always)]
-fn scatter_loop<'p, const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
-    table: &PairTable,
-    mut items: impl Iterator<Item = (&'p [u32; 2], u8)>,
-    sep: &S,
-    tilt_rate: f64,
-    disks: &Local,
-    force: &mut [Vec2],
-) -> ContactStats {
     let mut total = ContactStats::default();
-    // The pairs of one first disk are consecutive in the list: their forces on it are summed
-    // in a register and added once.
+    if n == 0 {
+        return total;
+    }
+    let disks = Local::new(disks, n);
+    let codes = sep.codes(offset, pairs.len());
+    // The pairs of one first disk are consecutive in the list: in each chunk's tail their
+    // forces on it are summed in a register and added once.
     let (mut current, mut acc) = (usize::MAX, Vec2::zeros());
-    loop {
+    for (c, (pairs, codes)) in pairs.chunks(BLOCK).zip(codes.chunks(BLOCK)).enumerate() {
         let mut st = ContactStats::default();
-        let mut count = 0;
-        for (&pair, code) in items.by_ref().take(BLOCK) {
-            count += 1;
+        // The head (the pairs touching at the build, most still touching) two at a time
+        // without a branch on the touch test; the tail one at a time.
+        let head = contacts.get(c).map_or(0, |&h| h as usize).min(pairs.len()) / LANES * LANES;
+        let (head_pairs, tail_pairs) = pairs.split_at(head);
+        let (head_codes, tail_codes) = codes.split_at(head);
+        for (pl, cl) in head_pairs
+            .chunks_exact(LANES)
+            .zip(head_codes.chunks_exact(LANES))
+        {
+            let ij: [(usize, usize); LANES] = std::array::from_fn(|l| disks.index(pl[l]));
+            let codes: [u8; LANES] = std::array::from_fn(|l| cl[l]);
+            let forces =
+                pair_forces_lanes::<PER_ATOM_MASS, S>(table, tilt_rate, &disks, sep, ij, codes);
+            for ((i, j), p) in ij.into_iter().zip(&forces) {
+                if let Some(p) = p {
+                    force[i] += p.f;
+                    force[j] -= p.f;
+                    record::<FULL>(&mut st, p, i, j);
+                }
+            }
+        }
+        for (&pair, &code) in tail_pairs.iter().zip(tail_codes) {
             let (i, j) = disks.index(pair);
             let (d, ny) = sep.get(code, disks.d.pos[i], disks.d.pos[j]);
-            if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, disks, i, j, d, ny) {
+            if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny) {
                 if i != current {
                     if current != usize::MAX {
                         force[current.min(disks.last)] += acc;
@@ -437,9 +515,6 @@ fn scatter_loop<'p, const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
             }
         }
         total.merge(&st);
-        if count < BLOCK {
-            break;
-        }
     }
     if current != usize::MAX {
         force[current] += acc;
@@ -455,14 +530,14 @@ fn scatter_loop<'p, const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
 fn halves(
     full: bool,
     table: &PairTable,
-    pairs: &[[u32; 2]],
+    (pairs, contacts): Listed,
     sep: &impl Separation,
     partial: &mut Vec<Vec2>,
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
     if sys.len() < PARALLEL_MIN_PARTICLES {
-        return scatter_with(full, table, pairs, sep, per_atom_mass, sys);
+        return scatter_with(full, table, (pairs, contacts), sep, per_atom_mass, sys);
     }
     let tilt_rate = sys.cell.tilt_rate;
     let n = sys.len();
@@ -470,15 +545,20 @@ fn halves(
     partial.clear();
     partial.resize(n, Vec2::zeros());
     let (disks, force) = Disks::with_forces(sys);
-    let job = |pairs, offset| Scatter {
+    let job = |pairs, contacts, offset| Scatter {
         table,
         pairs,
+        contacts,
         offset,
         sep,
         tilt_rate,
         disks: &disks,
     };
-    let (first, second) = (job(&pairs[..half], 0), job(&pairs[half..], half));
+    let split = (half / BLOCK).min(contacts.len());
+    let (first, second) = (
+        job(&pairs[..half], &contacts[..split], 0),
+        job(&pairs[half..], &contacts[split..], half),
+    );
     let (a, b) = rayon::join(
         || first.run(full, per_atom_mass, force),
         || second.run(full, per_atom_mass, partial),

@@ -34,8 +34,9 @@ const IMAGE_RANGE: i32 = 2;
 /// Number of image codes, (2 IMAGE_RANGE + 1)^2.
 pub const IMAGE_CODES: usize = ((2 * IMAGE_RANGE + 1) * (2 * IMAGE_RANGE + 1)) as usize;
 
-/// Pairs per chunk reordered touching-first (see [`VerletList::contacts_first`]).
-const CONTACT_CHUNK: usize = 4096;
+/// Pairs per chunk of the list: each chunk holds its pairs touching at the build first (see
+/// [`VerletList::contacts_first`]); the force loop also sums its statistics per chunk.
+pub const CHUNK: usize = 4096;
 
 /// Marks a pair whose image lies beyond the table.
 const NO_CODE: u8 = u8::MAX;
@@ -100,6 +101,9 @@ pub struct VerletList {
     /// empty when some pair's image lies beyond the table (disks far outside the cell), and
     /// then the force loop takes the minimum image.
     pub codes: Vec<u8>,
+    /// Per chunk of CHUNK pairs, how many of its first pairs touched at the build (empty when
+    /// the list was not ordered so).
+    pub contacts: Vec<u32>,
     /// Number of builds so far.
     pub builds: u64,
     /// Positions at the build (wrapped into the cell).
@@ -222,8 +226,8 @@ impl VerletList {
         trim(&mut self.codes);
     }
 
-    /// Reorder the pairs of every chunk of CONTACT_CHUNK: the touching ones first, then the
-    /// others, each in build order. Contacts last: over a list's life (some 40 steps in the
+    /// Reorder the pairs of every chunk of CHUNK: the touching ones first, then the
+    /// others, each in build order, and note how many touch. Contacts last: over a list's life (some 40 steps in the
     /// standard case) fewer than a tenth of the pairs change between touching and not, so the
     /// force loop's touching test is then predictable (measured: 34 -> 27 us a force loop at
     /// 1 455 disks). Chunks keep each pair near its build position, so the two halves of a
@@ -244,12 +248,14 @@ impl VerletList {
                 d.norm_squared() < rc * rc
             })
             .collect();
-        let mut order = Vec::with_capacity(CONTACT_CHUNK.min(self.pairs.len()));
+        self.contacts.clear();
+        let mut order = Vec::with_capacity(CHUNK.min(self.pairs.len()));
         let (mut pairs, mut codes) = (Vec::new(), Vec::new());
-        for start in (0..self.pairs.len()).step_by(CONTACT_CHUNK) {
-            let end = (start + CONTACT_CHUNK).min(self.pairs.len());
+        for start in (0..self.pairs.len()).step_by(CHUNK) {
+            let end = (start + CHUNK).min(self.pairs.len());
             order.clear();
             order.extend((start..end).filter(|&k| touching[k]));
+            self.contacts.push(order.len() as u32);
             order.extend((start..end).filter(|&k| !touching[k]));
             pairs.clear();
             pairs.extend(order.iter().map(|&k| self.pairs[k]));
