@@ -374,32 +374,16 @@ fn list_forces(
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    let pairs = &list.pairs;
-    if list.codes.len() == pairs.len() {
+    let listed = (&list.pairs[..], &list.contacts[..]);
+    if list.codes.len() == list.pairs.len() {
         let sep = ByCode {
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        halves(
-            full,
-            table,
-            (pairs, &list.contacts),
-            &sep,
-            partial,
-            per_atom_mass,
-            sys,
-        )
+        halves(full, table, listed, &sep, partial, per_atom_mass, sys)
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        halves(
-            full,
-            table,
-            (pairs, &list.contacts),
-            &sep,
-            partial,
-            per_atom_mass,
-            sys,
-        )
+        halves(full, table, listed, &sep, partial, per_atom_mass, sys)
     }
 }
 
