@@ -1,4 +1,4 @@
-//! Profile target: production steps: `profile_steps [gear] SKIN STEPS PARTICLES`.
+//! Profile target: production steps: `profile_steps [gear] [threads=T] SKIN STEPS PARTICLES`.
 use lanes::config::IntegratorKind;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -7,16 +7,20 @@ fn main() {
     } else {
         IntegratorKind::Verlet
     };
+    let threads = (args.iter())
+        .find_map(|a| a.strip_prefix("threads=").and_then(|t| t.parse().ok()))
+        .unwrap_or(1);
     let nums: Vec<f64> = args.iter().filter_map(|a| a.parse().ok()).collect();
     let particles = nums.get(2).map(|&n| n as usize);
     let mut cfg = lanes::bench::config_for(particles);
     cfg.integrator.skin = nums.first().copied().unwrap_or(1.0);
     let steps = nums.get(1).copied().unwrap_or(10000.0) as u64;
     let state = lanes::bench::bench_state(&cfg).unwrap();
-    let (r, b) =
-        lanes::bench::with_threads(1, || lanes::bench::time_engine(&cfg, &state, kind, steps));
+    let (r, b) = lanes::bench::with_threads(threads, || {
+        lanes::bench::time_engine(&cfg, &state, kind, steps)
+    });
     println!(
-        "{kind:?} skin {} N {}: {r:.3e} particle-steps/s, {b:.3} builds/step",
+        "{kind:?} skin {} N {} threads {threads}: {r:.3e} particle-steps/s, {b:.3} builds/step",
         cfg.integrator.skin,
         state.len()
     );

@@ -15,6 +15,8 @@ use std::time::Instant;
 pub struct BenchResult {
     pub particles: usize,
     pub steps: u64,
+    /// Untimed steps of the flow before the timed runs (see [`warm_up`]).
+    pub warmup_steps: u64,
     pub engine_verlet: f64,
     pub engine_gear: f64,
     /// LAMMPS's best particle-steps/s over the skins tried (None when lmp is missing).
@@ -51,6 +53,32 @@ pub fn bench_state(cfg: &Config) -> Result<System> {
     c.preparation.damped_until = 5.0;
     c.preparation.elastic_until = 5.0;
     simulation::prepare(&c)
+}
+
+/// `state` after `steps` untimed steps of the sheared flow (Verlet, all threads): the fresh
+/// flow heats the disks for the first few hundred steps (at 10^5 disks 0.13 neighbour builds
+/// per step over the first 100 steps, 0.04 from step 300 on), which the paper's 150 000-step
+/// runs never see; the engine and LAMMPS are both timed from the state after it.
+pub fn warm_up(cfg: &Config, state: &System, steps: u64) -> System {
+    let mut sys = state.clone();
+    if steps == 0 {
+        return sys;
+    }
+    let mut c = cfg.clone();
+    c.integrator.kind = IntegratorKind::Verlet;
+    let stage = Stage {
+        restitution: c.contact.restitution,
+        fluid: true,
+        steps,
+    };
+    let mut d = simulation::dynamics(&c, &mut sys, stage);
+    let mut integ = integrate::from_kind(c.integrator.kind);
+    integ.setup(&mut sys, &mut d);
+    d.forces.full_stats = false;
+    for _ in 0..steps {
+        integ.step(&mut sys, &mut d);
+    }
+    sys
 }
 
 /// Time `steps` production steps of `kind` from `state`; returns (particle-steps/s, builds/step).
@@ -168,16 +196,18 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T 
         .install(f)
 }
 
-/// The whole benchmark: single-thread engine (both integrators), the engine on `threads`
-/// threads (Verlet), and LAMMPS on one core.
+/// The whole benchmark from the warmed-up state: single-thread engine (both integrators), the
+/// engine on `threads` threads (Verlet), and LAMMPS on one core.
 pub fn run(
     particles: Option<usize>,
     steps: u64,
+    warmup_steps: u64,
     with_lammps: bool,
     threads: usize,
 ) -> Result<BenchResult> {
     let cfg = config_for(particles);
-    let state = bench_state(&cfg)?;
+    let state = warm_up(&cfg, &bench_state(&cfg)?, warmup_steps);
+    release_free_memory();
     let (verlet, builds) = with_threads(1, || {
         time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
     });
@@ -200,6 +230,7 @@ pub fn run(
     Ok(BenchResult {
         particles: state.len(),
         steps,
+        warmup_steps,
         engine_verlet: verlet,
         engine_gear: gear,
         lammps: lammps.map(|l| l.0),

@@ -50,6 +50,9 @@ enum Command {
         /// Steps timed per run.
         #[arg(long, default_value_t = 2000)]
         steps: u64,
+        /// Untimed steps of the flow first (past the start-up transient of the fresh flow).
+        #[arg(long, default_value_t = 500)]
+        warmup: u64,
         /// Print one JSON object as the last line.
         #[arg(long)]
         json: bool,
@@ -195,6 +198,7 @@ fn dispatch(cmd: Command) -> Result<()> {
         Command::Bench {
             particles,
             steps,
+            warmup,
             json,
             no_lammps,
             threads,
@@ -204,8 +208,11 @@ fn dispatch(cmd: Command) -> Result<()> {
                     .map(|n| n.get())
                     .unwrap_or(1)
             });
-            let r = lanes::bench::run(particles, steps, !no_lammps, threads)?;
-            println!("{} disks, {} steps, single thread", r.particles, r.steps);
+            let r = lanes::bench::run(particles, steps, warmup, !no_lammps, threads)?;
+            println!(
+                "{} disks, {} steps after {} untimed, single thread",
+                r.particles, r.steps, r.warmup_steps
+            );
             println!(
                 "  engine verlet  {:>12.3e} particle-steps/s  ({:.3} neighbour builds per step)",
                 r.engine_verlet, r.builds_per_step
