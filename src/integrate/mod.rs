@@ -70,6 +70,6 @@ pub fn reflect_walls(sys: &mut System, mut mirror: impl FnMut(usize)) {
 pub fn from_kind(kind: crate::config::IntegratorKind) -> Box<dyn Integrator> {
     match kind {
         crate::config::IntegratorKind::Gear => Box::new(Gear::default()),
-        _ => Box::new(VelocityVerlet),
+        _ => Box::new(VelocityVerlet::default()),
     }
 }

@@ -8,20 +8,39 @@ use crate::system::System;
 use rayon::prelude::*;
 
 /// Velocity Verlet; the tilt schedule of [`Dynamics`] decides exact or LAMMPS-lagged shear.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct VelocityVerlet;
+#[derive(Debug, Clone, Default)]
+pub struct VelocityVerlet {
+    /// dtf/m_i with dtf = dt/2, per disk (the same division as LAMMPS's `fix nve`, made once).
+    dtfm: Vec<f64>,
+    /// The dt and masses `dtfm` was made for.
+    made_for: (f64, Vec<f64>),
+}
+
+impl VelocityVerlet {
+    /// Bring dt/2m up to date with the step and the masses.
+    fn update_dtfm(&mut self, sys: &System, dt: f64) {
+        if self.made_for.0 != dt || self.made_for.1 != sys.mass {
+            let dtf = 0.5 * dt;
+            self.dtfm = sys.mass.iter().map(|m| dtf / m).collect();
+            self.made_for = (dt, sys.mass.clone());
+        }
+    }
+}
 
 impl Integrator for VelocityVerlet {
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
         d.forces.compute(sys);
+        self.update_dtfm(sys, d.dt);
     }
 
     fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
-        let dtf = 0.5 * d.dt;
+        if self.dtfm.len() != sys.len() || self.made_for.0 != d.dt {
+            self.update_dtfm(sys, d.dt);
+        }
         let dtv = d.dt;
         let par = crate::system::parallel(sys.len());
-        let kick_drift = |((x, v), (f, m)): ((&mut Vec2, &mut Vec2), (&Vec2, &f64))| {
-            let dtfm = dtf / *m;
+        let kick_drift = |((x, v), (f, dtfm)): ((&mut Vec2, &mut Vec2), (&Vec2, &f64))| {
+            let dtfm = *dtfm;
             v.x += dtfm * f.x;
             v.y += dtfm * f.y;
             x.x += dtv * v.x;
@@ -31,33 +50,33 @@ impl Integrator for VelocityVerlet {
             sys.pos
                 .par_iter_mut()
                 .zip(sys.vel.par_iter_mut())
-                .zip(sys.force.par_iter().zip(sys.mass.par_iter()))
+                .zip(sys.force.par_iter().zip(self.dtfm.par_iter()))
                 .for_each(kick_drift);
         } else {
             sys.pos
                 .iter_mut()
                 .zip(sys.vel.iter_mut())
-                .zip(sys.force.iter().zip(sys.mass.iter()))
+                .zip(sys.force.iter().zip(self.dtfm.iter()))
                 .for_each(kick_drift);
         }
         reflect_walls(sys, |_| {});
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, d.dt);
         d.forces.compute(sys);
-        let kick = |(v, (f, m)): (&mut Vec2, (&Vec2, &f64))| {
-            let dtfm = dtf / *m;
+        let kick = |(v, (f, dtfm)): (&mut Vec2, (&Vec2, &f64))| {
+            let dtfm = *dtfm;
             v.x += dtfm * f.x;
             v.y += dtfm * f.y;
         };
         if par {
             sys.vel
                 .par_iter_mut()
-                .zip(sys.force.par_iter().zip(sys.mass.par_iter()))
+                .zip(sys.force.par_iter().zip(self.dtfm.par_iter()))
                 .for_each(kick);
         } else {
             sys.vel
                 .iter_mut()
-                .zip(sys.force.iter().zip(sys.mass.iter()))
+                .zip(sys.force.iter().zip(self.dtfm.iter()))
                 .for_each(kick);
         }
         sys.step = n;
