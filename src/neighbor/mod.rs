@@ -233,39 +233,57 @@ impl VerletList {
     /// 1 455 disks). Chunks keep each pair near its build position, so the two halves of a
     /// large list keep equal work.
     fn contacts_first(&mut self, sys: &System) {
-        let coded = self.codes.len() == self.pairs.len();
         let shifts = ImageShifts::new(&sys.cell);
         let image = MinImage::new(&sys.cell);
-        let touching: Vec<bool> = (self.pairs.iter().enumerate())
-            .map(|(k, &[i, j])| {
-                let (xi, xj) = (sys.pos[i as usize], sys.pos[j as usize]);
-                let d = if coded {
-                    xi - xj - shifts.get(self.codes[k]).0
-                } else {
-                    image.apply(xi - xj).0
-                };
-                let rc = sys.radius[i as usize] + sys.radius[j as usize];
-                d.norm_squared() < rc * rc
-            })
-            .collect();
-        self.contacts.clear();
-        let mut order = Vec::with_capacity(CHUNK.min(self.pairs.len()));
-        let (mut pairs, mut codes) = (Vec::new(), Vec::new());
-        for start in (0..self.pairs.len()).step_by(CHUNK) {
-            let end = (start + CHUNK).min(self.pairs.len());
-            order.clear();
-            order.extend((start..end).filter(|&k| touching[k]));
-            self.contacts.push(order.len() as u32);
-            order.extend((start..end).filter(|&k| !touching[k]));
-            pairs.clear();
-            pairs.extend(order.iter().map(|&k| self.pairs[k]));
-            self.pairs[start..end].copy_from_slice(&pairs);
-            if coded {
-                codes.clear();
-                codes.extend(order.iter().map(|&k| self.codes[k]));
-                self.codes[start..end].copy_from_slice(&codes);
+        let touching = |[i, j]: [u32; 2], code: Option<u8>| {
+            let (xi, xj) = (sys.pos[i as usize], sys.pos[j as usize]);
+            let d = match code {
+                Some(c) => xi - xj - shifts.get(c).0,
+                None => image.apply(xi - xj).0,
+            };
+            let rc = sys.radius[i as usize] + sys.radius[j as usize];
+            d.norm_squared() < rc * rc
+        };
+        // One chunk: a stable partition of its pairs (and codes), returning the touching count.
+        let partition = |pairs: &mut [[u32; 2]], codes: Option<&mut [u8]>| {
+            let flags: Vec<bool> = match &codes {
+                Some(c) => pairs
+                    .iter()
+                    .zip(c.iter())
+                    .map(|(p, c)| touching(*p, Some(*c)))
+                    .collect(),
+                None => pairs.iter().map(|p| touching(*p, None)).collect(),
+            };
+            let order: Vec<usize> = (0..pairs.len())
+                .filter(|&k| flags[k])
+                .chain((0..pairs.len()).filter(|&k| !flags[k]))
+                .collect();
+            let moved: Vec<[u32; 2]> = order.iter().map(|&k| pairs[k]).collect();
+            pairs.copy_from_slice(&moved);
+            if let Some(codes) = codes {
+                let moved: Vec<u8> = order.iter().map(|&k| codes[k]).collect();
+                codes.copy_from_slice(&moved);
             }
-        }
+            flags.iter().filter(|&&t| t).count() as u32
+        };
+        let parallel = crate::system::parallel(sys.len());
+        let (pairs, codes) = (&mut self.pairs, &mut self.codes);
+        self.contacts = match (codes.len() == pairs.len(), parallel) {
+            (true, true) => (pairs.par_chunks_mut(CHUNK).zip(codes.par_chunks_mut(CHUNK)))
+                .map(|(p, c)| partition(p, Some(c)))
+                .collect(),
+            (true, false) => (pairs.chunks_mut(CHUNK).zip(codes.chunks_mut(CHUNK)))
+                .map(|(p, c)| partition(p, Some(c)))
+                .collect(),
+            (false, true) => pairs
+                .par_chunks_mut(CHUNK)
+                .map(|p| partition(p, None))
+                .collect(),
+            (false, false) => pairs
+                .chunks_mut(CHUNK)
+                .map(|p| partition(p, None))
+                .collect(),
+        };
     }
 
     /// Image codes of the pairs from the minimum image of the current positions (the listed
@@ -321,16 +339,27 @@ impl VerletList {
         }
         let inv_csx = 1.0 / csx;
         let ncell = nx * ny;
-        // Counting sort of particles into cells.
+        // Counting sort of particles into cells (the per-disk maps on all threads for large
+        // systems; the same result at any thread count).
+        let parallel = crate::system::parallel(n);
         let xb = |x: f64| x - floor_i64(x / cell.lx) as f64 * cell.lx;
-        self.cell_of.clear();
-        self.cell_start.clear();
-        self.cell_start.resize(ncell + 1, 0);
-        for p in &sys.pos {
+        let cell_index = |p: &Vec2| {
             let cx = ((xb(p.x) / csx) as usize).min(nx - 1);
             let cy = ((p.y.max(0.0) / csy) as usize).min(ny - 1);
-            let c = (cy * nx + cx) as u32;
-            self.cell_of.push(c);
+            (cy * nx + cx) as u32
+        };
+        self.cell_of.clear();
+        if parallel {
+            sys.pos
+                .par_iter()
+                .map(cell_index)
+                .collect_into_vec(&mut self.cell_of);
+        } else {
+            self.cell_of.extend(sys.pos.iter().map(cell_index));
+        }
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        for &c in &self.cell_of {
             self.cell_start[c as usize + 1] += 1;
         }
         for c in 0..ncell {
@@ -350,26 +379,21 @@ impl VerletList {
         // in fixed chunks (in parallel for large systems) and the chunks joined in order, so
         // the list is the same at any thread count.
         // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
-        // reads memory in sequence and builds each candidate's image shift from the cell visit.
-        let binned: Vec<[f64; 3]> = self
-            .cell_items
-            .iter()
-            .map(|&j| {
-                let p = sys.pos[j as usize];
-                [xb(p.x), p.y, sys.radius[j as usize]]
-            })
-            .collect();
-        // Beside them each disk's x period floor(x / lx) (-1, 0 or 1 for a wrapped disk), from
+        // reads memory in sequence and builds each candidate's image shift from the cell visit;
+        // beside them each disk's x period floor(x / lx) (-1, 0 or 1 for a wrapped disk), from
         // which a pair's image code follows; a disk far outside gets i8::MIN, whose pairs have
         // no code (the list then falls back to the minimum image).
-        let periods: Vec<i8> = self
-            .cell_items
-            .iter()
-            .map(|&j| {
-                let f = floor_i64(sys.pos[j as usize].x / cell.lx);
-                if f.abs() <= 100 { f as i8 } else { i8::MIN }
-            })
-            .collect();
+        let bin = |&j: &u32| {
+            let p = sys.pos[j as usize];
+            let f = floor_i64(p.x / cell.lx);
+            let period = if f.abs() <= 100 { f as i8 } else { i8::MIN };
+            ([xb(p.x), p.y, sys.radius[j as usize]], period)
+        };
+        let (binned, periods): (Vec<[f64; 3]>, Vec<i8>) = if parallel {
+            self.cell_items.par_iter().map(bin).unzip()
+        } else {
+            self.cell_items.iter().map(bin).unzip()
+        };
         let (cell_start, cell_items, cell_of) = (
             &self.cell_start[..],
             &self.cell_items[..],
