@@ -526,8 +526,8 @@ fn halves(
     let tilt_rate = sys.cell.tilt_rate;
     let n = sys.len();
     let half = ((pairs.len() / 2).div_ceil(BLOCK) * BLOCK).min(pairs.len());
-    partial.clear();
     partial.resize(n, Vec2::zeros());
+    partial.par_iter_mut().for_each(|f| *f = Vec2::zeros());
     let (disks, force) = Disks::with_forces(sys);
     let job = |pairs, contacts, offset| Scatter {
         table,
