@@ -1,31 +1,43 @@
+//! Neighbour build and contact-loop timing: `build_bench [PARTICLES]` (default: the standard
+//! case), the build on 1 and 2 threads.
 fn main() {
-    let cfg = lanes::bench::config_for(None);
-    let state = lanes::bench::bench_state(&cfg).unwrap();
+    let n = std::env::args().nth(1).and_then(|a| a.parse().ok());
+    let cfg = lanes::bench::config_for(n);
+    let mut state = lanes::bench::bench_state(&cfg).unwrap();
+    state.wrap_all();
     let mut l = lanes::neighbor::VerletList::new(1.0);
-    let t = std::time::Instant::now();
-    for _ in 0..200 {
-        l.build(&state);
+    for threads in [1, 2] {
+        let reps = (2_000_000 / state.len()).clamp(3, 200);
+        let per = lanes::bench::with_threads(threads, || {
+            l.build(&state);
+            let t = std::time::Instant::now();
+            for _ in 0..reps {
+                l.build(&state);
+            }
+            t.elapsed().as_secs_f64() / reps as f64
+        });
+        println!(
+            "{} disks, {threads} thread(s): build {:.1} us ({:.0} ns per disk), {} pairs",
+            state.len(),
+            per * 1e6,
+            per * 1e9 / state.len() as f64,
+            l.pairs.len()
+        );
     }
-    let per = t.elapsed().as_secs_f64() / 200.0;
-    println!(
-        "build: {:.1} us ({:.0} ns per disk), {} pairs",
-        per * 1e6,
-        per * 1e9 / state.len() as f64,
-        l.pairs.len()
-    );
     let mut sys = state.clone();
     let table = lanes::model::PairTable::new(
         &lanes::model::ConstantRestitution { restitution: 0.8 },
         &sys.species,
     );
+    let reps = (3_000_000 / state.len()).clamp(3, 2000);
     let t = std::time::Instant::now();
-    for _ in 0..2000 {
+    for _ in 0..reps {
         sys.clear_forces();
-        lanes::model::forces::contact_forces(&table, &l.pairs, &mut sys);
+        lanes::model::forces::listed_contact_forces(&table, &l, &mut sys);
     }
-    let per = t.elapsed().as_secs_f64() / 2000.0;
+    let per = t.elapsed().as_secs_f64() / reps as f64;
     println!(
-        "contact forces: {:.1} us ({:.1} ns per pair)",
+        "listed contact forces: {:.1} us ({:.1} ns per pair)",
         per * 1e6,
         per * 1e9 / l.pairs.len() as f64
     );

@@ -117,9 +117,8 @@ fn check_no_contact_missed(
     for step in 0..steps {
         integ.step(&mut sys, &mut d);
         let mut probe = sys.clone();
-        probe.clear_forces();
+        d.forces.drag.start(&mut probe, &d.forces.flow);
         let b = contact_forces(&d.forces.pairs, &all, &mut probe);
-        d.forces.drag.apply(&mut probe, &d.forces.flow);
         // The force field's own path (image codes of the build, disks moved on continuously).
         let mut listed = sys.clone();
         let mut field = d.forces.clone();

@@ -1,5 +1,7 @@
-//! The force evaluation: pair contacts from the Verlet list, then the drag; with the contact
-//! statistics (count, deepest overlap, virial) that the analysis and the blow-up check read.
+//! The force evaluation: every force starts as the drag, then the pair contacts from the
+//! Verlet list are added (LAMMPS adds the drag last: the same terms, summed in another order);
+//! with the contact statistics (count, deepest overlap, virial) that the analysis and the
+//! blow-up check read.
 //!
 //! Deterministic at any thread count: statistics are reduced over fixed blocks of pairs in
 //! order, and every disk's force is the sum of its pair forces in pair order; large systems
@@ -91,7 +93,7 @@ impl ForceField {
     /// Compute all forces on `sys` from its positions and velocities.
     pub fn compute(&mut self, sys: &mut System) {
         self.list.update(sys, &self.flow);
-        sys.clear_forces();
+        self.drag.start(sys, &self.flow);
         let per_atom_mass = *self
             .per_atom_mass
             .get_or_insert_with(|| has_per_atom_mass(sys));
@@ -103,7 +105,6 @@ impl ForceField {
             per_atom_mass,
             sys,
         );
-        self.drag.apply(sys, &self.flow);
     }
 }
 

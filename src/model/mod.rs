@@ -147,21 +147,24 @@ impl Drag {
         self.six_pi_eta == 0.0
     }
 
-    /// Add the drag to the forces of `sys` (after the pair forces), in LAMMPS's order.
-    pub fn apply(&self, sys: &mut System, flow: &Flow) {
+    /// Start a force evaluation: every force set to the drag alone, -gamma_k v + gamma_k u(y)
+    /// e_x (the pair forces are then added to it; one pass instead of clearing and adding).
+    pub fn start(&self, sys: &mut System, flow: &Flow) {
+        let n = sys.len();
+        sys.force.resize(n, Vec2::zeros());
         if self.is_off() {
+            sys.clear_forces();
             return;
         }
         let pushing = flow.amplitude() != 0.0;
         let body = |(f, ((v, x), k)): (&mut Vec2, ((&Vec2, &Vec2), &usize))| {
             let g = self.gamma[*k];
-            f.x -= g * v.x;
-            f.y -= g * v.y;
+            *f = Vec2::new(-(g * v.x), -(g * v.y));
             if pushing {
                 f.x += self.push[*k] * flow.shape(x.y);
             }
         };
-        if crate::system::parallel(sys.len()) {
+        if crate::system::parallel(n) {
             sys.force
                 .par_iter_mut()
                 .zip(
