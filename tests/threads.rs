@@ -43,3 +43,30 @@ fn one_and_two_threads_give_identical_trajectories() {
         );
     }
 }
+
+/// Above the threshold the list is scattered in two halves, each owning a range of disks and
+/// setting aside its forces on the other's: the sum equals one scatter of the same pairs.
+#[test]
+fn two_halves_give_the_forces_of_one_scatter() {
+    let cfg = lanes::bench::config_for(Some(lanes::model::forces::PARALLEL_MIN_PARTICLES + 5000));
+    let mut c = cfg.clone();
+    c.preparation.damped_until = 1.0;
+    c.preparation.elastic_until = 1.0;
+    let mut sys = simulation::prepare(&c).unwrap();
+    let stage = Stage {
+        restitution: 0.8,
+        fluid: true,
+        steps: 1,
+    };
+    let mut d = simulation::dynamics(&c, &mut sys, stage);
+    d.forces.compute(&mut sys);
+    let mut one = sys.clone();
+    d.forces.drag.start(&mut one, &d.forces.flow);
+    let b = lanes::model::forces::contact_forces(&d.forces.pairs, &d.forces.list.pairs, &mut one);
+    assert_eq!(d.forces.stats.contacts, b.contacts);
+    assert!(b.contacts > 10_000, "{} contacts", b.contacts);
+    let worst = (sys.force.iter().zip(&one.force))
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-12, "halves and one scatter differ by {worst:e}");
+}

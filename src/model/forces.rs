@@ -12,7 +12,6 @@ use crate::boundary::{MinImage, Vec2};
 use crate::flow::Flow;
 use crate::neighbor::{CHUNK, ImageShifts, VerletList};
 use crate::system::System;
-use rayon::prelude::*;
 use std::borrow::Cow;
 use wide::f64x4 as F64s;
 
@@ -68,8 +67,8 @@ pub struct ForceField {
     /// contact count and the deepest overlap (false: virial and elastic energy stay zero),
     /// for the steps whose statistics nobody reads.
     pub full_stats: bool,
-    /// Forces of the second half of the pairs (the two-halves path of large systems).
-    partial_force: Vec<Vec2>,
+    /// Forces each half of a large list gives to disks of the other half's range.
+    spills: [Vec<(u32, Vec2)>; 2],
     /// Whether some disk's mass differs from its species' (masses do not change within a
     /// stage, so this is found once, on the first evaluation).
     per_atom_mass: Option<bool>,
@@ -85,7 +84,7 @@ impl ForceField {
             list,
             stats: ContactStats::default(),
             full_stats: true,
-            partial_force: vec![],
+            spills: [vec![], vec![]],
             per_atom_mass: None,
         }
     }
@@ -101,7 +100,7 @@ impl ForceField {
             self.full_stats,
             &self.pairs,
             &self.list,
-            &mut self.partial_force,
+            &mut self.spills,
             per_atom_mass,
             sys,
         );
@@ -362,16 +361,16 @@ pub fn listed_contact_forces(
     sys: &mut System,
 ) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
-    list_forces(true, table, list, &mut vec![], per_atom_mass, sys)
+    list_forces(true, table, list, &mut [vec![], vec![]], per_atom_mass, sys)
 }
 
 /// The listed pairs' forces, by the list's image codes when it has them: on one scatter below
-/// PARALLEL_MIN_PARTICLES disks, in two halves above (`partial` holds the second half's).
+/// PARALLEL_MIN_PARTICLES disks, in two halves above (see [`halves`]).
 fn list_forces(
     full: bool,
     table: &PairTable,
     list: &VerletList,
-    partial: &mut Vec<Vec2>,
+    spills: &mut [Vec<(u32, Vec2)>; 2],
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
@@ -381,10 +380,10 @@ fn list_forces(
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        halves(full, table, listed, &sep, partial, per_atom_mass, sys)
+        halves(full, table, listed, &sep, spills, per_atom_mass, sys)
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        halves(full, table, listed, &sep, partial, per_atom_mass, sys)
+        halves(full, table, listed, &sep, spills, per_atom_mass, sys)
     }
 }
 
@@ -411,7 +410,52 @@ fn scatter_with(
         tilt_rate,
         disks: &disks,
     };
-    job.run(full, per_atom_mass, force)
+    job.run(full, per_atom_mass, &mut AllForces(force))
+}
+
+/// Where a scatter adds its pair forces.
+trait Sink {
+    /// The number of disks n it takes forces for.
+    fn disks(&self) -> usize;
+    /// force[k] += f (k < n).
+    fn add(&mut self, k: usize, f: Vec2);
+}
+
+/// The forces of all n disks.
+struct AllForces<'a>(&'a mut [Vec2]);
+
+impl Sink for AllForces<'_> {
+    fn disks(&self) -> usize {
+        self.0.len()
+    }
+
+    #[inline(always)]
+    fn add(&mut self, k: usize, f: Vec2) {
+        self.0[k] += f;
+    }
+}
+
+/// The forces of the disks from `lo` on that `force` covers; a force on any other disk is kept,
+/// in order, in `spill` (each half of a large list owns one range of disks).
+struct RangeForces<'a> {
+    n: usize,
+    lo: usize,
+    force: &'a mut [Vec2],
+    spill: &'a mut Vec<(u32, Vec2)>,
+}
+
+impl Sink for RangeForces<'_> {
+    fn disks(&self) -> usize {
+        self.n
+    }
+
+    #[inline(always)]
+    fn add(&mut self, k: usize, f: Vec2) {
+        match self.force.get_mut(k.wrapping_sub(self.lo)) {
+            Some(x) => *x += f,
+            None => self.spill.push((k as u32, f)),
+        }
+    }
 }
 
 /// One scatter of listed pairs (starting at list index `offset`) into a force array.
@@ -428,7 +472,7 @@ struct Scatter<'a, S: Separation> {
 
 impl<S: Separation> Scatter<'_, S> {
     /// Run the variant for the statistics and masses chosen at run time.
-    fn run(&self, full: bool, per_atom_mass: bool, force: &mut [Vec2]) -> ContactStats {
+    fn run(&self, full: bool, per_atom_mass: bool, force: &mut impl Sink) -> ContactStats {
         match (full, per_atom_mass) {
             (true, true) => scatter_forces::<true, true, S>(self, force),
             (true, false) => scatter_forces::<true, false, S>(self, force),
@@ -440,7 +484,7 @@ impl<S: Separation> Scatter<'_, S> {
 
 fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
     job: &Scatter<S>,
-    force: &mut [Vec2],
+    force: &mut impl Sink,
 ) -> ContactStats {
     let Scatter {
         table,
@@ -451,7 +495,9 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
         tilt_rate,
         disks,
     } = *job;
-    let n = force.len();
+    // The disks' slices and (for all forces) the force slice cut to one length n, so that the
+    // clamped indices need no bounds checks.
+    let n = disks.pos.len().min(force.disks());
     let mut total = ContactStats::default();
     if n == 0 {
         return total;
@@ -478,8 +524,8 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
                 pair_forces_lanes::<PER_ATOM_MASS, S>(table, tilt_rate, &disks, sep, ij, codes);
             for ((i, j), p) in ij.into_iter().zip(&forces) {
                 if let Some(p) = p {
-                    force[i] += p.f;
-                    force[j] -= p.f;
+                    force.add(i, p.f);
+                    force.add(j, -p.f);
                     record::<FULL>(&mut st, p, i, j);
                 }
             }
@@ -490,34 +536,37 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
             if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny) {
                 if i != current {
                     if current != usize::MAX {
-                        force[current.min(disks.last)] += acc;
+                        force.add(current.min(disks.last), acc);
                     }
                     (current, acc) = (i, Vec2::zeros());
                 }
                 acc += p.f;
-                force[j] -= p.f;
+                force.add(j, -p.f);
                 record::<FULL>(&mut st, &p, i, j);
             }
         }
         total.merge(&st);
     }
     if current != usize::MAX {
-        force[current] += acc;
+        force.add(current, acc);
     }
     total
 }
 
 /// Below PARALLEL_MIN_PARTICLES disks one scatter. Above, the pairs in two fixed halves (split
-/// at a block boundary), scattered side by side into the forces and a second array, which is
-/// then added. The halves do not depend on the thread count, so one thread (running them in
-/// turn) gives the same bits as two.
+/// at a block boundary), scattered side by side: the pairs are in order of their first disk, so
+/// the first half owns the forces of the disks below the second half's first disk m and the
+/// second half those from m on; a force on a disk of the other range (pairs across the boundary
+/// of the two halves' regions, a small fraction) is kept aside and added afterwards, the first
+/// half's before the second's. The halves do not depend on the thread count, so one thread
+/// (running them in turn) gives the same bits as two.
 #[allow(clippy::too_many_arguments)]
 fn halves(
     full: bool,
     table: &PairTable,
     (pairs, contacts): Listed,
     sep: &impl Separation,
-    partial: &mut Vec<Vec2>,
+    spills: &mut [Vec<(u32, Vec2)>; 2],
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
@@ -527,8 +576,12 @@ fn halves(
     let tilt_rate = sys.cell.tilt_rate;
     let n = sys.len();
     let half = ((pairs.len() / 2).div_ceil(BLOCK) * BLOCK).min(pairs.len());
-    partial.resize(n, Vec2::zeros());
-    partial.par_iter_mut().for_each(|f| *f = Vec2::zeros());
+    // The smallest first disk of the second half (its first chunk: a chunk's head and tail
+    // are each in order). Any m is correct; this one keeps the spills small.
+    let m = (pairs[half..(half + BLOCK).min(pairs.len())].iter())
+        .map(|p| p[0] as usize)
+        .min()
+        .map_or(n, |m| m.min(n));
     let (disks, force) = Disks::with_forces(sys);
     let job = |pairs, contacts, offset| Scatter {
         table,
@@ -544,14 +597,29 @@ fn halves(
         job(&pairs[..half], &contacts[..split], 0),
         job(&pairs[half..], &contacts[split..], half),
     );
+    let (low, high) = force.split_at_mut(m);
+    let [spill_low, spill_high] = spills;
+    spill_low.clear();
+    spill_high.clear();
+    let mut low = RangeForces {
+        n,
+        lo: 0,
+        force: low,
+        spill: spill_low,
+    };
+    let mut high = RangeForces {
+        n,
+        lo: m,
+        force: high,
+        spill: spill_high,
+    };
     let (a, b) = rayon::join(
-        || first.run(full, per_atom_mass, force),
-        || second.run(full, per_atom_mass, partial),
+        || first.run(full, per_atom_mass, &mut low),
+        || second.run(full, per_atom_mass, &mut high),
     );
-    force
-        .par_chunks_mut(4096)
-        .zip(partial.par_chunks(4096))
-        .for_each(|(f, p)| f.iter_mut().zip(p).for_each(|(f, p)| *f += *p));
+    for &(k, f) in spills.iter().flatten() {
+        force[k as usize] += f;
+    }
     let mut total = a;
     total.merge(&b);
     total
