@@ -4,8 +4,9 @@
 //! blow-up check read.
 //!
 //! Deterministic at any thread count: statistics are reduced over fixed blocks of pairs in
-//! order, and every disk's force is the sum of its pair forces in pair order; large systems
-//! split the list into two fixed halves (summed apart, then added), whatever the thread count.
+//! order, and every disk's force is the sum of its pair forces in a fixed order; large systems
+//! split the list into two fixed halves (each owning one range of disks' forces, its forces on
+//! the other range set aside and added after), whatever the thread count.
 
 use super::{Drag, PairCoeffs, PairTable};
 use crate::boundary::{MinImage, Vec2};
@@ -509,8 +510,8 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
     let (mut current, mut acc) = (usize::MAX, Vec2::zeros());
     for (c, (pairs, codes)) in pairs.chunks(BLOCK).zip(codes.chunks(BLOCK)).enumerate() {
         let mut st = ContactStats::default();
-        // The head (the pairs touching at the build, most still touching) two at a time
-        // without a branch on the touch test; the tail one at a time.
+        // The head (the pairs touching at the build, most still touching) LANES at a time in
+        // vector lanes; the rest of the head and the tail one at a time.
         let head = contacts.get(c).map_or(0, |&h| h as usize).min(pairs.len()) / LANES * LANES;
         let (head_pairs, tail_pairs) = pairs.split_at(head);
         let (head_codes, tail_codes) = codes.split_at(head);
