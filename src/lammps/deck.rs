@@ -95,7 +95,7 @@ fn masses(sys: &System) -> String {
 }
 
 /// The atom-style variable of `fix addforce`: gamma_T * amplitude * shape(y), exactly as the
-/// engine's `Drag::apply` evaluates it.
+/// engine's `Drag::start` evaluates it.
 fn push_variable(sys: &System, config: &Config, flow: &Flow) -> String {
     let drag = crate::model::Drag::new(config.fluid.viscosity, &sys.species, flow);
     let coef: Vec<String> = drag
