@@ -13,7 +13,8 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(20_000);
     let cfg = lanes::bench::config_for(Some(n));
-    let state = lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500);
+    let state =
+        lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500).unwrap();
     lanes::bench::with_threads(1, || {
         let mut sys = state.clone();
         let stage = lanes::simulation::Stage {

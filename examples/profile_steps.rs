@@ -15,7 +15,8 @@ fn main() {
     let mut cfg = lanes::bench::config_for(particles);
     cfg.integrator.skin = nums.first().copied().unwrap_or(1.0);
     let steps = nums.get(1).copied().unwrap_or(10000.0) as u64;
-    let state = lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500);
+    let state =
+        lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500).unwrap();
     let (r, b) = lanes::bench::with_threads(threads, || {
         lanes::bench::time_engine(&cfg, &state, kind, steps)
     });

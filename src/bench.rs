@@ -59,11 +59,8 @@ pub fn bench_state(cfg: &Config) -> Result<System> {
 /// flow heats the disks for the first few hundred steps (at 10^5 disks 0.13 neighbour builds
 /// per step over the first 100 steps, 0.04 from step 300 on), which the paper's 150 000-step
 /// runs never see; the engine and LAMMPS are both timed from the state after it.
-pub fn warm_up(cfg: &Config, state: &System, steps: u64) -> System {
+pub fn warm_up(cfg: &Config, state: &System, steps: u64) -> Result<System> {
     let mut sys = state.clone();
-    if steps == 0 {
-        return sys;
-    }
     let mut c = cfg.clone();
     c.integrator.kind = IntegratorKind::Verlet;
     let stage = Stage {
@@ -71,14 +68,8 @@ pub fn warm_up(cfg: &Config, state: &System, steps: u64) -> System {
         fluid: true,
         steps,
     };
-    let mut d = simulation::dynamics(&c, &mut sys, stage);
-    let mut integ = integrate::from_kind(c.integrator.kind);
-    integ.setup(&mut sys, &mut d);
-    d.forces.full_stats = false;
-    for _ in 0..steps {
-        integ.step(&mut sys, &mut d);
-    }
-    sys
+    simulation::run_stage(&c, &mut sys, stage)?;
+    Ok(sys)
 }
 
 /// Time `steps` production steps of `kind` from `state`; returns (particle-steps/s, builds/step).
@@ -206,7 +197,7 @@ pub fn run(
     threads: usize,
 ) -> Result<BenchResult> {
     let cfg = config_for(particles);
-    let state = warm_up(&cfg, &bench_state(&cfg)?, warmup_steps);
+    let state = warm_up(&cfg, &bench_state(&cfg)?, warmup_steps)?;
     release_free_memory();
     let (verlet, builds) = with_threads(1, || {
         time_engine(&cfg, &state, IntegratorKind::Verlet, steps)

@@ -110,7 +110,7 @@ pub fn run_stage(config: &Config, sys: &mut System, stage: Stage) -> Result<()> 
     let mut d = dynamics(config, sys, stage);
     let mut integ = integrate::from_kind(config.integrator.kind);
     integ.setup(sys, &mut d);
-    // Nothing reads the virial of a preparation stage.
+    // Nothing reads the virial of a stage run here (preparation, benchmark warm-up).
     d.forces.full_stats = false;
     for _ in 0..stage.steps {
         integ.step(sys, &mut d);

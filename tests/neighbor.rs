@@ -5,6 +5,7 @@
 mod common;
 use lanes::boundary::Vec2;
 use lanes::config::{BoundaryKind, IntegratorKind};
+use lanes::integrate::Dynamics;
 use lanes::model::forces::contact_forces;
 use lanes::simulation::{Stage, dynamics};
 use rand::{RngExt, SeedableRng};
@@ -13,6 +14,16 @@ fn brute_pairs(n: usize) -> Vec<[u32; 2]> {
     (0..n)
         .flat_map(|i| (i + 1..n).map(move |j| [i as u32, j as u32]))
         .collect()
+}
+
+/// The dynamics of one step without fluid (contacts only), e = 0.8.
+fn dry_forces(cfg: &lanes::config::Config, sys: &mut lanes::system::System) -> Dynamics {
+    let stage = Stage {
+        restitution: 0.8,
+        fluid: false,
+        steps: 1,
+    };
+    dynamics(cfg, sys, stage)
 }
 
 #[test]
@@ -36,15 +47,7 @@ fn list_forces_equal_all_pairs_with_lees_edwards_offsets() {
             }
         }
         sys.wrap_all();
-        let mut d = dynamics(
-            &cfg,
-            &mut sys,
-            Stage {
-                restitution: 0.8,
-                fluid: false,
-                steps: 1,
-            },
-        );
+        let mut d = dry_forces(&cfg, &mut sys);
         d.forces.compute(&mut sys);
         let list_forces = sys.force.clone();
         let stats = d.forces.stats;
@@ -218,15 +221,7 @@ fn far_images_fall_back_to_the_minimum_image() {
     for (k, p) in sys.pos.iter_mut().enumerate() {
         p.x += (k % 7) as f64 * 4.0 * lx;
     }
-    let mut d = dynamics(
-        &cfg,
-        &mut sys,
-        Stage {
-            restitution: 0.8,
-            fluid: false,
-            steps: 1,
-        },
-    );
+    let mut d = dry_forces(&cfg, &mut sys);
     d.forces.list.build(&sys);
     assert!(
         d.forces.list.codes.is_empty(),

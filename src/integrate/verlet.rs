@@ -10,32 +10,31 @@ use rayon::prelude::*;
 /// Velocity Verlet; the tilt schedule of [`Dynamics`] decides exact or LAMMPS-lagged shear.
 #[derive(Debug, Clone, Default)]
 pub struct VelocityVerlet {
-    /// dtf/m_i with dtf = dt/2, per disk (the same division as LAMMPS's `fix nve`, made once).
+    /// dtf/m_i with dtf = dt/2, per disk (the same division as LAMMPS's `fix nve`, made once:
+    /// masses do not change within a stage).
     dtfm: Vec<f64>,
-    /// The dt and masses `dtfm` was made for.
-    made_for: (f64, Vec<f64>),
+    /// The dt `dtfm` was made for.
+    dt: f64,
 }
 
 impl VelocityVerlet {
-    /// Bring dt/2m up to date with the step and the masses.
-    fn update_dtfm(&mut self, sys: &System, dt: f64) {
-        if self.made_for.0 != dt || self.made_for.1 != sys.mass {
-            let dtf = 0.5 * dt;
-            self.dtfm = sys.mass.iter().map(|m| dtf / m).collect();
-            self.made_for = (dt, sys.mass.clone());
-        }
+    /// dt/2m of every disk for the step `dt`.
+    fn make_dtfm(&mut self, sys: &System, dt: f64) {
+        let dtf = 0.5 * dt;
+        self.dtfm = sys.mass.iter().map(|m| dtf / m).collect();
+        self.dt = dt;
     }
 }
 
 impl Integrator for VelocityVerlet {
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
         d.forces.compute(sys);
-        self.update_dtfm(sys, d.dt);
+        self.make_dtfm(sys, d.dt);
     }
 
     fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
-        if self.dtfm.len() != sys.len() || self.made_for.0 != d.dt {
-            self.update_dtfm(sys, d.dt);
+        if self.dtfm.len() != sys.len() || self.dt != d.dt {
+            self.make_dtfm(sys, d.dt);
         }
         let dtv = d.dt;
         let par = crate::system::parallel(sys.len());

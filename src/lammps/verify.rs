@@ -5,7 +5,7 @@
 use super::deck::{self, DeckOptions, Segment};
 use super::runner;
 use crate::analysis;
-use crate::boundary::{Vec2, Wrapper};
+use crate::boundary::Vec2;
 use crate::config::{BoundaryKind, Config, FlowKind, IntegratorKind, SpeciesConfig};
 use crate::error::{Error, Result};
 use crate::integrate::{self, Integrator};
@@ -165,21 +165,14 @@ pub fn engine_frames(case: &Case) -> Vec<EngineFrame> {
     // The engine wraps at its list builds, LAMMPS (`check no`) at every step, in the cell of
     // that step's forces: the frames are compared wrapped in that cell.
     let frame = |sys: &System, d: &integrate::Dynamics| {
-        let w = Wrapper::new(&d.schedule.forces_cell(&sys.cell));
-        let (pos, vel): (Vec<Vec2>, Vec<Vec2>) = (sys.pos.iter().zip(&sys.vel).zip(&sys.image))
-            .map(|((x, v), im)| {
-                let (x, v, _) = w.wrapped(*x, *v, *im);
-                (x, v)
-            })
-            .unzip();
-        let kinetic_energy = (vel.iter().zip(&sys.mass))
-            .map(|(v, m)| 0.5 * m * v.norm_squared())
-            .sum();
+        let cell = d.schedule.forces_cell(&sys.cell);
+        let (pos, vel) = sys.wrapped_states_in(&cell).map(|(x, v, _)| (x, v)).unzip();
         EngineFrame {
             step: sys.step,
             pos,
             vel,
-            kinetic_energy,
+            // The velocity of a disk's image in the cell does not depend on the tilt.
+            kinetic_energy: analysis::kinetic_energy(sys),
             delta: analysis::delta(sys),
             pressure_xy: d.forces.stats.virial[1] / sys.cell.area(),
         }

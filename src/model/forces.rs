@@ -351,7 +351,7 @@ fn has_per_atom_mass(sys: &System) -> bool {
 pub fn contact_forces(table: &PairTable, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
     let per_atom_mass = has_per_atom_mass(sys);
     let sep = ByMinImage(MinImage::new(&sys.cell));
-    scatter_with(true, table, (pairs, &[]), &sep, per_atom_mass, sys)
+    scatter(true, table, (pairs, &[]), &sep, None, per_atom_mass, sys)
 }
 
 /// The listed pairs' forces on one thread, by the list's image codes when it has them (the
@@ -366,7 +366,7 @@ pub fn listed_contact_forces(
 }
 
 /// The listed pairs' forces, by the list's image codes when it has them: on one scatter below
-/// PARALLEL_MIN_PARTICLES disks, in two halves above (see [`halves`]).
+/// PARALLEL_MIN_PARTICLES disks, in two halves above (see [`scatter`]).
 fn list_forces(
     full: bool,
     table: &PairTable,
@@ -381,38 +381,15 @@ fn list_forces(
             codes: &list.codes,
             shifts: ImageShifts::new(&sys.cell),
         };
-        halves(full, table, listed, &sep, spills, per_atom_mass, sys)
+        scatter(full, table, listed, &sep, Some(spills), per_atom_mass, sys)
     } else {
         let sep = ByMinImage(MinImage::new(&sys.cell));
-        halves(full, table, listed, &sep, spills, per_atom_mass, sys)
+        scatter(full, table, listed, &sep, Some(spills), per_atom_mass, sys)
     }
 }
 
 /// The pairs and, per chunk, how many of its first pairs touched at the build.
 type Listed<'a> = (&'a [[u32; 2]], &'a [u32]);
-
-/// [`scatter_forces`] with the statistics chosen at run time.
-fn scatter_with(
-    full: bool,
-    table: &PairTable,
-    (pairs, contacts): Listed,
-    sep: &impl Separation,
-    per_atom_mass: bool,
-    sys: &mut System,
-) -> ContactStats {
-    let tilt_rate = sys.cell.tilt_rate;
-    let (disks, force) = Disks::with_forces(sys);
-    let job = Scatter {
-        table,
-        pairs,
-        contacts,
-        offset: 0,
-        sep,
-        tilt_rate,
-        disks: &disks,
-    };
-    job.run(full, per_atom_mass, &mut AllForces(force))
-}
 
 /// Where a scatter adds its pair forces.
 trait Sink {
@@ -554,35 +531,26 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
     total
 }
 
-/// Below PARALLEL_MIN_PARTICLES disks one scatter. Above, the pairs in two fixed halves (split
-/// at a block boundary), scattered side by side: the pairs are in order of their first disk, so
-/// the first half owns the forces of the disks below the second half's first disk m and the
-/// second half those from m on; a force on a disk of the other range (pairs across the boundary
-/// of the two halves' regions, a small fraction) is kept aside and added afterwards, the first
-/// half's before the second's. The halves do not depend on the thread count, so one thread
-/// (running them in turn) gives the same bits as two.
+/// The pairs' forces on `sys`: one scatter without `spills` or below PARALLEL_MIN_PARTICLES
+/// disks. Otherwise the pairs in two fixed halves (split at a block boundary), scattered side by
+/// side: the pairs are in order of their first disk, so the first half owns the forces of the
+/// disks below the second half's first disk m and the second half those from m on; a force on a
+/// disk of the other range (pairs across the boundary of the two halves' regions, a small
+/// fraction) is kept aside in `spills` and added afterwards, the first half's before the
+/// second's. The halves do not depend on the thread count, so one thread (running them in turn)
+/// gives the same bits as two.
 #[allow(clippy::too_many_arguments)]
-fn halves(
+fn scatter(
     full: bool,
     table: &PairTable,
     (pairs, contacts): Listed,
     sep: &impl Separation,
-    spills: &mut [Vec<(u32, Vec2)>; 2],
+    spills: Option<&mut [Vec<(u32, Vec2)>; 2]>,
     per_atom_mass: bool,
     sys: &mut System,
 ) -> ContactStats {
-    if sys.len() < PARALLEL_MIN_PARTICLES {
-        return scatter_with(full, table, (pairs, contacts), sep, per_atom_mass, sys);
-    }
     let tilt_rate = sys.cell.tilt_rate;
     let n = sys.len();
-    let half = ((pairs.len() / 2).div_ceil(BLOCK) * BLOCK).min(pairs.len());
-    // The smallest first disk of the second half (its first chunk: a chunk's head and tail
-    // are each in order). Any m is correct; this one keeps the spills small.
-    let m = (pairs[half..(half + BLOCK).min(pairs.len())].iter())
-        .map(|p| p[0] as usize)
-        .min()
-        .map_or(n, |m| m.min(n));
     let (disks, force) = Disks::with_forces(sys);
     let job = |pairs, contacts, offset| Scatter {
         table,
@@ -593,6 +561,16 @@ fn halves(
         tilt_rate,
         disks: &disks,
     };
+    let Some(spills) = spills.filter(|_| n >= PARALLEL_MIN_PARTICLES) else {
+        return job(pairs, contacts, 0).run(full, per_atom_mass, &mut AllForces(force));
+    };
+    let half = ((pairs.len() / 2).div_ceil(BLOCK) * BLOCK).min(pairs.len());
+    // The smallest first disk of the second half (its first chunk: a chunk's head and tail
+    // are each in order). Any m is correct; this one keeps the spills small.
+    let m = (pairs[half..(half + BLOCK).min(pairs.len())].iter())
+        .map(|p| p[0] as usize)
+        .min()
+        .map_or(n, |m| m.min(n));
     let split = (half / BLOCK).min(contacts.len());
     let (first, second) = (
         job(&pairs[..half], &contacts[..split], 0),

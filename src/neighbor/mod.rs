@@ -226,12 +226,12 @@ impl VerletList {
         trim(&mut self.codes);
     }
 
-    /// Reorder the pairs of every chunk of CHUNK: the touching ones first, then the
-    /// others, each in build order, and note how many touch. Contacts last: over a list's life (some 40 steps in the
-    /// standard case) fewer than a tenth of the pairs change between touching and not, so the
-    /// force loop's touching test is then predictable (measured: 34 -> 27 us a force loop at
-    /// 1 455 disks). Chunks keep each pair near its build position, so the two halves of a
-    /// large list keep equal work.
+    /// Reorder the pairs of every chunk of CHUNK: the touching ones first, then the others,
+    /// each in build order, and note how many touch. Contacts last: over a list's life (some 50
+    /// steps in the standard case) fewer than a tenth of the pairs change between touching and
+    /// not, so the force loop's touching test is then predictable (measured: 34 -> 27 us a force
+    /// loop at 1 455 disks). Chunks keep each pair near its build position, so the two halves of
+    /// a large list keep equal work.
     fn contacts_first(&mut self, sys: &System) {
         let shifts = ImageShifts::new(&sys.cell);
         let image = MinImage::new(&sys.cell);

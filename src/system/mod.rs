@@ -174,7 +174,16 @@ impl System {
     /// LAMMPS wraps only on reneighbouring steps), so outputs that expect disks inside the cell
     /// read them through this.
     pub fn wrapped_states(&self) -> impl Iterator<Item = (Vec2, Vec2, [i32; 2])> + '_ {
-        let w = crate::boundary::Wrapper::new(&self.cell);
+        self.wrapped_states_in(&self.cell)
+    }
+
+    /// [`wrapped_states`](Self::wrapped_states) for the same periods with another tilt (the
+    /// cell of an earlier force evaluation).
+    pub fn wrapped_states_in(
+        &self,
+        cell: &Cell,
+    ) -> impl Iterator<Item = (Vec2, Vec2, [i32; 2])> + '_ {
+        let w = crate::boundary::Wrapper::new(cell);
         (self.pos.iter().zip(&self.vel).zip(&self.image))
             .map(move |((x, v), im)| w.wrapped(*x, *v, *im))
     }
