@@ -1,6 +1,7 @@
-//! Locality over a long run: `long_locality [PARTICLES] [STEPS]` times ten blocks of Verlet
-//! steps on one thread from the warmed-up bench state, with the builds per step and the mean
-//! index distance |i - j| of the listed pairs (the shear mixes the Morton-numbered disks).
+//! Locality over a long run: `long_locality [PARTICLES] [STEPS] [SORT_EVERY]` times ten blocks
+//! of Verlet steps on one thread from the warmed-up bench state, with the builds per step and
+//! the mean index distance |i - j| of the listed pairs (the shear mixes the disks; every
+//! SORT_EVERY steps, default the config's, they are renumbered along a Z curve; 0: never).
 use lanes::config::IntegratorKind;
 use std::time::Instant;
 fn main() {
@@ -24,6 +25,9 @@ fn main() {
         };
         let mut c = cfg.clone();
         c.integrator.kind = IntegratorKind::Verlet;
+        if let Some(k) = std::env::args().nth(3).and_then(|a| a.parse().ok()) {
+            c.integrator.sort_every = k;
+        }
         let mut d = lanes::simulation::dynamics(&c, &mut sys, stage);
         let mut integ = lanes::integrate::from_kind(c.integrator.kind);
         integ.setup(&mut sys, &mut d);
@@ -33,7 +37,7 @@ fn main() {
             let b0 = d.forces.list.builds;
             let t = Instant::now();
             for _ in 0..block {
-                integ.step(&mut sys, &mut d);
+                integ.advance(&mut sys, &mut d);
             }
             let r = sys.len() as f64 * block as f64 / t.elapsed().as_secs_f64();
             let mean_gap: f64 = d

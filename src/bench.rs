@@ -90,7 +90,7 @@ pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u6
     let b0 = d.forces.list.builds;
     let t = Instant::now();
     for _ in 0..steps {
-        integ.step(&mut sys, &mut d);
+        integ.advance(&mut sys, &mut d);
     }
     let secs = t.elapsed().as_secs_f64();
     (

@@ -142,6 +142,9 @@ pub struct IntegratorConfig {
     pub dt: f64,
     /// Verlet-list skin in mean radii; larger means fewer rebuilds, more pairs. Default 1.0.
     pub skin: f64,
+    /// Steps between renumberings of the disks along a space-filling curve, which keep
+    /// neighbours in space near in memory as the shear mixes them (0: never). Default 1000.
+    pub sort_every: u64,
 }
 
 /// The paper's preparation: random positions, periodic box, no fluid; e = damped_restitution
@@ -253,6 +256,7 @@ impl Default for IntegratorConfig {
             kind: IntegratorKind::Gear,
             dt: 0.15,
             skin: 1.0,
+            sort_every: 1000,
         }
     }
 }

@@ -77,6 +77,7 @@ impl Stream {
 
 /// Save a state as a JSON checkpoint and a LAMMPS data file beside it.
 pub fn write_state(sys: &System, json: &Path) -> Result<()> {
+    let sys = &*sys.by_id();
     let text = serde_json::to_string(sys).map_err(|e| Error::io(json, e))?;
     write_atomic(json, text.as_bytes())?;
     write_atomic(
@@ -159,7 +160,7 @@ pub fn execute(config: &Config, start: Start, opts: &RunOptions) -> Result<Summa
         let sampled = k % out.sample_every == 0 || k == steps;
         // The full contact statistics only for the steps that are sampled.
         d.forces.full_stats = sampled;
-        integ.step(&mut sys, &mut d);
+        integ.advance(&mut sys, &mut d);
         if let Err(e) = check_health(&sys, &d, overlap_limit) {
             failure = Some(e);
             break;

@@ -67,6 +67,7 @@ pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Dynamics {
         forces: ForceField::new(pairs, drag, flow, VerletList::new(config.integrator.skin)),
         schedule,
         dt,
+        sort_every: config.integrator.sort_every,
     }
 }
 
@@ -84,7 +85,7 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
             message: format!(
                 "particle {} (id {}) has a non-finite position or velocity",
                 i,
-                i + 1
+                sys.id[i] + 1
             ),
         });
     }
@@ -96,8 +97,8 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
             step: sys.step,
             message: format!(
                 "particles {i} and {j} (ids {} and {}) overlap by {:.3} of the smaller radius (limit {limit:.3})",
-                i + 1,
-                j + 1,
+                sys.id[i] + 1,
+                sys.id[j] + 1,
                 st.max_overlap_ratio
             ),
         });
@@ -113,7 +114,7 @@ pub fn run_stage(config: &Config, sys: &mut System, stage: Stage) -> Result<()> 
     // Nothing reads the virial of a stage run here (preparation, benchmark warm-up).
     d.forces.full_stats = false;
     for _ in 0..stage.steps {
-        integ.step(sys, &mut d);
+        integ.advance(sys, &mut d);
         check_health(sys, &d, None)?;
     }
     Ok(())
@@ -121,7 +122,8 @@ pub fn run_stage(config: &Config, sys: &mut System, stage: Stage) -> Result<()> 
 
 /// The paper's preparation: random positions (overlaps allowed) in a box without fluid,
 /// restitution `damped_restitution` until `damped_until`, then e = 1 until `elastic_until`;
-/// finally v = u(y), time and step reset to 0. Returns the prepared state.
+/// finally v = u(y), time and step reset to 0. Returns the prepared state, its disks in id
+/// order (as every file lists them; the stages may have renumbered them in memory).
 pub fn prepare(config: &Config) -> Result<System> {
     let mut sys = System::random(config);
     let p = &config.preparation;
@@ -152,6 +154,7 @@ pub fn prepare(config: &Config) -> Result<System> {
         )?;
     }
     start_flow(config, &mut sys);
+    sys.put_in_id_order();
     Ok(sys)
 }
 

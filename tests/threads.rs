@@ -10,6 +10,8 @@ fn run(threads: usize, kind: IntegratorKind) -> lanes::system::System {
     c.integrator.kind = kind;
     c.preparation.damped_until = 1.0;
     c.preparation.elastic_until = 1.0;
+    // Renumbered in memory along the way (the parallel gathers of the re-sort).
+    c.integrator.sort_every = 25;
     lanes::bench::with_threads(threads, || {
         let mut sys = simulation::prepare(&c).unwrap();
         let mut d = simulation::dynamics(
@@ -24,9 +26,10 @@ fn run(threads: usize, kind: IntegratorKind) -> lanes::system::System {
         let mut integ = lanes::integrate::from_kind(kind);
         integ.setup(&mut sys, &mut d);
         for _ in 0..60 {
-            integ.step(&mut sys, &mut d);
+            integ.advance(&mut sys, &mut d);
         }
         assert!(d.forces.list.builds >= 2);
+        assert!(!sys.in_id_order());
         sys
     })
 }

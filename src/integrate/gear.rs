@@ -63,6 +63,12 @@ impl Integrator for Gear {
     fn name(&self) -> &'static str {
         "gear"
     }
+
+    fn reorder(&mut self, order: &[u32]) {
+        for d in [&mut self.acc, &mut self.jerk, &mut self.snap] {
+            crate::system::permute(d, order);
+        }
+    }
 }
 
 impl Gear {

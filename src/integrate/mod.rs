@@ -27,6 +27,9 @@ pub struct Dynamics {
     pub schedule: TiltSchedule,
     /// Time step.
     pub dt: f64,
+    /// Steps between spatial re-sorts of the particles in memory by [`Integrator::advance`]
+    /// (0: never; LAMMPS's `atom_modify sort` does the same, every 1000 steps by default).
+    pub sort_every: u64,
 }
 
 /// A time integrator.
@@ -37,6 +40,23 @@ pub trait Integrator: Send {
     fn step(&mut self, sys: &mut System, dyn_: &mut Dynamics);
     /// Name for reports.
     fn name(&self) -> &'static str;
+    /// Move the integrator's per-particle state as [`System::reorder`] moves the particles.
+    fn reorder(&mut self, order: &[u32]);
+
+    /// One step, then, every `sort_every` steps, renumber the particles along a space-filling
+    /// curve ([`System::spatial_order`]): the system, this integrator's per-particle state and
+    /// the force field follow the same order, and the neighbour list is rebuilt on the next
+    /// step. Trajectories are those of [`step`](Self::step) up to rounding (sums of forces
+    /// in another order).
+    fn advance(&mut self, sys: &mut System, d: &mut Dynamics) {
+        self.step(sys, d);
+        if d.sort_every > 0 && sys.step.is_multiple_of(d.sort_every) {
+            let order = sys.spatial_order();
+            sys.reorder(&order);
+            self.reorder(&order);
+            d.forces.reorder(&order);
+        }
+    }
 }
 
 /// Reflect every disk whose surface passed a wall (centre beyond r_i from y = 0 or y = ly) as

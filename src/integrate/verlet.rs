@@ -86,4 +86,10 @@ impl Integrator for VelocityVerlet {
     fn name(&self) -> &'static str {
         "verlet"
     }
+
+    fn reorder(&mut self, order: &[u32]) {
+        if self.dtfm.len() == order.len() {
+            crate::system::permute(&mut self.dtfm, order);
+        }
+    }
 }

@@ -24,6 +24,7 @@ pub fn density_for_mass(radius: f64, mass: f64) -> f64 {
 
 /// The data file text of `sys`.
 pub fn to_data_string(sys: &System) -> String {
+    let sys = &*sys.by_id();
     let c = &sys.cell;
     let mut s = String::new();
     let _ = writeln!(s, "LAMMPS data file written by lanes (atom_style sphere)\n");

@@ -17,7 +17,9 @@ use std::path::Path;
 pub const COLUMNS: &str = "id type radius mass x y z vx vy vz ix iy";
 
 /// Write one frame of `sys` at `timestep` to `out`.
+/// Particles are written in id order, whatever their order in memory.
 pub fn write_frame(out: &mut impl Write, sys: &System, timestep: u64) -> std::io::Result<()> {
+    let sys = &*sys.by_id();
     let c = &sys.cell;
     writeln!(out, "ITEM: TIMESTEP\n{timestep}")?;
     writeln!(out, "ITEM: NUMBER OF ATOMS\n{}", sys.len())?;

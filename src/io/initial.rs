@@ -41,6 +41,17 @@ pub fn read_checkpoint(path: &Path, config: &Config) -> Result<System> {
             "per-particle arrays of different lengths",
         ));
     }
+    // Checkpoints list the particles in id order; older ones carry no ids.
+    if sys.id.is_empty() {
+        sys.id = (0..n as u32).collect();
+    }
+    if !sys.in_id_order() {
+        return Err(Error::parse(
+            path,
+            1,
+            format!("the ids must be 0..{n} in order (the checkpoint writer's order)"),
+        ));
+    }
     if let Some(i) = sys.kind.iter().position(|&k| k >= sys.species.len()) {
         return Err(Error::parse(
             path,

@@ -90,6 +90,21 @@ impl ForceField {
         }
     }
 
+    /// Follow a [`System::reorder`]: the list is rebuilt on the next evaluation and the
+    /// statistics name the particles at their new indices.
+    pub fn reorder(&mut self, order: &[u32]) {
+        self.list.invalidate();
+        let mut new_index = vec![0u32; order.len()];
+        for (k, &old) in order.iter().enumerate() {
+            new_index[old as usize] = k as u32;
+        }
+        for i in &mut self.stats.max_overlap_pair {
+            if let Some(&k) = new_index.get(*i) {
+                *i = k as usize;
+            }
+        }
+    }
+
     /// Compute all forces on `sys` from its positions and velocities.
     pub fn compute(&mut self, sys: &mut System) {
         self.list.update(sys, &self.flow);

@@ -13,6 +13,9 @@ pub fn parallel(n: usize) -> bool {
     n >= crate::model::forces::PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1
 }
 
+/// Side of the squares of the Z-order numbering (in mean radii): a few disks each.
+const ORDER_SQUARE: f64 = 4.0;
+
 /// Z-order index of the square (cx, cy): the bits of cx and cy interleaved.
 fn morton(cx: u32, cy: u32) -> u64 {
     let spread = |v: u32| {
@@ -24,6 +27,22 @@ fn morton(cx: u32, cy: u32) -> u64 {
         (v | (v << 1)) & 0x5555_5555_5555_5555
     };
     spread(cx) | (spread(cy) << 1)
+}
+
+/// Z-order key of the square of side ORDER_SQUARE holding `x` (x inside the cell).
+fn morton_key(x: Vec2) -> u64 {
+    let square = |c: f64| (c.max(0.0) / ORDER_SQUARE) as u32;
+    morton(square(x.x), square(x.y))
+}
+
+/// `v[k] = old v[order[k]]` for every k (on all threads for large arrays).
+pub fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
+    let gathered: Vec<T> = if parallel(order.len()) {
+        order.par_iter().map(|&k| v[k as usize]).collect()
+    } else {
+        order.iter().map(|&k| v[k as usize]).collect()
+    };
+    *v = gathered;
 }
 
 /// One species: label, radius and mass in the engine's units.
@@ -39,6 +58,11 @@ pub struct Species {
 pub struct System {
     /// The species table, indexed by `kind`.
     pub species: Vec<Species>,
+    /// Identity of each particle, 0-based (LAMMPS atom id - 1): the index it was created with.
+    /// [`reorder`](Self::reorder) moves particles in memory for locality; outputs are
+    /// written in id order ([`by_id`](Self::by_id)).
+    #[serde(default)]
+    pub id: Vec<u32>,
     /// Species index of each particle.
     pub kind: Vec<usize>,
     /// Radius of each particle.
@@ -67,6 +91,7 @@ impl System {
     pub fn new(cell: Cell, species: Vec<Species>) -> System {
         System {
             species,
+            id: vec![],
             kind: vec![],
             radius: vec![],
             mass: vec![],
@@ -108,6 +133,7 @@ impl System {
 
     /// Add one particle of species `kind` at `x` with velocity `v`.
     pub fn push(&mut self, kind: usize, x: Vec2, v: Vec2) {
+        self.id.push(self.id.len() as u32);
         self.kind.push(kind);
         self.radius.push(self.species[kind].radius);
         self.mass.push(self.species[kind].mass);
@@ -139,11 +165,80 @@ impl System {
         }
         // Number the disks along a Z-order (Morton) curve over squares of side 4, so that
         // neighbours in space are mostly neighbours in memory at any system size.
-        placed.sort_by_key(|&(_, x, y)| morton((x / 4.0) as u32, (y / 4.0) as u32));
+        placed.sort_by_key(|&(_, x, y)| morton_key(Vec2::new(x, y)));
         for (k, x, y) in placed {
             sys.push(k, Vec2::new(x, y), Vec2::zeros());
         }
         sys
+    }
+
+    /// The order that numbers the particles along a Z-order (Morton) curve over squares of
+    /// side 4 of their wrapped positions (ties kept in the current order): `order[k]` is the
+    /// index of the particle to put at k. Sheared flow mixes particles that were neighbours in
+    /// memory; renumbering along the curve restores the locality of the force loop.
+    pub fn spatial_order(&self) -> Vec<u32> {
+        let w = crate::boundary::Wrapper::new(&self.cell);
+        let key = |((x, v), im): ((&Vec2, &Vec2), &[i32; 2])| morton_key(w.wrapped(*x, *v, *im).0);
+        let keys: Vec<u64> = if parallel(self.len()) {
+            (self.pos.par_iter().zip(&self.vel).zip(&self.image))
+                .map(key)
+                .collect()
+        } else {
+            (self.pos.iter().zip(&self.vel).zip(&self.image))
+                .map(key)
+                .collect()
+        };
+        let mut order: Vec<u32> = (0..self.len() as u32).collect();
+        order.par_sort_by_key(|&k| keys[k as usize]);
+        order
+    }
+
+    /// Move the particles in memory: the particle at `order[k]` goes to index k, for every
+    /// per-particle array (`order` a permutation of 0..n). Nothing physical changes.
+    pub fn reorder(&mut self, order: &[u32]) {
+        assert_eq!(
+            order.len(),
+            self.len(),
+            "a reorder must move every particle"
+        );
+        permute(&mut self.id, order);
+        permute(&mut self.kind, order);
+        permute(&mut self.radius, order);
+        permute(&mut self.mass, order);
+        permute(&mut self.pos, order);
+        permute(&mut self.vel, order);
+        permute(&mut self.image, order);
+        if self.force.len() == order.len() {
+            permute(&mut self.force, order);
+        }
+    }
+
+    /// True when every particle sits at the index of its id.
+    pub fn in_id_order(&self) -> bool {
+        self.id.iter().enumerate().all(|(k, &id)| id as usize == k)
+    }
+
+    /// The system with its particles at the indices of their ids (borrowed when they are): what
+    /// outputs write, so that files list the particles in id order however memory is ordered.
+    pub fn by_id(&self) -> std::borrow::Cow<'_, System> {
+        if self.in_id_order() {
+            return std::borrow::Cow::Borrowed(self);
+        }
+        let mut s = self.clone();
+        s.put_in_id_order();
+        std::borrow::Cow::Owned(s)
+    }
+
+    /// Move every particle to the index of its id.
+    pub fn put_in_id_order(&mut self) {
+        if self.in_id_order() {
+            return;
+        }
+        let mut order = vec![0u32; self.len()];
+        for (k, &id) in self.id.iter().enumerate() {
+            order[id as usize] = k as u32;
+        }
+        self.reorder(&order);
     }
 
     /// Number of particles.
