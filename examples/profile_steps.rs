@@ -1,4 +1,6 @@
-//! Profile target: production steps: `profile_steps [gear] [threads=T] SKIN STEPS PARTICLES`.
+//! Profile target: production steps: `profile_steps [gear] [threads=T] [state=FILE] SKIN STEPS
+//! PARTICLES`. With state=FILE the warmed-up state is read from that checkpoint, or made and
+//! written there when it does not exist (so that A/B runs at 10^6 disks skip the preparation).
 use lanes::config::IntegratorKind;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -15,8 +17,17 @@ fn main() {
     let mut cfg = lanes::bench::config_for(particles);
     cfg.integrator.skin = nums.first().copied().unwrap_or(1.0);
     let steps = nums.get(1).copied().unwrap_or(10000.0) as u64;
-    let state =
-        lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500).unwrap();
+    let cache = (args.iter()).find_map(|a| a.strip_prefix("state=").map(std::path::PathBuf::from));
+    let make = || lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500);
+    let state = match &cache {
+        Some(p) if p.exists() => lanes::io::initial::read_checkpoint(p, &cfg).unwrap(),
+        Some(p) => {
+            let s = make().unwrap();
+            lanes::run::write_state(&s, p).unwrap();
+            s
+        }
+        None => make().unwrap(),
+    };
     let (r, b) = lanes::bench::with_threads(threads, || {
         lanes::bench::time_engine(&cfg, &state, kind, steps)
     });

@@ -7,6 +7,9 @@ use crate::boundary::Vec2;
 use crate::system::System;
 use rayon::prelude::*;
 
+/// Disks per block of the parallel passes.
+const BLOCK: usize = 4096;
+
 /// Velocity Verlet; the tilt schedule of [`Dynamics`] decides exact or LAMMPS-lagged shear.
 #[derive(Debug, Clone, Default)]
 pub struct VelocityVerlet {
@@ -38,45 +41,40 @@ impl Integrator for VelocityVerlet {
         }
         let dtv = d.dt;
         let par = crate::system::parallel(sys.len());
-        let kick_drift = |((x, v), (f, dtfm)): ((&mut Vec2, &mut Vec2), (&Vec2, &f64))| {
-            let dtfm = *dtfm;
-            v.x += dtfm * f.x;
-            v.y += dtfm * f.y;
-            x.x += dtv * v.x;
-            x.y += dtv * v.y;
+        // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
+        let kick_drift = |x: &mut [Vec2], v: &mut [Vec2], f: &[Vec2], dtfm: &[f64]| {
+            for ((x, v), (f, dtfm)) in x.iter_mut().zip(v).zip(f.iter().zip(dtfm)) {
+                v.x += dtfm * f.x;
+                v.y += dtfm * f.y;
+                x.x += dtv * v.x;
+                x.y += dtv * v.y;
+            }
         };
         if par {
-            sys.pos
-                .par_iter_mut()
-                .zip(sys.vel.par_iter_mut())
-                .zip(sys.force.par_iter().zip(self.dtfm.par_iter()))
-                .for_each(kick_drift);
+            (sys.pos
+                .par_chunks_mut(BLOCK)
+                .zip(sys.vel.par_chunks_mut(BLOCK)))
+            .zip(sys.force.par_chunks(BLOCK).zip(self.dtfm.par_chunks(BLOCK)))
+            .for_each(|((x, v), (f, m))| kick_drift(x, v, f, m));
         } else {
-            sys.pos
-                .iter_mut()
-                .zip(sys.vel.iter_mut())
-                .zip(sys.force.iter().zip(self.dtfm.iter()))
-                .for_each(kick_drift);
+            kick_drift(&mut sys.pos, &mut sys.vel, &sys.force, &self.dtfm);
         }
         reflect_walls(sys, |_| {});
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, d.dt);
         d.forces.compute(sys);
-        let kick = |(v, (f, dtfm)): (&mut Vec2, (&Vec2, &f64))| {
-            let dtfm = *dtfm;
-            v.x += dtfm * f.x;
-            v.y += dtfm * f.y;
+        let kick = |v: &mut [Vec2], f: &[Vec2], dtfm: &[f64]| {
+            for (v, (f, dtfm)) in v.iter_mut().zip(f.iter().zip(dtfm)) {
+                v.x += dtfm * f.x;
+                v.y += dtfm * f.y;
+            }
         };
         if par {
-            sys.vel
-                .par_iter_mut()
-                .zip(sys.force.par_iter().zip(self.dtfm.par_iter()))
-                .for_each(kick);
+            (sys.vel.par_chunks_mut(BLOCK))
+                .zip(sys.force.par_chunks(BLOCK).zip(self.dtfm.par_chunks(BLOCK)))
+                .for_each(|(v, (f, m))| kick(v, f, m));
         } else {
-            sys.vel
-                .iter_mut()
-                .zip(sys.force.iter().zip(self.dtfm.iter()))
-                .for_each(kick);
+            kick(&mut sys.vel, &sys.force, &self.dtfm);
         }
         sys.step = n;
         sys.time += d.dt;

@@ -157,28 +157,26 @@ impl Drag {
             return;
         }
         let pushing = flow.amplitude() != 0.0;
-        let body = |(f, ((v, x), k)): (&mut Vec2, ((&Vec2, &Vec2), &usize))| {
-            let g = self.gamma[*k];
-            *f = Vec2::new(-(g * v.x), -(g * v.y));
-            if pushing {
-                f.x += self.push[*k] * flow.shape(x.y);
+        // One run of disks: a plain loop, which the compiler keeps tight (the parallel path
+        // hands each thread blocks of it rather than single disks).
+        let run = |f: &mut [Vec2], v: &[Vec2], x: &[Vec2], k: &[usize]| {
+            for (f, ((v, x), k)) in f.iter_mut().zip(v.iter().zip(x).zip(k)) {
+                let g = self.gamma[*k];
+                *f = Vec2::new(-(g * v.x), -(g * v.y));
+                if pushing {
+                    f.x += self.push[*k] * flow.shape(x.y);
+                }
             }
         };
         if crate::system::parallel(n) {
-            sys.force
-                .par_iter_mut()
-                .zip(
-                    sys.vel
-                        .par_iter()
-                        .zip(sys.pos.par_iter())
-                        .zip(sys.kind.par_iter()),
-                )
-                .for_each(body);
+            const BLOCK: usize = 4096;
+            (sys.force
+                .par_chunks_mut(BLOCK)
+                .zip(sys.vel.par_chunks(BLOCK)))
+            .zip(sys.pos.par_chunks(BLOCK).zip(sys.kind.par_chunks(BLOCK)))
+            .for_each(|((f, v), (x, k))| run(f, v, x, k));
         } else {
-            sys.force
-                .iter_mut()
-                .zip(sys.vel.iter().zip(sys.pos.iter()).zip(sys.kind.iter()))
-                .for_each(body);
+            run(&mut sys.force, &sys.vel, &sys.pos, &sys.kind);
         }
     }
 }
