@@ -74,12 +74,29 @@ pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Dynamics {
 /// Check a state after a step: finite positions and velocities, and (when `overlap_limit` is
 /// given) no overlap deeper than `overlap_limit` times the smaller radius of the pair.
 pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -> Result<()> {
-    if let Some(i) = (0..sys.len()).find(|&i| {
-        !(sys.pos[i].x.is_finite()
-            && sys.pos[i].y.is_finite()
-            && sys.vel[i].x.is_finite()
-            && sys.vel[i].y.is_finite())
-    }) {
+    // A NaN or an infinity in any coordinate makes the sum non-finite (one vectorisable pass;
+    // the disk is looked for only then).
+    let finite = |x: &Vec2, v: &Vec2| (x.x + x.y) + (v.x + v.y);
+    let mut lanes = [0.0f64; 4];
+    let (pos, vel) = (sys.pos.chunks_exact(4), sys.vel.chunks_exact(4));
+    let (pos_rest, vel_rest) = (pos.remainder(), vel.remainder());
+    for (x, v) in pos.zip(vel) {
+        for l in 0..4 {
+            lanes[l] += finite(&x[l], &v[l]);
+        }
+    }
+    let rest: f64 = pos_rest
+        .iter()
+        .zip(vel_rest)
+        .map(|(x, v)| finite(x, v))
+        .sum();
+    let total = lanes.iter().sum::<f64>() + rest;
+    let bad = if total.is_finite() {
+        None
+    } else {
+        (0..sys.len()).find(|&i| !finite(&sys.pos[i], &sys.vel[i]).is_finite())
+    };
+    if let Some(i) = bad {
         return Err(Error::BlowUp {
             step: sys.step,
             message: format!(
@@ -295,5 +312,41 @@ impl ProfileAccumulator {
             ));
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A NaN or an infinity in any coordinate of any disk (also among the last disks, past the
+    /// blocks of four) is a blow-up naming that disk by its id.
+    #[test]
+    fn check_health_finds_every_non_finite_coordinate() {
+        let cfg = crate::bench::config_for(Some(30));
+        let mut sys = System::random(&cfg);
+        let n = sys.len();
+        let stage = Stage {
+            restitution: 0.8,
+            fluid: true,
+            steps: 1,
+        };
+        let d = dynamics(&cfg, &mut sys, stage);
+        assert!(check_health(&sys, &d, None).is_ok());
+        for (i, coord) in [(0, 0), (n / 2, 1), (n - 1, 2), (n - 2, 3)] {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut s = sys.clone();
+                s.id.reverse();
+                match coord {
+                    0 => s.pos[i].x = bad,
+                    1 => s.pos[i].y = bad,
+                    2 => s.vel[i].x = bad,
+                    _ => s.vel[i].y = bad,
+                }
+                let e = check_health(&s, &d, None).unwrap_err().to_string();
+                let id = format!("(id {})", n - i);
+                assert!(e.contains(&id), "{e} should name {id}");
+            }
+        }
     }
 }

@@ -66,7 +66,9 @@ impl Integrator for Gear {
 
     fn reorder(&mut self, order: &[u32]) {
         for d in [&mut self.acc, &mut self.jerk, &mut self.snap] {
-            crate::system::permute(d, order);
+            if d.len() == order.len() {
+                crate::system::permute(d, order);
+            }
         }
     }
 }
