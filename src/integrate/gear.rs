@@ -10,6 +10,10 @@
 use super::{Dynamics, Integrator, reflect_walls};
 use crate::boundary::Vec2;
 use crate::system::System;
+use rayon::prelude::*;
+
+/// Disks per block of the parallel passes.
+const BLOCK: usize = 4096;
 
 /// Corrector coefficients c_0..c_4 for velocity-dependent forces.
 pub const GEAR_COEFFS: [f64; 5] = [19.0 / 90.0, 3.0 / 4.0, 1.0, 1.0 / 2.0, 1.0 / 12.0];
@@ -34,25 +38,79 @@ impl Integrator for Gear {
     fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
         let dt = d.dt;
         let (dt2, dt3, dt4) = (dt * dt / 2.0, dt * dt * dt / 6.0, dt * dt * dt * dt / 24.0);
-        for i in 0..sys.len() {
-            let (a, b, c) = (self.acc[i], self.jerk[i], self.snap[i]);
-            sys.pos[i] += sys.vel[i] * dt + a * dt2 + b * dt3 + c * dt4;
-            sys.vel[i] += a * dt + b * dt2 + c * dt3;
-            self.acc[i] += b * dt + c * dt2;
-            self.jerk[i] += c * dt;
+        let par = crate::system::parallel(sys.len());
+        // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
+        let predict =
+            |x: &mut [Vec2], v: &mut [Vec2], a: &mut [Vec2], b: &mut [Vec2], c: &[Vec2]| {
+                let state = x.iter_mut().zip(v.iter_mut());
+                let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c);
+                for ((x, v), ((a, b), c)) in state.zip(derivatives) {
+                    *x += *v * dt + *a * dt2 + *b * dt3 + *c * dt4;
+                    *v += *a * dt + *b * dt2 + *c * dt3;
+                    *a += *b * dt + *c * dt2;
+                    *b += *c * dt;
+                }
+            };
+        let (acc, jerk, snap) = (&mut self.acc, &mut self.jerk, &mut self.snap);
+        if par {
+            (sys.pos
+                .par_chunks_mut(BLOCK)
+                .zip(sys.vel.par_chunks_mut(BLOCK)))
+            .zip(acc.par_chunks_mut(BLOCK).zip(jerk.par_chunks_mut(BLOCK)))
+            .zip(snap.par_chunks(BLOCK))
+            .for_each(|(((x, v), (a, b)), c)| predict(x, v, a, b, c));
+        } else {
+            predict(&mut sys.pos, &mut sys.vel, acc, jerk, snap);
         }
         self.reflect(sys);
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, dt);
         d.forces.compute(sys);
         let [c0, c1, c2, c3, c4] = GEAR_COEFFS;
-        for i in 0..sys.len() {
-            let da = sys.force[i] / sys.mass[i] - self.acc[i];
-            sys.pos[i] += da * (c0 * dt * dt / 2.0);
-            sys.vel[i] += da * (c1 * dt / 2.0);
-            self.acc[i] += da * c2;
-            self.jerk[i] += da * (c3 * 3.0 / dt);
-            self.snap[i] += da * (c4 * 12.0 / (dt * dt));
+        let (k0, k1, k3, k4) = (
+            c0 * dt * dt / 2.0,
+            c1 * dt / 2.0,
+            c3 * 3.0 / dt,
+            c4 * 12.0 / (dt * dt),
+        );
+        // The corrector of one run of disks, from the forces f and masses m.
+        let correct = |x: &mut [Vec2],
+                       v: &mut [Vec2],
+                       a: &mut [Vec2],
+                       b: &mut [Vec2],
+                       c: &mut [Vec2],
+                       f: &[Vec2],
+                       m: &[f64]| {
+            let state = x.iter_mut().zip(v.iter_mut());
+            let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut());
+            for (((x, v), ((a, b), c)), (f, m)) in state.zip(derivatives).zip(f.iter().zip(m)) {
+                let da = *f / *m - *a;
+                *x += da * k0;
+                *v += da * k1;
+                *a += da * c2;
+                *b += da * k3;
+                *c += da * k4;
+            }
+        };
+        let (acc, jerk, snap) = (&mut self.acc, &mut self.jerk, &mut self.snap);
+        if par {
+            (sys.pos
+                .par_chunks_mut(BLOCK)
+                .zip(sys.vel.par_chunks_mut(BLOCK)))
+            .zip(acc.par_chunks_mut(BLOCK).zip(jerk.par_chunks_mut(BLOCK)))
+            .zip(snap.par_chunks_mut(BLOCK))
+            .zip(sys.force.par_chunks(BLOCK).zip(sys.mass.par_chunks(BLOCK)))
+            .for_each(|((((x, v), (a, b)), c), (f, m))| correct(x, v, a, b, c, f, m));
+        } else {
+            correct(
+                &mut sys.pos,
+                &mut sys.vel,
+                acc,
+                jerk,
+                snap,
+                &sys.force,
+                &sys.mass,
+            );
         }
         self.reflect(sys);
         sys.step = n;
