@@ -100,8 +100,7 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
         return Err(Error::BlowUp {
             step: sys.step,
             message: format!(
-                "particle {} (id {}) has a non-finite position or velocity",
-                i,
+                "the particle with id {} has a non-finite position or velocity",
                 sys.id[i] + 1
             ),
         });
@@ -113,7 +112,7 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
         return Err(Error::BlowUp {
             step: sys.step,
             message: format!(
-                "particles {i} and {j} (ids {} and {}) overlap by {:.3} of the smaller radius (limit {limit:.3})",
+                "the particles with ids {} and {} overlap by {:.3} of the smaller radius (limit {limit:.3})",
                 sys.id[i] + 1,
                 sys.id[j] + 1,
                 st.max_overlap_ratio
@@ -344,7 +343,7 @@ mod tests {
                     _ => s.vel[i].y = bad,
                 }
                 let e = check_health(&s, &d, None).unwrap_err().to_string();
-                let id = format!("(id {})", n - i);
+                let id = format!("id {} ", n - i);
                 assert!(e.contains(&id), "{e} should name {id}");
             }
         }
