@@ -76,25 +76,25 @@ pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Dynamics {
 pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -> Result<()> {
     // A NaN or an infinity in any coordinate makes the sum non-finite (one vectorisable pass;
     // the disk is looked for only then).
-    let finite = |x: &Vec2, v: &Vec2| (x.x + x.y) + (v.x + v.y);
+    let coordinate_sum = |x: &Vec2, v: &Vec2| (x.x + x.y) + (v.x + v.y);
     let mut lanes = [0.0f64; 4];
     let (pos, vel) = (sys.pos.chunks_exact(4), sys.vel.chunks_exact(4));
     let (pos_rest, vel_rest) = (pos.remainder(), vel.remainder());
     for (x, v) in pos.zip(vel) {
         for l in 0..4 {
-            lanes[l] += finite(&x[l], &v[l]);
+            lanes[l] += coordinate_sum(&x[l], &v[l]);
         }
     }
     let rest: f64 = pos_rest
         .iter()
         .zip(vel_rest)
-        .map(|(x, v)| finite(x, v))
+        .map(|(x, v)| coordinate_sum(x, v))
         .sum();
     let total = lanes.iter().sum::<f64>() + rest;
     let bad = if total.is_finite() {
         None
     } else {
-        (0..sys.len()).find(|&i| !finite(&sys.pos[i], &sys.vel[i]).is_finite())
+        (0..sys.len()).find(|&i| !coordinate_sum(&sys.pos[i], &sys.vel[i]).is_finite())
     };
     if let Some(i) = bad {
         return Err(Error::BlowUp {

@@ -9,11 +9,8 @@
 
 use super::{Dynamics, Integrator, reflect_walls};
 use crate::boundary::Vec2;
-use crate::system::System;
+use crate::system::{BLOCK, System};
 use rayon::prelude::*;
-
-/// Disks per block of the parallel passes.
-const BLOCK: usize = 4096;
 
 /// Corrector coefficients c_0..c_4 for velocity-dependent forces.
 pub const GEAR_COEFFS: [f64; 5] = [19.0 / 90.0, 3.0 / 4.0, 1.0, 1.0 / 2.0, 1.0 / 12.0];

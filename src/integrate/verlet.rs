@@ -4,11 +4,8 @@
 
 use super::{Dynamics, Integrator, reflect_walls};
 use crate::boundary::Vec2;
-use crate::system::System;
+use crate::system::{BLOCK, System};
 use rayon::prelude::*;
-
-/// Disks per block of the parallel passes.
-const BLOCK: usize = 4096;
 
 /// Velocity Verlet; the tilt schedule of [`Dynamics`] decides exact or LAMMPS-lagged shear.
 #[derive(Debug, Clone, Default)]

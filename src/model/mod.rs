@@ -169,11 +169,14 @@ impl Drag {
             }
         };
         if crate::system::parallel(n) {
-            const BLOCK: usize = 4096;
             (sys.force
-                .par_chunks_mut(BLOCK)
-                .zip(sys.vel.par_chunks(BLOCK)))
-            .zip(sys.pos.par_chunks(BLOCK).zip(sys.kind.par_chunks(BLOCK)))
+                .par_chunks_mut(crate::system::BLOCK)
+                .zip(sys.vel.par_chunks(crate::system::BLOCK)))
+            .zip(
+                sys.pos
+                    .par_chunks(crate::system::BLOCK)
+                    .zip(sys.kind.par_chunks(crate::system::BLOCK)),
+            )
             .for_each(|((f, v), (x, k))| run(f, v, x, k));
         } else {
             run(&mut sys.force, &sys.vel, &sys.pos, &sys.kind);

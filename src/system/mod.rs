@@ -13,6 +13,10 @@ pub fn parallel(n: usize) -> bool {
     n >= crate::model::forces::PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1
 }
 
+/// Disks per block of the per-disk passes on several threads: each thread runs plain loops
+/// over whole blocks (handing out single disks keeps the compiler from tightening the loop).
+pub const BLOCK: usize = 4096;
+
 /// Side of the squares of the Z-order numbering (in mean radii): a few disks each.
 const ORDER_SQUARE: f64 = 4.0;
 
