@@ -96,6 +96,7 @@ fn check_no_contact_missed(
     boundary: BoundaryKind,
     flow: lanes::config::FlowKind,
     kind: IntegratorKind,
+    check_budget: Option<usize>,
 ) {
     let (mut cfg, mut sys) = common::dense(36.0, 36.0, 0.6, 3, boundary);
     cfg.integrator.kind = kind;
@@ -112,6 +113,9 @@ fn check_no_contact_missed(
             steps,
         },
     );
+    if let Some(b) = check_budget {
+        d.forces.list.check_budget = b;
+    }
     let mut integ = lanes::integrate::from_kind(cfg.integrator.kind);
     integ.setup(&mut sys, &mut d);
     let all = brute_pairs(sys.len());
@@ -145,37 +149,57 @@ fn check_no_contact_missed(
         outside > 20,
         "{boundary:?}: only {outside} forces on disks outside the cell were checked"
     );
-    assert!(d.forces.list.builds > 10, "the test must exercise rebuilds");
+    let list = &d.forces.list;
+    eprintln!(
+        "{boundary:?} {kind:?} budget {check_budget:?}: {} builds, {} kept",
+        list.builds, list.kept
+    );
+    assert!(list.builds > 10, "the test must exercise rebuilds");
+    assert!(
+        list.kept > 50,
+        "the test must exercise kept lists ({})",
+        list.kept
+    );
 }
 
 #[test]
 fn no_contact_missed_under_shear() {
     use lanes::config::FlowKind;
-    check_no_contact_missed(
-        BoundaryKind::LeesEdwards,
-        FlowKind::Shear,
-        IntegratorKind::Verlet,
-    );
-    check_no_contact_missed(
-        BoundaryKind::LeesEdwards,
-        FlowKind::Shear,
-        IntegratorKind::Gear,
-    );
-    check_no_contact_missed(
-        BoundaryKind::LeesEdwards,
-        FlowKind::Shear,
-        IntegratorKind::LammpsVerlet,
-    );
-    check_no_contact_missed(
-        BoundaryKind::Walls,
-        FlowKind::Poiseuille,
-        IntegratorKind::Verlet,
-    );
-    check_no_contact_missed(
-        BoundaryKind::Periodic,
-        FlowKind::Rest,
-        IntegratorKind::Verlet,
-    );
+    let cases = [
+        (
+            BoundaryKind::LeesEdwards,
+            FlowKind::Shear,
+            IntegratorKind::Verlet,
+        ),
+        (
+            BoundaryKind::LeesEdwards,
+            FlowKind::Shear,
+            IntegratorKind::Gear,
+        ),
+        (
+            BoundaryKind::LeesEdwards,
+            FlowKind::Shear,
+            IntegratorKind::LammpsVerlet,
+        ),
+        (
+            BoundaryKind::Walls,
+            FlowKind::Poiseuille,
+            IntegratorKind::Verlet,
+        ),
+        (
+            BoundaryKind::Periodic,
+            FlowKind::Rest,
+            IntegratorKind::Verlet,
+        ),
+    ];
+    // The default budget of the fast-disk checks, and none: lists then live until the check
+    // finds a pair outside the list touching (or a box flip), so the check alone keeps every
+    // contact.
+    for (boundary, flow, kind) in cases {
+        for budget in [None, Some(usize::MAX)] {
+            check_no_contact_missed(boundary, flow, kind, budget);
+        }
+    }
 }
 
 #[test]

@@ -11,10 +11,19 @@
 //! separation is d = M d0 + A_i - A_j with M = [[1, s], [0, 1]] (in a channel s = u'(y*) dt for
 //! some y* between the two disks, |s| <= max |u'| dt), and |M d0| >= sigma(s) |d0| with
 //! sigma(s) = sqrt(1 + s^2/4) - |s|/2 its smallest singular value. Such a pair can touch only
-//! once |A_i| + |A_j| + lambda R >= skin with lambda = 1 - sigma(|s|) <= |s|/2. So the list is
-//! rebuilt as soon as q1 + q2 + lambda skin >= skin, with q_i = |A_i| + lambda r_i and q1 >= q2
-//! the two largest (checked only once the cheaper bound 2 max_i |A_i| + lambda (2 r_max + skin)
-//! reaches the skin).
+//! once |A_i| + |A_j| + lambda R >= skin with lambda = 1 - sigma(|s|) <= |s|/2, i.e. once
+//! q_i + q_j >= (1 - lambda) skin with q_i = |A_i| + lambda r_i. Nothing can be missing while
+//! the cheap bound 2 max_i |A_i| + lambda (2 r_max + skin) < skin holds, nor while no disk is
+//! fast (q_i >= (1 - lambda) skin / 2: every pair that could touch has one). Once some are, the
+//! list is kept as long as a check of the fast disks finds no pair outside the list touching
+//! now: each fast disk searches the grid of the build for the disks that could touch it,
+//! sigma |d0| < r_i + r_j + |A_i| + max |A|, and those that were not listed must not touch at the
+//! current positions. The check is exact; its cost grows with the number of fast disks, so
+//! after `check_budget` candidates per disk over a list's life the list is rebuilt instead. In
+//! a large system some disk is always fast, so the fastest two alone would rebuild the list
+//! far more often than a contact is at stake (at 10^6 disks every 19 steps; with the check
+//! every 60 or so, as at 10^3). Without a grid (small boxes) or image codes, the rule is the
+//! bound of the two fastest: rebuild once q1 + q2 + lambda skin >= skin.
 //!
 //! Every pair also carries the image of j it uses, as integer periods (nx, ny): the separation
 //! is d = x_i - x_j - (nx a + ny b) with a = (lx, 0), b = (tilt, ly), so the force loop needs no
@@ -112,10 +121,123 @@ pub struct VerletList {
     ref_time: f64,
     /// Box flips so far at the build, (tilt_total - tilt)/lx.
     ref_flips: f64,
-    cell_start: Vec<u32>,
-    cell_items: Vec<u32>,
-    cell_of: Vec<u32>,
+    /// The cell grid of the last build (no cells when it took all pairs).
+    grid: Grid,
+    /// Steps on which the two fastest disks could have closed a gap of the skin but the check
+    /// of the fast disks found no pair outside the list touching, so the list was kept.
+    pub kept: u64,
+    /// Candidates per disk the checks of the fast disks may visit over a list's life before
+    /// the list is rebuilt instead (default 2: a build visits about 9 per disk in the standard
+    /// case and costs several times more per candidate; measured best of 2, 4, 8, 16).
+    pub check_budget: usize,
+    /// Candidates the checks of the fast disks visited since the build.
+    checked: usize,
     built: bool,
+}
+
+/// The cell grid of a build: the disks binned row by row by their positions then, and the
+/// cell's geometry then. The build's search and the check of the fast disks both walk it.
+#[derive(Debug, Clone, Default)]
+struct Grid {
+    /// Cells per row and rows (0 when the build took all pairs).
+    nx: usize,
+    ny: usize,
+    /// Cell sides.
+    csx: f64,
+    csy: f64,
+    lx: f64,
+    ly: f64,
+    /// The Lees-Edwards offset at the build.
+    tilt: f64,
+    y_periodic: bool,
+    /// First binned index of each cell (one more entry than cells).
+    start: Vec<u32>,
+    /// The disk at each binned index.
+    items: Vec<u32>,
+    /// The cell of each disk.
+    cell_of: Vec<u32>,
+    /// Per binned index: [x wrapped into [0, lx), y, r].
+    binned: Vec<[f64; 3]>,
+    /// Per binned index: the disk's x period floor(x / lx), -1, 0 or 1 for a wrapped disk;
+    /// i8::MIN for a disk far outside (its pairs have no image code).
+    periods: Vec<i8>,
+}
+
+/// A run of a search: the consecutive binned disks a..b of the cells of one row within one x
+/// period, seen through the image shifted by (sx, sy) (row image `up`, x period `w`).
+struct Run {
+    dy: i64,
+    up: i64,
+    w: i64,
+    sx: f64,
+    sy: f64,
+    a: usize,
+    b: usize,
+}
+
+impl Grid {
+    /// Whether a search of `reach` stays within one period of the grid (sees no disk twice).
+    fn fits(&self, reach: f64) -> bool {
+        let kx = (reach / self.csx).ceil() as usize;
+        let ky = (reach / self.csy).ceil() as usize;
+        self.nx >= 2 * kx + 2 && self.ny > 2 * ky
+    }
+
+    /// The runs of disks in the cells within `reach` of the point (xi, yi) (xi in [0, lx)) of
+    /// row `cy`: the rows from the one of yi - reach (from cy when not `below`) to the one of
+    /// yi + reach (within cy -+ ceil(reach / csy)), rows beyond the cell seen through the
+    /// sheared boundary's image, each row's columns as runs of whole x periods (cells of one
+    /// row are consecutive in the binned arrays).
+    #[inline(always)]
+    fn runs(
+        &self,
+        [xi, yi]: [f64; 2],
+        cy: usize,
+        reach: f64,
+        below: bool,
+        mut visit: impl FnMut(Run),
+    ) {
+        let (nx, ny, nxi) = (self.nx, self.ny as i64, self.nx as i64);
+        let (inv_csx, inv_csy) = (1.0 / self.csx, 1.0 / self.csy);
+        let rows = -floor_i64(-reach * inv_csy);
+        let cyi = cy as i64;
+        let first_row = if below {
+            (floor_i64((yi - reach) * inv_csy) - cyi).clamp(-rows, 0)
+        } else {
+            0
+        };
+        let last_row = (floor_i64((yi + reach) * inv_csy) - cyi).clamp(0, rows);
+        for dy in first_row..=last_row {
+            let mut row = cy as i64 + dy;
+            // Image of the row: y shift and the x shift of the sheared boundary.
+            let (mut sy, mut sx, mut up) = (0.0, 0.0, 0);
+            if row >= ny || row < 0 {
+                if !self.y_periodic {
+                    continue;
+                }
+                up = if row < 0 { -1 } else { 1 };
+                row -= up * ny;
+                sy = up as f64 * self.ly;
+                sx = up as f64 * self.tilt;
+            }
+            let lo = floor_i64((xi - reach - sx) * inv_csx);
+            let hi = floor_i64((xi + reach - sx) * inv_csx);
+            let row_start = row as usize * nx;
+            for w in period(lo, nxi)..=period(hi, nxi) {
+                let c0 = (lo.max(w * nxi) - w * nxi) as usize;
+                let c1 = (hi.min(w * nxi + nxi - 1) - w * nxi) as usize;
+                visit(Run {
+                    dy,
+                    up,
+                    w,
+                    sx: sx + w as f64 * self.lx,
+                    sy,
+                    a: self.start[row_start + c0] as usize,
+                    b: self.start[row_start + c1 + 1] as usize,
+                });
+            }
+        }
+    }
 }
 
 impl VerletList {
@@ -123,6 +245,7 @@ impl VerletList {
     pub fn new(skin: f64) -> VerletList {
         VerletList {
             skin,
+            check_budget: 2,
             ..Default::default()
         }
     }
@@ -134,7 +257,7 @@ impl VerletList {
 
     /// True when some contact could be missing from the list (see the module doc for the rule),
     /// or when the box flipped since the build.
-    fn needs_rebuild(&self, sys: &System, flow: &Flow) -> bool {
+    fn needs_rebuild(&mut self, sys: &System, flow: &Flow) -> bool {
         if !self.built || self.ref_pos.len() != sys.len() {
             return true;
         }
@@ -158,20 +281,6 @@ impl VerletList {
             let (ax, ay) = (x.x - x0.x - u, x.y - x0.y);
             ax * ax + ay * ay
         };
-        let parallel = crate::system::parallel(sys.len());
-        let max2 = if parallel {
-            (sys.pos.par_iter().zip(self.ref_pos.par_iter()))
-                .map(nonaffine2)
-                .reduce(|| 0.0, f64::max)
-        } else {
-            let mut m = 0.0f64;
-            for a2 in sys.pos.iter().zip(&self.ref_pos).map(nonaffine2) {
-                if a2 > m {
-                    m = a2;
-                }
-            }
-            m
-        };
         let strain = if periodic {
             s.abs()
         } else {
@@ -179,12 +288,35 @@ impl VerletList {
         };
         let lambda = shrink(strain);
         let r_max = sys.species.iter().map(|s| s.radius).fold(0.0, f64::max);
-        if 2.0 * max2.sqrt() + lambda * (2.0 * r_max + self.skin) < self.skin {
+        // With q_i = |A_i| + lambda r_i, a pair that could touch has q_i + q_j >= (1 - lambda)
+        // skin, so one of its disks is fast: |A_i| >= (1 - lambda) skin / 2 - lambda r_max
+        // (less a rounding margin). The pass for max |A| gathers those, with their |A|^2.
+        let fast = Fast {
+            q: 0.5 * (1.0 - lambda) * self.skin - 1e-9 * self.skin,
+            lambda,
+            r_max,
+        };
+        let parallel = crate::system::parallel(sys.len());
+        let (max2, fast) = if periodic {
+            scan_displacements(sys, &self.ref_pos, |y0| s * (y0 - yc), fast, parallel)
+        } else {
+            let u = |y0| flow.velocity(y0) * dt;
+            scan_displacements(sys, &self.ref_pos, u, fast, parallel)
+        };
+        if fast.is_empty() || 2.0 * max2.sqrt() + lambda * (2.0 * r_max + self.skin) < self.skin {
             return false;
         }
-        // The bound for the worst pair of the two fastest disks: with q_i = |A_i| + lambda r_i,
-        // every pair has |A_i| + |A_j| + lambda (r_i + r_j + skin) <= q1 + q2 + lambda skin,
-        // where q1 >= q2 are the two largest q (a sharper form of the same rule).
+        match self.no_unlisted_contact(sys, &fast, max2.sqrt(), lambda, r_max) {
+            Some(true) => {
+                self.kept += 1;
+                return false;
+            }
+            Some(false) => return true,
+            None => {}
+        }
+        // Without the check: the bound for the worst pair of the two fastest disks, every
+        // pair has |A_i| + |A_j| + lambda (r_i + r_j + skin) <= q1 + q2 + lambda skin, where
+        // q1 >= q2 are the two largest q (a sharper form of the first test).
         let q = |(a, r): ((&Vec2, &Vec2), &f64)| nonaffine2(a).sqrt() + lambda * *r;
         let top2 = |(m1, m2): (f64, f64), v: f64| {
             if v > m1 { (v, m1) } else { (m1, m2.max(v)) }
@@ -202,6 +334,87 @@ impl VerletList {
                 .fold((0.0, 0.0), top2)
         };
         q1 + q2 + lambda * self.skin >= self.skin
+    }
+
+    /// Whether no pair outside the list touches now among the pairs of the `fast` disks (every
+    /// pair that could touch has one; given with their |A_i|^2): each fast disk i is searched in
+    /// the grid of the build for the disks j that could touch it now, those with
+    /// sigma |d0| < r_i + r_j + |A_i| + max |A| (d = M d0 + A_i - A_j, |M d0| >= sigma |d0|);
+    /// of those, the ones that were not within r_i + r_j + skin at the build (not listed; with
+    /// a rounding margin) must not touch now (d through the image of the search, at the
+    /// current positions and cell). None when the check cannot tell (no grid or no image codes,
+    /// a reach beyond the grid, a disk far outside); Some(false), so that the list is rebuilt,
+    /// when a pair outside the list touches or when the checks since the build have visited
+    /// more than `check_budget` candidates per disk.
+    fn no_unlisted_contact(
+        &mut self,
+        sys: &System,
+        fast: &[(u32, f64)],
+        a_max: f64,
+        lambda: f64,
+        r_max: f64,
+    ) -> Option<bool> {
+        let g = &self.grid;
+        if g.nx == 0 || self.codes.len() != self.pairs.len() || g.cell_of.len() != sys.len() {
+            return None;
+        }
+        let sigma = 1.0 - lambda;
+        let shifts = ImageShifts::new(&sys.cell);
+        let (pos, radius, lx, skin) = (&sys.pos[..], &sys.radius[..], g.lx, self.skin);
+        for &(i, a2) in fast {
+            let i = i as usize;
+            let ri = radius[i];
+            let gap = a2.sqrt() + a_max;
+            let reach = (ri + r_max + gap) / sigma * (1.0 + 1e-9);
+            let p0 = self.ref_pos[i];
+            let fi = floor_i64(p0.x / lx);
+            if !g.fits(reach) || fi.abs() > 100 {
+                return None;
+            }
+            if self.checked > self.check_budget.saturating_mul(sys.len()) {
+                return Some(false);
+            }
+            let xi0 = p0.x - fi as f64 * lx;
+            let mut unlisted = false;
+            let mut visited = 0;
+            g.runs(
+                [xi0, p0.y],
+                g.cell_of[i] as usize / g.nx,
+                reach,
+                true,
+                |run| {
+                    visited += run.b - run.a;
+                    for k in run.a..run.b {
+                        let q = g.binned[k];
+                        let d0 = Vec2::new(xi0 - (q[0] + run.sx), p0.y - (q[1] + run.sy));
+                        let rc = ri + q[2];
+                        let (listed, near) = (rc + skin, (rc + gap) / sigma * (1.0 + 1e-9));
+                        let d02 = d0.norm_squared();
+                        // Listed at the build, or too far to touch now (the disk itself is listed
+                        // in neither, and sits at d0 = 0).
+                        if d02 < listed * listed * (1.0 - 1e-9) || d02 >= near * near {
+                            continue;
+                        }
+                        let (j, fj) = (g.items[k] as usize, g.periods[k]);
+                        let code = (fj != i8::MIN)
+                            .then(|| image_code(run.w + fi - fj as i64, run.up))
+                            .flatten();
+                        unlisted |= match code {
+                            Some(code) => {
+                                let d = pos[i] - pos[j] - shifts.get(code).0;
+                                d.norm_squared() < rc * rc
+                            }
+                            None => true,
+                        };
+                    }
+                },
+            );
+            self.checked += visited;
+            if unlisted {
+                return Some(false);
+            }
+        }
+        Some(true)
     }
 
     /// If some contact could be missing, wrap every disk into the cell and rebuild; returns
@@ -312,6 +525,8 @@ impl VerletList {
         self.codes.clear();
         self.builds += 1;
         self.built = true;
+        self.checked = 0;
+        self.grid.nx = 0;
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(&sys.pos);
         self.ref_tilt_total = sys.cell.tilt_total;
@@ -327,17 +542,17 @@ impl VerletList {
         let target = 2.0 * r_min + self.skin;
         let nx = (cell.lx / target).floor() as usize;
         let ny = (cell.ly / target).floor() as usize;
-        let csx = cell.lx / nx.max(1) as f64;
-        let csy = cell.ly / ny.max(1) as f64;
-        let reach_max = 2.0 * r_max + self.skin;
-        let kx = (reach_max / csx).ceil() as usize;
-        let ky = (reach_max / csy).ceil() as usize;
-        if nx < 2 * kx + 2 || ny < 2 * ky + 1 {
+        let g = &mut self.grid;
+        (g.csx, g.csy) = (cell.lx / nx.max(1) as f64, cell.ly / ny.max(1) as f64);
+        (g.lx, g.ly, g.tilt, g.y_periodic) = (cell.lx, cell.ly, cell.tilt, cell.y_periodic);
+        (g.nx, g.ny) = (nx, ny);
+        if !g.fits(2.0 * r_max + self.skin) {
+            g.nx = 0;
             self.build_all_pairs(sys);
             self.build_codes(sys);
             return;
         }
-        let inv_csx = 1.0 / csx;
+        let (csx, csy) = (g.csx, g.csy);
         let ncell = nx * ny;
         // Counting sort of particles into cells (the per-disk maps on all threads for large
         // systems; the same result at any thread count).
@@ -348,29 +563,50 @@ impl VerletList {
             let cy = ((p.y.max(0.0) / csy) as usize).min(ny - 1);
             (cy * nx + cx) as u32
         };
-        self.cell_of.clear();
+        g.cell_of.clear();
         if parallel {
             sys.pos
                 .par_iter()
                 .map(cell_index)
-                .collect_into_vec(&mut self.cell_of);
+                .collect_into_vec(&mut g.cell_of);
         } else {
-            self.cell_of.extend(sys.pos.iter().map(cell_index));
+            g.cell_of.extend(sys.pos.iter().map(cell_index));
         }
-        self.cell_start.clear();
-        self.cell_start.resize(ncell + 1, 0);
-        for &c in &self.cell_of {
-            self.cell_start[c as usize + 1] += 1;
+        g.start.clear();
+        g.start.resize(ncell + 1, 0);
+        for &c in &g.cell_of {
+            g.start[c as usize + 1] += 1;
         }
         for c in 0..ncell {
-            self.cell_start[c + 1] += self.cell_start[c];
+            g.start[c + 1] += g.start[c];
         }
-        self.cell_items.clear();
-        self.cell_items.resize(n, 0);
-        let mut fill = self.cell_start.clone();
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            self.cell_items[fill[c as usize] as usize] = i as u32;
+        g.items.clear();
+        g.items.resize(n, 0);
+        let mut fill = g.start.clone();
+        for (i, &c) in g.cell_of.iter().enumerate() {
+            g.items[fill[c as usize] as usize] = i as u32;
             fill[c as usize] += 1;
+        }
+        // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
+        // reads memory in sequence and builds each candidate's image shift from the cell visit;
+        // beside them each disk's x period floor(x / lx), from which a pair's image code
+        // follows (a disk far outside gets i8::MIN, whose pairs have no code: the list then
+        // falls back to the minimum image).
+        let bin = |&j: &u32| {
+            let p = sys.pos[j as usize];
+            let f = floor_i64(p.x / cell.lx);
+            let period = if f.abs() <= 100 { f as i8 } else { i8::MIN };
+            ([xb(p.x), p.y, sys.radius[j as usize]], period)
+        };
+        if parallel {
+            (g.items.par_iter().map(bin)).unzip_into_vecs(&mut g.binned, &mut g.periods);
+        } else {
+            g.binned.clear();
+            g.periods.clear();
+            for (b, p) in g.items.iter().map(bin) {
+                g.binned.push(b);
+                g.periods.push(p);
+            }
         }
         // Disk i takes the disks j smaller than itself in its whole reach and, among the disks
         // of its own radius, a half stencil: the rows above its own, and in its own row the
@@ -378,78 +614,34 @@ impl VerletList {
         // same point with the larger index), so every pair is found once. Disks are searched
         // in fixed chunks (in parallel for large systems) and the chunks joined in order, so
         // the list is the same at any thread count.
-        // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
-        // reads memory in sequence and builds each candidate's image shift from the cell visit;
-        // beside them each disk's x period floor(x / lx) (-1, 0 or 1 for a wrapped disk), from
-        // which a pair's image code follows; a disk far outside gets i8::MIN, whose pairs have
-        // no code (the list then falls back to the minimum image).
-        let bin = |&j: &u32| {
-            let p = sys.pos[j as usize];
-            let f = floor_i64(p.x / cell.lx);
-            let period = if f.abs() <= 100 { f as i8 } else { i8::MIN };
-            ([xb(p.x), p.y, sys.radius[j as usize]], period)
-        };
-        let (binned, periods): (Vec<[f64; 3]>, Vec<i8>) = if parallel {
-            self.cell_items.par_iter().map(bin).unzip()
-        } else {
-            self.cell_items.iter().map(bin).unzip()
-        };
-        let (cell_start, cell_items, cell_of) = (
-            &self.cell_start[..],
-            &self.cell_items[..],
-            &self.cell_of[..],
-        );
-        let (binned, periods) = (&binned[..], &periods[..]);
+        let g = &self.grid;
+        let (cell_of, items, binned, periods) =
+            (&g.cell_of[..], &g.items[..], &g.binned[..], &g.periods[..]);
         let skin = self.skin;
-        let (lx, ly, tilt, y_periodic) = (cell.lx, cell.ly, cell.tilt, cell.y_periodic);
+        let lx = cell.lx;
         let (pos, radius) = (&sys.pos[..], &sys.radius[..]);
-        // A `move` closure of copies: nothing it reads can alias the pairs it pushes, so the
-        // loop keeps its constants in registers.
         let search = move |i: usize, out: &mut Vec<[u32; 2]>, codes: &mut Vec<u8>| {
             let pi = pos[i];
             let fi = floor_i64(pi.x / lx);
             let xi = pi.x - fi as f64 * lx;
             let ri = radius[i];
-            let reach = 2.0 * ri + skin;
-            let rows = -floor_i64(-reach / csy);
             // Only a disk larger than the smallest has partners in the rows below.
-            let first_row = if ri > r_min { -rows } else { 0 };
-            let cy = cell_of[i] as usize / nx;
-            for dy in first_row..=rows {
-                let mut row = cy as i64 + dy;
-                // Image of the row: y shift and the x shift of the sheared boundary.
-                let (mut sy, mut sx, mut up) = (0.0, 0.0, 0);
-                if row >= ny as i64 || row < 0 {
-                    if !y_periodic {
-                        continue;
-                    }
-                    up = if row < 0 { -1 } else { 1 };
-                    row -= up * ny as i64;
-                    sy = up as f64 * ly;
-                    sx = up as f64 * tilt;
-                }
-                let lo = floor_i64((xi - reach - sx) * inv_csx);
-                let hi = floor_i64((xi + reach - sx) * inv_csx);
-                let row_start = row as usize * nx;
-                // Columns lo..=hi as runs of whole periods: cells of one row are consecutive
-                // in the binned arrays, so each run is one contiguous range of disks.
-                let (below, own_row) = (dy < 0, dy == 0);
-                let nxi = nx as i64;
-                for w in period(lo, nxi)..=period(hi, nxi) {
-                    let c0 = (lo.max(w * nxi) - w * nxi) as usize;
-                    let c1 = (hi.min(w * nxi + nxi - 1) - w * nxi) as usize;
-                    let shift = sx + w as f64 * lx;
-                    let a = cell_start[row_start + c0] as usize;
-                    let b = cell_start[row_start + c1 + 1] as usize;
+            let below = ri > r_min;
+            g.runs(
+                [xi, pi.y],
+                cell_of[i] as usize / nx,
+                2.0 * ri + skin,
+                below,
+                |run| {
+                    let (below, own_row) = (run.dy < 0, run.dy == 0);
                     // Branch-free acceptance (non-short-circuit `&`, `|`): equal radii take the
                     // half stencil, which also excludes the disk itself.
-                    let run = binned[a..b]
-                        .iter()
-                        .zip(&cell_items[a..b])
-                        .zip(&periods[a..b]);
-                    for ((q, &j), &fj) in run {
+                    let candidates = (binned[run.a..run.b].iter())
+                        .zip(&items[run.a..run.b])
+                        .zip(&periods[run.a..run.b]);
+                    for ((q, &j), &fj) in candidates {
                         let rj = q[2];
-                        let d = Vec2::new(xi - (q[0] + shift), pi.y - (q[1] + sy));
+                        let d = Vec2::new(xi - (q[0] + run.sx), pi.y - (q[1] + run.sy));
                         let ahead = (d.y < 0.0)
                             | ((d.y == 0.0) & ((d.x < 0.0) | ((d.x == 0.0) & (j as usize > i))));
                         let half = !below & (!own_row | ahead);
@@ -458,12 +650,12 @@ impl VerletList {
                         if near & ((rj < ri) | ((rj == ri) & half)) {
                             out.push([i as u32, j]);
                             // j's image: x_j + (w + fi - fj) a + up b.
-                            let nx = w + fi - fj as i64;
-                            codes.push(image_code(nx, up).unwrap_or(NO_CODE));
+                            let nx = run.w + fi - fj as i64;
+                            codes.push(image_code(nx, run.up).unwrap_or(NO_CODE));
                         }
                     }
-                }
-            }
+                },
+            );
         };
         const CHUNK: usize = 4096;
         let chunks = n.div_ceil(CHUNK);
@@ -510,6 +702,76 @@ impl VerletList {
             }
         }
     }
+}
+
+/// The fast disks: q_i = |A_i| + lambda r_i >= q.
+#[derive(Clone, Copy)]
+struct Fast {
+    q: f64,
+    lambda: f64,
+    r_max: f64,
+}
+
+/// max |A_i|^2 over the disks, and the fast disks as (index, |A_i|^2) in index order, where
+/// A_i = x_i - x0_i - U(y0_i) e_x with U = `affine`: plain loops over blocks of disks (all
+/// threads for large systems; the same result at any thread count), the maximum in four lanes,
+/// the fast disks looked for only in a run of disks with |A| >= q - lambda r_max.
+fn scan_displacements(
+    sys: &System,
+    ref_pos: &[Vec2],
+    affine: impl Fn(f64) -> f64 + Sync,
+    fast: Fast,
+    parallel: bool,
+) -> (f64, Vec<(u32, f64)>) {
+    const RUN: usize = 64;
+    let fast_a2 = (fast.q - fast.lambda * fast.r_max).max(0.0).powi(2);
+    let radius = &sys.radius[..];
+    let is_fast = |i: usize, a2: f64| a2.sqrt() + fast.lambda * radius[i] >= fast.q;
+    let block = |offset: usize, x: &[Vec2], x0: &[Vec2]| {
+        let (mut lanes, mut fast) = ([0.0f64; 4], vec![]);
+        let mut a2 = [0.0f64; RUN];
+        for (r, (x, x0)) in x.chunks(RUN).zip(x0.chunks(RUN)).enumerate() {
+            let a2 = &mut a2[..x.len()];
+            for ((a2, x), x0) in a2.iter_mut().zip(x).zip(x0) {
+                let (ax, ay) = (x.x - x0.x - affine(x0.y), x.y - x0.y);
+                *a2 = ax * ax + ay * ay;
+            }
+            let mut m = [0.0f64; 4];
+            let quads = a2.chunks_exact(4);
+            let rest = quads.remainder();
+            for q in quads {
+                for (m, &v) in m.iter_mut().zip(q) {
+                    *m = if v > *m { v } else { *m };
+                }
+            }
+            for (m, &v) in m.iter_mut().zip(rest) {
+                *m = if v > *m { v } else { *m };
+            }
+            if m.iter().any(|&m| m >= fast_a2) {
+                let first = offset + r * RUN;
+                for (k, &a) in a2.iter().enumerate() {
+                    if a >= fast_a2 && is_fast(first + k, a) {
+                        fast.push(((first + k) as u32, a));
+                    }
+                }
+            }
+            for (l, m) in lanes.iter_mut().zip(m) {
+                *l = if m > *l { m } else { *l };
+            }
+        }
+        (lanes.into_iter().fold(0.0, f64::max), fast)
+    };
+    let n = sys.len();
+    if !parallel {
+        return block(0, &sys.pos[..n], &ref_pos[..n]);
+    }
+    let parts: Vec<(f64, Vec<(u32, f64)>)> = (sys.pos.par_chunks(crate::system::BLOCK))
+        .zip(ref_pos.par_chunks(crate::system::BLOCK))
+        .enumerate()
+        .map(|(b, (x, x0))| block(b * crate::system::BLOCK, x, x0))
+        .collect();
+    let max2 = parts.iter().map(|p| p.0).fold(0.0, f64::max);
+    (max2, parts.into_iter().flat_map(|p| p.1).collect())
 }
 
 /// 1 - sigma(s), sigma(s) = sqrt(1 + s^2/4) - |s|/2 the smallest singular value of the shear
