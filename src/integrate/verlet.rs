@@ -38,28 +38,54 @@ impl Integrator for VelocityVerlet {
         }
         let dtv = d.dt;
         let par = crate::system::parallel(sys.len());
-        // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
-        let kick_drift = |x: &mut [Vec2], v: &mut [Vec2], f: &[Vec2], dtfm: &[f64]| {
-            for ((x, v), (f, dtfm)) in x.iter_mut().zip(v).zip(f.iter().zip(dtfm)) {
-                v.x += dtfm * f.x;
-                v.y += dtfm * f.y;
-                x.x += dtv * v.x;
-                x.y += dtv * v.y;
+        // Without walls the same pass starts the next forces from the drag at the new state
+        // (walls reflect some disks after it: there the force evaluation sets the drag).
+        let drag_here = sys.cell.y_periodic;
+        {
+            let drag = d.forces.drag_on();
+            // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
+            let kick_drift =
+                |x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], k: &[usize]| {
+                    let disks = x.iter_mut().zip(v).zip(f.iter_mut().zip(dtfm).zip(k));
+                    for ((x, v), ((f, dtfm), k)) in disks {
+                        v.x += dtfm * f.x;
+                        v.y += dtfm * f.y;
+                        x.x += dtv * v.x;
+                        x.y += dtv * v.y;
+                        if drag_here {
+                            *f = drag(*k, *v, x.y);
+                        }
+                    }
+                };
+            if par {
+                (sys.pos
+                    .par_chunks_mut(BLOCK)
+                    .zip(sys.vel.par_chunks_mut(BLOCK)))
+                .zip(
+                    sys.force
+                        .par_chunks_mut(BLOCK)
+                        .zip(self.dtfm.par_chunks(BLOCK)),
+                )
+                .zip(sys.kind.par_chunks(BLOCK))
+                .for_each(|(((x, v), (f, m)), k)| kick_drift(x, v, f, m, k));
+            } else {
+                kick_drift(
+                    &mut sys.pos,
+                    &mut sys.vel,
+                    &mut sys.force,
+                    &self.dtfm,
+                    &sys.kind,
+                );
             }
-        };
-        if par {
-            (sys.pos
-                .par_chunks_mut(BLOCK)
-                .zip(sys.vel.par_chunks_mut(BLOCK)))
-            .zip(sys.force.par_chunks(BLOCK).zip(self.dtfm.par_chunks(BLOCK)))
-            .for_each(|((x, v), (f, m))| kick_drift(x, v, f, m));
-        } else {
-            kick_drift(&mut sys.pos, &mut sys.vel, &sys.force, &self.dtfm);
         }
         reflect_walls(sys, |_| {});
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, d.dt);
-        d.forces.compute(sys);
+        if drag_here {
+            d.forces.compute_from_drag(sys);
+        } else {
+            d.forces.compute(sys);
+        }
         let kick = |v: &mut [Vec2], f: &[Vec2], dtfm: &[f64]| {
             for (v, (f, dtfm)) in v.iter_mut().zip(f.iter().zip(dtfm)) {
                 v.x += dtfm * f.x;

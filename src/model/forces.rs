@@ -109,6 +109,31 @@ impl ForceField {
     pub fn compute(&mut self, sys: &mut System) {
         self.list.update(sys, &self.flow);
         self.drag.start(sys, &self.flow);
+        self.add_pair_forces(sys);
+    }
+
+    /// [`compute`](Self::compute) when every force already holds [`drag_on`](Self::drag_on)
+    /// its disk at the current state (set by the integrator's pass that moved the disks, which
+    /// saves a pass over memory): the drag is redone only when the list's rebuild wrapped the
+    /// disks into the cell. The same bits as `compute`.
+    pub fn compute_from_drag(&mut self, sys: &mut System) {
+        if self.list.update(sys, &self.flow) {
+            self.drag.start(sys, &self.flow);
+        }
+        self.add_pair_forces(sys);
+    }
+
+    /// The drag on a disk of species k at velocity v and height y, as `compute` starts its
+    /// force (zero without drag), as a function of (k, v, y).
+    #[inline(always)]
+    pub fn drag_on(&self) -> impl Fn(usize, Vec2, f64) -> Vec2 + Sync + '_ {
+        let off = self.drag.is_off();
+        let drag = self.drag.kernel(&self.flow);
+        move |k, v, y| if off { Vec2::zeros() } else { drag(k, v, y) }
+    }
+
+    /// Add the listed pairs' contact forces to the forces (the list up to date).
+    fn add_pair_forces(&mut self, sys: &mut System) {
         let per_atom_mass = *self
             .per_atom_mass
             .get_or_insert_with(|| has_per_atom_mass(sys));

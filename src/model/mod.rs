@@ -147,6 +147,28 @@ impl Drag {
         self.six_pi_eta == 0.0
     }
 
+    /// The drag on a disk of species k at velocity v and height y: -gamma_k v + gamma_k u(y)
+    /// e_x, the push added only when the flow moves (as LAMMPS's `fix addforce`, absent then).
+    #[inline(always)]
+    pub fn on(&self, k: usize, v: Vec2, y: f64, flow: &Flow) -> Vec2 {
+        self.kernel(flow)(k, v, y)
+    }
+
+    /// [`on`](Self::on) as a function of (k, v, y), its branches on the flow taken once.
+    #[inline(always)]
+    pub fn kernel<'a>(&'a self, flow: &'a Flow) -> impl Fn(usize, Vec2, f64) -> Vec2 + Sync + 'a {
+        let pushing = flow.amplitude() != 0.0;
+        let (gamma, push) = (&self.gamma[..], &self.push[..]);
+        move |k, v, y| {
+            let g = gamma[k];
+            let mut f = Vec2::new(-(g * v.x), -(g * v.y));
+            if pushing {
+                f.x += push[k] * flow.shape(y);
+            }
+            f
+        }
+    }
+
     /// Start a force evaluation: every force set to the drag alone, -gamma_k v + gamma_k u(y)
     /// e_x (the pair forces are then added to it; one pass instead of clearing and adding).
     pub fn start(&self, sys: &mut System, flow: &Flow) {
@@ -156,16 +178,12 @@ impl Drag {
             sys.clear_forces();
             return;
         }
-        let pushing = flow.amplitude() != 0.0;
         // One run of disks: a plain loop, which the compiler keeps tight (the parallel path
         // hands each thread blocks of it rather than single disks).
+        let drag = self.kernel(flow);
         let run = |f: &mut [Vec2], v: &[Vec2], x: &[Vec2], k: &[usize]| {
             for (f, ((v, x), k)) in f.iter_mut().zip(v.iter().zip(x).zip(k)) {
-                let g = self.gamma[*k];
-                *f = Vec2::new(-(g * v.x), -(g * v.y));
-                if pushing {
-                    f.x += self.push[*k] * flow.shape(x.y);
-                }
+                *f = drag(*k, *v, x.y);
             }
         };
         if crate::system::parallel(n) {
