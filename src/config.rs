@@ -399,6 +399,13 @@ impl Config {
                 "at least one species is needed",
             ));
         }
+        if self.species.len() > crate::system::MAX_SPECIES {
+            return Err(Error::config(
+                "species",
+                format!("{} tables", self.species.len()),
+                format!("at most {} species", crate::system::MAX_SPECIES),
+            ));
+        }
         for (k, s) in self.species.iter().enumerate() {
             positive(&format!("species.{k}.radius_ratio"), s.radius_ratio)?;
             positive(&format!("species.{k}.number_ratio"), s.number_ratio)?;

@@ -243,7 +243,12 @@ pub fn execute(config: &Config, start: Start, opts: &RunOptions) -> Result<Summa
             .species
             .iter()
             .enumerate()
-            .map(|(k, s)| (s.name.clone(), sys.kind.iter().filter(|&&x| x == k).count()))
+            .map(|(k, s)| {
+                (
+                    s.name.clone(),
+                    sys.kind.iter().filter(|&&x| x as usize == k).count(),
+                )
+            })
             .collect(),
         integrator: format!("{:?}", config.integrator.kind).to_lowercase(),
         dt: config.integrator.dt,

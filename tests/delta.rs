@@ -63,7 +63,7 @@ fn random_mixture_is_small_and_stripes_are_large() {
     let mut striped = sys.clone();
     let (mut nb, mut ns) = (0usize, 0usize);
     for i in 0..striped.len() {
-        let y = if striped.kind[i] == big {
+        let y = if striped.kind[i] as usize == big {
             nb += 1;
             3.5 + ((nb * 7) % 20) as f64 * 0.1 + 20.0 * ((nb % 5) as f64)
         } else {

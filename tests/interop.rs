@@ -57,7 +57,7 @@ fn dump_round_trips_through_chemfiles_and_own_reader() {
         }
         worst_pos = worst_pos.max((c.pos[i] - sys.pos[i]).amax());
         worst = worst.max(ulps(c.radius.as_ref().unwrap()[i], sys.radius[i]));
-        assert_eq!(c.kind[i], sys.kind[i]);
+        assert_eq!(c.kind[i], sys.kind[i] as usize);
         assert_eq!(own.pos[i], sys.pos[i], "own reader position {i} is exact");
         assert_eq!(own.vel.as_ref().unwrap()[i], sys.vel[i]);
         assert_eq!(own.mass.as_ref().unwrap()[i], sys.mass[i]);

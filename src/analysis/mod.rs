@@ -45,7 +45,7 @@ impl Strips {
         let mut count = vec![0usize; n];
         let periodic = sys.cell.y_periodic;
         for (i, (x, v, _)) in sys.wrapped_states().enumerate() {
-            let (y, r, k) = (x.y, sys.radius[i], sys.kind[i]);
+            let (y, r, k) = (x.y, sys.radius[i], sys.kind[i] as usize);
             let first = ((y - r) / h).floor() as i64;
             let last = ((y + r) / h).floor() as i64;
             for m in first..=last {
@@ -248,6 +248,16 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
             )
         })?;
         let ntypes = f.kind.iter().max().map(|k| k + 1).unwrap_or(0);
+        if ntypes > crate::system::MAX_SPECIES {
+            return Err(Error::parse(
+                path,
+                1,
+                format!(
+                    "dump has {ntypes} atom types; lanes handles at most {}",
+                    crate::system::MAX_SPECIES
+                ),
+            ));
+        }
         let species: Vec<Species> = (0..ntypes)
             .map(|k| Species {
                 name: format!("type{}", k + 1),

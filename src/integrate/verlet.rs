@@ -45,7 +45,7 @@ impl Integrator for VelocityVerlet {
             let drag = d.forces.drag_on();
             // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
             let kick_drift =
-                |x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], k: &[usize]| {
+                |x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], k: &[u8]| {
                     let disks = x.iter_mut().zip(v).zip(f.iter_mut().zip(dtfm).zip(k));
                     for ((x, v), ((f, dtfm), k)) in disks {
                         v.x += dtfm * f.x;
@@ -53,7 +53,7 @@ impl Integrator for VelocityVerlet {
                         x.x += dtv * v.x;
                         x.y += dtv * v.y;
                         if drag_here {
-                            *f = drag(*k, *v, x.y);
+                            *f = drag(*k as usize, *v, x.y);
                         }
                     }
                 };

@@ -44,7 +44,7 @@ pub fn to_data_string(sys: &System) -> String {
             s,
             "{} {} {} {} {} {} 0 {} {} 0",
             i + 1,
-            sys.kind[i] + 1,
+            sys.kind[i] as usize + 1,
             g17(2.0 * r),
             g17(density_for_mass(r, sys.mass[i])),
             g17(x.x),

@@ -42,7 +42,7 @@ pub fn write_frame(out: &mut impl Write, sys: &System, timestep: u64) -> std::io
             out,
             "{} {} {} {} {} {} 0 {} {} 0 {} {}",
             i + 1,
-            sys.kind[i] + 1,
+            sys.kind[i] as usize + 1,
             g17(sys.radius[i]),
             g17(sys.mass[i]),
             g17(x.x),

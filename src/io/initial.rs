@@ -52,7 +52,11 @@ pub fn read_checkpoint(path: &Path, config: &Config) -> Result<System> {
             format!("the ids must be 0..{n} in order (the checkpoint writer's order)"),
         ));
     }
-    if let Some(i) = sys.kind.iter().position(|&k| k >= sys.species.len()) {
+    if let Some(i) = sys
+        .kind
+        .iter()
+        .position(|&k| k as usize >= sys.species.len())
+    {
         return Err(Error::parse(
             path,
             1,

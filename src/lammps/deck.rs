@@ -73,7 +73,7 @@ fn masses(sys: &System) -> String {
     let mut s = String::new();
     for (k, sp) in sys.species.iter().enumerate() {
         let uniform = (0..sys.len())
-            .filter(|&i| sys.kind[i] == k)
+            .filter(|&i| sys.kind[i] as usize == k)
             .all(|i| sys.mass[i] == sp.mass);
         if uniform {
             s.push_str(&format!(
@@ -82,7 +82,7 @@ fn masses(sys: &System) -> String {
                 g17(sp.mass)
             ));
         } else {
-            for i in (0..sys.len()).filter(|&i| sys.kind[i] == k) {
+            for i in (0..sys.len()).filter(|&i| sys.kind[i] as usize == k) {
                 s.push_str(&format!(
                     "set             atom {} mass {}\n",
                     i + 1,

@@ -204,7 +204,7 @@ struct Disks<'a> {
     pos: &'a [Vec2],
     vel: &'a [Vec2],
     radius: &'a [f64],
-    kind: &'a [usize],
+    kind: &'a [u8],
     mass: &'a [f64],
 }
 
@@ -284,7 +284,7 @@ fn pair_force<const PER_ATOM_MASS: bool>(
     let vj_x = vj.x + ny * tilt_rate;
     let vr = Vec2::new(vi.x - vj_x, vi.y - vj.y);
     let vnnr = vr.x * n.x + vr.y * n.y;
-    let c = table.get(sys.kind[i], sys.kind[j]);
+    let c = table.get(sys.kind[i] as usize, sys.kind[j] as usize);
     let delta = radsum - r;
     let fne = c.stiffness * delta;
     let damping = if PER_ATOM_MASS {
@@ -335,7 +335,7 @@ fn pair_forces_lanes<const PER_ATOM_MASS: bool, S: Separation>(
     let vr_y = lanes(&|l| s.vel[ij[l].0].y) - lanes(&|l| s.vel[ij[l].1].y);
     let vnnr = vr_x * nx + vr_y * ny;
     let c: [&PairCoeffs; LANES] =
-        std::array::from_fn(|l| table.get(s.kind[ij[l].0], s.kind[ij[l].1]));
+        std::array::from_fn(|l| table.get(s.kind[ij[l].0] as usize, s.kind[ij[l].1] as usize));
     let delta = radsum - r;
     let stiffness = lanes(&|l| c[l].stiffness);
     let fne = stiffness * delta;
@@ -383,7 +383,7 @@ fn record<const FULL: bool>(st: &mut ContactStats, p: &PairForce, i: usize, j: u
 }
 
 fn has_per_atom_mass(sys: &System) -> bool {
-    (0..sys.len()).any(|i| sys.mass[i] != sys.species[sys.kind[i]].mass)
+    (0..sys.len()).any(|i| sys.mass[i] != sys.species[sys.kind[i] as usize].mass)
 }
 
 /// Pair contact forces for the given pairs (minimum image) on one thread: f_i += f, f_j -= f

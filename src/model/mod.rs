@@ -181,9 +181,9 @@ impl Drag {
         // One run of disks: a plain loop, which the compiler keeps tight (the parallel path
         // hands each thread blocks of it rather than single disks).
         let drag = self.kernel(flow);
-        let run = |f: &mut [Vec2], v: &[Vec2], x: &[Vec2], k: &[usize]| {
+        let run = |f: &mut [Vec2], v: &[Vec2], x: &[Vec2], k: &[u8]| {
             for (f, ((v, x), k)) in f.iter_mut().zip(v.iter().zip(x).zip(k)) {
-                *f = drag(*k, *v, x.y);
+                *f = drag(*k as usize, *v, x.y);
             }
         };
         if crate::system::parallel(n) {

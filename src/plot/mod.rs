@@ -74,7 +74,7 @@ pub fn snapshot(sys: &System, path: &Path, pixels: u32, v_scale: f64, title: &st
                 }
                 root.draw(&Circle::new(px, r, fill.filled()))
                     .map_err(|e| plot_err(path, e))?;
-                if sys.kind[i] == big {
+                if sys.kind[i] as usize == big {
                     root.draw(&Circle::new(px, r, BLACK.stroke_width(2)))
                         .map_err(|e| plot_err(path, e))?;
                 }

@@ -57,6 +57,9 @@ pub struct Species {
     pub mass: f64,
 }
 
+/// Most species a system holds (species indices are one byte).
+pub const MAX_SPECIES: usize = 256;
+
 /// All per-particle arrays plus the cell, time and step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct System {
@@ -67,8 +70,8 @@ pub struct System {
     /// written in id order ([`by_id`](Self::by_id)).
     #[serde(default)]
     pub id: Vec<u32>,
-    /// Species index of each particle.
-    pub kind: Vec<usize>,
+    /// Species index of each particle (one byte: the per-disk passes stream it every step).
+    pub kind: Vec<u8>,
     /// Radius of each particle.
     pub radius: Vec<f64>,
     /// Mass of each particle.
@@ -135,10 +138,11 @@ impl System {
         }
     }
 
-    /// Add one particle of species `kind` at `x` with velocity `v`.
+    /// Add one particle of species `kind` (an index of the species table, below
+    /// [`MAX_SPECIES`]) at `x` with velocity `v`.
     pub fn push(&mut self, kind: usize, x: Vec2, v: Vec2) {
         self.id.push(self.id.len() as u32);
-        self.kind.push(kind);
+        self.kind.push(kind as u8);
         self.radius.push(self.species[kind].radius);
         self.mass.push(self.species[kind].mass);
         self.pos.push(x);
