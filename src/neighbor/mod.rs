@@ -123,8 +123,8 @@ pub struct VerletList {
     ref_flips: f64,
     /// The cell grid of the last build (no cells when it took all pairs).
     grid: Grid,
-    /// Steps on which the two fastest disks could have closed a gap of the skin but the check
-    /// of the fast disks found no pair outside the list touching, so the list was kept.
+    /// Steps on which some disk was fast, so that the bound alone could not keep the list, and
+    /// the check of the fast disks kept it (no pair outside the list touching).
     pub kept: u64,
     /// Candidates per disk the checks of the fast disks may visit over a list's life before
     /// the list is rebuilt instead (default 2: a build visits about 9 per disk in the standard
