@@ -56,8 +56,9 @@ pub fn bench_state(cfg: &Config) -> Result<System> {
 }
 
 /// `state` after `steps` untimed steps of the sheared flow (Verlet, all threads): the fresh
-/// flow heats the disks for the first few hundred steps (at 10^5 disks 0.13 neighbour builds
-/// per step over the first 100 steps, 0.04 from step 300 on), which the paper's 150 000-step
+/// flow heats the disks for the first few hundred steps (at 10^5 disks, with the rebuild rule
+/// before the kept lists, 0.13 neighbour builds per step over the first 100 steps, 0.04 from
+/// step 300 on), which the paper's 150 000-step
 /// runs never see; the engine and LAMMPS are both timed from the state after it.
 pub fn warm_up(cfg: &Config, state: &System, steps: u64) -> Result<System> {
     let mut sys = state.clone();
