@@ -50,12 +50,9 @@ impl Integrator for Gear {
             };
         let (acc, jerk, snap) = (&mut self.acc, &mut self.jerk, &mut self.snap);
         if par {
-            (sys.pos
-                .par_chunks_mut(BLOCK)
-                .zip(sys.vel.par_chunks_mut(BLOCK)))
-            .zip(acc.par_chunks_mut(BLOCK).zip(jerk.par_chunks_mut(BLOCK)))
-            .zip(snap.par_chunks(BLOCK))
-            .for_each(|(((x, v), (a, b)), c)| predict(x, v, a, b, c));
+            state_blocks(&mut sys.pos, &mut sys.vel, acc, jerk)
+                .zip(snap.par_chunks(BLOCK))
+                .for_each(|(((x, v), (a, b)), c)| predict(x, v, a, b, c));
         } else {
             predict(&mut sys.pos, &mut sys.vel, acc, jerk, snap);
         }
@@ -91,13 +88,10 @@ impl Integrator for Gear {
         };
         let (acc, jerk, snap) = (&mut self.acc, &mut self.jerk, &mut self.snap);
         if par {
-            (sys.pos
-                .par_chunks_mut(BLOCK)
-                .zip(sys.vel.par_chunks_mut(BLOCK)))
-            .zip(acc.par_chunks_mut(BLOCK).zip(jerk.par_chunks_mut(BLOCK)))
-            .zip(snap.par_chunks_mut(BLOCK))
-            .zip(sys.force.par_chunks(BLOCK).zip(sys.mass.par_chunks(BLOCK)))
-            .for_each(|((((x, v), (a, b)), c), (f, m))| correct(x, v, a, b, c, f, m));
+            state_blocks(&mut sys.pos, &mut sys.vel, acc, jerk)
+                .zip(snap.par_chunks_mut(BLOCK))
+                .zip(sys.force.par_chunks(BLOCK).zip(sys.mass.par_chunks(BLOCK)))
+                .for_each(|((((x, v), (a, b)), c), (f, m))| correct(x, v, a, b, c, f, m));
         } else {
             correct(
                 &mut sys.pos,
@@ -126,6 +120,23 @@ impl Integrator for Gear {
             }
         }
     }
+}
+
+/// Blocks of BLOCK disks of the four arrays that both Gear passes change, ((x, v), (a, b)),
+/// to be handed to threads (each pass zips its other arrays on).
+type StateBlocks<'a> = (
+    (&'a mut [Vec2], &'a mut [Vec2]),
+    (&'a mut [Vec2], &'a mut [Vec2]),
+);
+
+fn state_blocks<'a>(
+    x: &'a mut [Vec2],
+    v: &'a mut [Vec2],
+    a: &'a mut [Vec2],
+    b: &'a mut [Vec2],
+) -> impl IndexedParallelIterator<Item = StateBlocks<'a>> {
+    (x.par_chunks_mut(BLOCK).zip(v.par_chunks_mut(BLOCK)))
+        .zip(a.par_chunks_mut(BLOCK).zip(b.par_chunks_mut(BLOCK)))
 }
 
 impl Gear {

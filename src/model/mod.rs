@@ -147,14 +147,9 @@ impl Drag {
         self.six_pi_eta == 0.0
     }
 
-    /// The drag on a disk of species k at velocity v and height y: -gamma_k v + gamma_k u(y)
-    /// e_x, the push added only when the flow moves (as LAMMPS's `fix addforce`, absent then).
-    #[inline(always)]
-    pub fn on(&self, k: usize, v: Vec2, y: f64, flow: &Flow) -> Vec2 {
-        self.kernel(flow)(k, v, y)
-    }
-
-    /// [`on`](Self::on) as a function of (k, v, y), its branches on the flow taken once.
+    /// The drag on a disk of species k at velocity v and height y, -gamma_k v + gamma_k u(y)
+    /// e_x, as a function of (k, v, y): the push added only when the flow moves (as LAMMPS's
+    /// `fix addforce`, absent then), that branch on the flow taken once.
     #[inline(always)]
     pub fn kernel<'a>(&'a self, flow: &'a Flow) -> impl Fn(usize, Vec2, f64) -> Vec2 + Sync + 'a {
         let pushing = flow.amplitude() != 0.0;

@@ -272,15 +272,7 @@ impl VerletList {
         // reference U(y0) = s (y0 - yc) (Lees-Edwards) or u(y0) dt (channel): positions are
         // not wrapped between builds, so x - x0 is the displacement itself.
         let periodic = c.y_periodic;
-        let nonaffine2 = |(x, x0): (&Vec2, &Vec2)| {
-            let u = if periodic {
-                s * (x0.y - yc)
-            } else {
-                flow.velocity(x0.y) * dt
-            };
-            let (ax, ay) = (x.x - x0.x - u, x.y - x0.y);
-            ax * ax + ay * ay
-        };
+        let (u_sheared, u_channel) = (|y0| s * (y0 - yc), |y0| flow.velocity(y0) * dt);
         let strain = if periodic {
             s.abs()
         } else {
@@ -298,10 +290,9 @@ impl VerletList {
         };
         let parallel = crate::system::parallel(sys.len());
         let (max2, fast) = if periodic {
-            scan_displacements(sys, &self.ref_pos, |y0| s * (y0 - yc), fast, parallel)
+            scan_displacements(sys, &self.ref_pos, u_sheared, fast, parallel)
         } else {
-            let u = |y0| flow.velocity(y0) * dt;
-            scan_displacements(sys, &self.ref_pos, u, fast, parallel)
+            scan_displacements(sys, &self.ref_pos, u_channel, fast, parallel)
         };
         if fast.is_empty() || 2.0 * max2.sqrt() + lambda * (2.0 * r_max + self.skin) < self.skin {
             return false;
@@ -317,7 +308,15 @@ impl VerletList {
         // Without the check: the bound for the worst pair of the two fastest disks, every
         // pair has |A_i| + |A_j| + lambda (r_i + r_j + skin) <= q1 + q2 + lambda skin, where
         // q1 >= q2 are the two largest q (a sharper form of the first test).
-        let q = |(a, r): ((&Vec2, &Vec2), &f64)| nonaffine2(a).sqrt() + lambda * *r;
+        let u = |y0| {
+            if periodic {
+                u_sheared(y0)
+            } else {
+                u_channel(y0)
+            }
+        };
+        let q =
+            |((x, x0), r): ((&Vec2, &Vec2), &f64)| nonaffine2(x, x0, u(x0.y)).sqrt() + lambda * *r;
         let top2 = |(m1, m2): (f64, f64), v: f64| {
             if v > m1 { (v, m1) } else { (m1, m2.max(v)) }
         };
@@ -355,7 +354,7 @@ impl VerletList {
         r_max: f64,
     ) -> Option<bool> {
         let g = &self.grid;
-        if g.nx == 0 || self.codes.len() != self.pairs.len() || g.cell_of.len() != sys.len() {
+        if g.nx == 0 || self.codes.len() != self.pairs.len() {
             return None;
         }
         let sigma = 1.0 - lambda;
@@ -704,6 +703,15 @@ impl VerletList {
     }
 }
 
+/// |A|^2 for a disk at x that was at x0 at the build, A = x - x0 - u e_x with u the affine
+/// reference motion U(y0) (see the module doc; positions are not wrapped between builds, so
+/// x - x0 is the displacement itself).
+#[inline(always)]
+fn nonaffine2(x: &Vec2, x0: &Vec2, u: f64) -> f64 {
+    let (ax, ay) = (x.x - x0.x - u, x.y - x0.y);
+    ax * ax + ay * ay
+}
+
 /// The fast disks: q_i = |A_i| + lambda r_i >= q.
 #[derive(Clone, Copy)]
 struct Fast {
@@ -733,8 +741,7 @@ fn scan_displacements(
         for (r, (x, x0)) in x.chunks(RUN).zip(x0.chunks(RUN)).enumerate() {
             let a2 = &mut a2[..x.len()];
             for ((a2, x), x0) in a2.iter_mut().zip(x).zip(x0) {
-                let (ax, ay) = (x.x - x0.x - affine(x0.y), x.y - x0.y);
-                *a2 = ax * ax + ay * ay;
+                *a2 = nonaffine2(x, x0, affine(x0.y));
             }
             let mut m = [0.0f64; 4];
             let quads = a2.chunks_exact(4);

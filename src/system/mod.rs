@@ -142,7 +142,8 @@ impl System {
     /// [`MAX_SPECIES`]) at `x` with velocity `v`.
     pub fn push(&mut self, kind: usize, x: Vec2, v: Vec2) {
         self.id.push(self.id.len() as u32);
-        self.kind.push(kind as u8);
+        self.kind
+            .push(u8::try_from(kind).expect("species index below MAX_SPECIES"));
         self.radius.push(self.species[kind].radius);
         self.mass.push(self.species[kind].mass);
         self.pos.push(x);
