@@ -86,13 +86,12 @@ pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u6
     let mut d = simulation::dynamics(&c, &mut sys, stage);
     let mut integ = integrate::from_kind(kind);
     integ.setup(&mut sys, &mut d);
-    // As `lanes run` between its samples: contact count and deepest overlap only.
+    // Contact count and deepest overlap only (as `lanes run` between its samples); the steps in
+    // one `advance_by`, as a caller that observes nothing in between.
     d.forces.full_stats = false;
     let b0 = d.forces.list.builds;
     let t = Instant::now();
-    for _ in 0..steps {
-        integ.advance(&mut sys, &mut d);
-    }
+    integ.advance_by(&mut sys, &mut d, steps);
     let secs = t.elapsed().as_secs_f64();
     (
         sys.len() as f64 * steps as f64 / secs,

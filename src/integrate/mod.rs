@@ -38,6 +38,12 @@ pub trait Integrator: Send {
     fn setup(&mut self, sys: &mut System, dyn_: &mut Dynamics);
     /// Advance one step of `dyn_.dt`.
     fn step(&mut self, sys: &mut System, dyn_: &mut Dynamics);
+    /// One step, after which another step follows unless `sync`: without `sync` the
+    /// integrator may leave work to the next step (velocities then are not those of the step).
+    fn step_then(&mut self, sys: &mut System, dyn_: &mut Dynamics, sync: bool) {
+        let _ = sync;
+        self.step(sys, dyn_);
+    }
     /// Name for reports.
     fn name(&self) -> &'static str;
     /// Move the integrator's per-particle state as [`System::reorder`] moves the particles.
@@ -49,12 +55,20 @@ pub trait Integrator: Send {
     /// step. Trajectories are those of [`step`](Self::step) up to rounding (sums of forces
     /// in another order).
     fn advance(&mut self, sys: &mut System, d: &mut Dynamics) {
-        self.step(sys, d);
-        if d.sort_every > 0 && sys.step.is_multiple_of(d.sort_every) {
-            let order = sys.spatial_order();
-            sys.reorder(&order);
-            self.reorder(&order);
-            d.forces.reorder(&order);
+        self.advance_by(sys, d, 1);
+    }
+
+    /// `steps` times [`advance`](Self::advance), the state whole (velocities at the step) only
+    /// at the end: what a caller that observes nothing in between should call.
+    fn advance_by(&mut self, sys: &mut System, d: &mut Dynamics, steps: u64) {
+        for k in 1..=steps {
+            self.step_then(sys, d, k == steps);
+            if d.sort_every > 0 && sys.step.is_multiple_of(d.sort_every) {
+                let order = sys.spatial_order();
+                sys.reorder(&order);
+                self.reorder(&order);
+                d.forces.reorder(&order);
+            }
         }
     }
 }

@@ -1,6 +1,11 @@
 //! Velocity Verlet in LAMMPS's order (`fix nve`): v += dt/2 f/m; x += dt v; walls; forces from
 //! x(n+1) and the half-step velocity (wrapping and rebuilding the list when it needs it, as
 //! LAMMPS on its reneighbouring steps); v += dt/2 f/m.
+//!
+//! Within [`Integrator::advance_by`] the closing half kick of a step is folded into the opening
+//! one of the next, v = (v + dt/2 f/m) + dt/2 f/m in one pass over the disks (the same two
+//! roundings in the same order, so trajectories are bit-identical); velocities are at the step
+//! whenever `advance_by` returns.
 
 use super::{Dynamics, Integrator, reflect_walls};
 use crate::boundary::Vec2;
@@ -15,6 +20,8 @@ pub struct VelocityVerlet {
     dtfm: Vec<f64>,
     /// The dt `dtfm` was made for.
     dt: f64,
+    /// The last step left out its closing half kick (the next one begins with it).
+    kick_pending: bool,
 }
 
 impl VelocityVerlet {
@@ -26,66 +33,60 @@ impl VelocityVerlet {
     }
 }
 
-impl Integrator for VelocityVerlet {
-    fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
-        d.forces.compute(sys);
-        self.make_dtfm(sys, d.dt);
+/// The opening of a step over a run of disks: v += dt/2 f/m (twice when the last step's closing
+/// kick was left to it), x += dt v, and, with `drag`, f = the drag at the new state.
+struct KickDrift<'a> {
+    dt: f64,
+    twice: bool,
+    drag: Option<crate::model::DragKernel<'a>>,
+}
+
+impl KickDrift<'_> {
+    /// One plain loop per case, so that each stays tight.
+    #[inline(always)]
+    fn run(&self, x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], kind: &[u8]) {
+        match (self.twice, self.drag) {
+            (false, None) => Self::go::<false>(self.dt, x, v, f, dtfm, kind, None),
+            (true, None) => Self::go::<true>(self.dt, x, v, f, dtfm, kind, None),
+            (false, Some(d)) => Self::go::<false>(self.dt, x, v, f, dtfm, kind, Some(d)),
+            (true, Some(d)) => Self::go::<true>(self.dt, x, v, f, dtfm, kind, Some(d)),
+        }
     }
 
-    fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
-        if self.dtfm.len() != sys.len() || self.dt != d.dt {
-            self.make_dtfm(sys, d.dt);
-        }
-        let dtv = d.dt;
-        let par = crate::system::parallel(sys.len());
-        // Without walls the same pass starts the next forces from the drag at the new state
-        // (walls reflect some disks after it: there the force evaluation sets the drag).
-        let drag_here = sys.cell.y_periodic;
-        {
-            let drag = d.forces.drag_on();
-            // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
-            let kick_drift =
-                |x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], k: &[u8]| {
-                    let disks = x.iter_mut().zip(v).zip(f.iter_mut().zip(dtfm).zip(k));
-                    for ((x, v), ((f, dtfm), k)) in disks {
-                        v.x += dtfm * f.x;
-                        v.y += dtfm * f.y;
-                        x.x += dtv * v.x;
-                        x.y += dtv * v.y;
-                        if drag_here {
-                            *f = drag(*k as usize, *v, x.y);
-                        }
-                    }
-                };
-            if par {
-                (sys.pos
-                    .par_chunks_mut(BLOCK)
-                    .zip(sys.vel.par_chunks_mut(BLOCK)))
-                .zip(
-                    sys.force
-                        .par_chunks_mut(BLOCK)
-                        .zip(self.dtfm.par_chunks(BLOCK)),
-                )
-                .zip(sys.kind.par_chunks(BLOCK))
-                .for_each(|(((x, v), (f, m)), k)| kick_drift(x, v, f, m, k));
-            } else {
-                kick_drift(
-                    &mut sys.pos,
-                    &mut sys.vel,
-                    &mut sys.force,
-                    &self.dtfm,
-                    &sys.kind,
-                );
+    #[inline(always)]
+    fn go<const TWICE: bool>(
+        dt: f64,
+        x: &mut [Vec2],
+        v: &mut [Vec2],
+        f: &mut [Vec2],
+        dtfm: &[f64],
+        kind: &[u8],
+        drag: Option<crate::model::DragKernel<'_>>,
+    ) {
+        let disks = x.iter_mut().zip(v).zip(f.iter_mut().zip(dtfm).zip(kind));
+        // Each disk's values are loaded once and stored once, whole (a vector load of a
+        // value just stored as two halves would stall on store forwarding).
+        for ((x, v), ((f, &dtfm), &k)) in disks {
+            let (mut pos, mut vel, force) = (*x, *v, *f);
+            if TWICE {
+                vel.x += dtfm * force.x;
+                vel.y += dtfm * force.y;
+            }
+            vel.x += dtfm * force.x;
+            vel.y += dtfm * force.y;
+            pos.x += dt * vel.x;
+            pos.y += dt * vel.y;
+            (*x, *v) = (pos, vel);
+            if let Some(drag) = &drag {
+                *f = drag.at(k, vel, pos.y);
             }
         }
-        reflect_walls(sys, |_| {});
-        let n = sys.step + 1;
-        d.schedule.before_forces(sys, n, d.dt);
-        if drag_here {
-            d.forces.compute_from_drag(sys);
-        } else {
-            d.forces.compute(sys);
-        }
+    }
+}
+
+impl VelocityVerlet {
+    /// v += dt/2 f/m: the velocities at the step from the forces of the step.
+    fn closing_kick(&self, sys: &mut System, par: bool) {
         let kick = |v: &mut [Vec2], f: &[Vec2], dtfm: &[f64]| {
             for (v, (f, dtfm)) in v.iter_mut().zip(f.iter().zip(dtfm)) {
                 v.x += dtfm * f.x;
@@ -98,6 +99,72 @@ impl Integrator for VelocityVerlet {
                 .for_each(|(v, (f, m))| kick(v, f, m));
         } else {
             kick(&mut sys.vel, &sys.force, &self.dtfm);
+        }
+    }
+}
+
+impl Integrator for VelocityVerlet {
+    fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
+        d.forces.compute(sys);
+        self.make_dtfm(sys, d.dt);
+        self.kick_pending = false;
+    }
+
+    fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
+        self.step_then(sys, d, true);
+    }
+
+    fn step_then(&mut self, sys: &mut System, d: &mut Dynamics, sync: bool) {
+        if self.dtfm.len() != sys.len() || self.dt != d.dt {
+            assert!(
+                !self.kick_pending,
+                "dt or the disks changed within advance_by"
+            );
+            self.make_dtfm(sys, d.dt);
+        }
+        let twice = std::mem::take(&mut self.kick_pending);
+        let par = crate::system::parallel(sys.len());
+        // Without walls the same pass starts the next forces from the drag at the new state
+        // (walls reflect some disks after it: there the force evaluation sets the drag).
+        let drag_here = sys.cell.y_periodic;
+        let pass = KickDrift {
+            dt: d.dt,
+            twice,
+            drag: drag_here.then(|| d.forces.drag_on()),
+        };
+        // The parallel path hands each thread blocks of disks.
+        if par {
+            (sys.pos
+                .par_chunks_mut(BLOCK)
+                .zip(sys.vel.par_chunks_mut(BLOCK)))
+            .zip(
+                sys.force
+                    .par_chunks_mut(BLOCK)
+                    .zip(self.dtfm.par_chunks(BLOCK)),
+            )
+            .zip(sys.kind.par_chunks(BLOCK))
+            .for_each(|(((x, v), (f, m)), k)| pass.run(x, v, f, m, k));
+        } else {
+            pass.run(
+                &mut sys.pos,
+                &mut sys.vel,
+                &mut sys.force,
+                &self.dtfm,
+                &sys.kind,
+            );
+        }
+        reflect_walls(sys, |_| {});
+        let n = sys.step + 1;
+        d.schedule.before_forces(sys, n, d.dt);
+        if drag_here {
+            d.forces.compute_from_drag(sys);
+        } else {
+            d.forces.compute(sys);
+        }
+        if sync {
+            self.closing_kick(sys, par);
+        } else {
+            self.kick_pending = true;
         }
         sys.step = n;
         sys.time += d.dt;

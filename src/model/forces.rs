@@ -123,13 +123,9 @@ impl ForceField {
         self.add_pair_forces(sys);
     }
 
-    /// The drag on a disk of species k at velocity v and height y, as `compute` starts its
-    /// force (zero without drag), as a function of (k, v, y).
-    #[inline(always)]
-    pub fn drag_on(&self) -> impl Fn(usize, Vec2, f64) -> Vec2 + Sync + '_ {
-        let off = self.drag.is_off();
-        let drag = self.drag.kernel(&self.flow);
-        move |k, v, y| if off { Vec2::zeros() } else { drag(k, v, y) }
+    /// The drag on one disk as `compute` starts its force (zero without drag).
+    pub fn drag_on(&self) -> crate::model::DragKernel<'_> {
+        self.drag.kernel(&self.flow)
     }
 
     /// Add the listed pairs' contact forces to the forces (the list up to date).

@@ -127,6 +127,36 @@ pub struct Drag {
     pub gamma: Vec<f64>,
     /// gamma_k * amplitude of the flow (the coefficient of fix addforce per species).
     pub push: Vec<f64>,
+    /// (gamma_k, push_k) at every species byte (zero past the species): indexed by a disk's
+    /// byte without a bounds check.
+    by_kind: Box<[[f64; 2]; 256]>,
+}
+
+/// The drag on a disk of species k at velocity v and height y, -gamma_k v + gamma_k u(y) e_x
+/// (`at`): the push added only when the flow moves (as LAMMPS's `fix addforce`, absent then),
+/// zero when the drag is off. Plain values, so that a loop keeps them in registers.
+#[derive(Debug, Clone, Copy)]
+pub struct DragKernel<'a> {
+    coeffs: &'a [[f64; 2]; 256],
+    shape: crate::flow::ShapeFormula,
+    pushing: bool,
+    off: bool,
+}
+
+impl DragKernel<'_> {
+    /// The drag on a disk of species byte `k` at velocity `v` and height `y`.
+    #[inline(always)]
+    pub fn at(&self, k: u8, v: Vec2, y: f64) -> Vec2 {
+        if self.off {
+            return Vec2::zeros();
+        }
+        let [g, push] = self.coeffs[k as usize];
+        let mut f = Vec2::new(-(g * v.x), -(g * v.y));
+        if self.pushing {
+            f.x += push * self.shape.at(y);
+        }
+        f
+    }
 }
 
 impl Drag {
@@ -134,11 +164,16 @@ impl Drag {
     pub fn new(eta: f64, species: &[Species], flow: &Flow) -> Drag {
         let six_pi_eta = 6.0 * std::f64::consts::PI * eta;
         let gamma: Vec<f64> = species.iter().map(|s| six_pi_eta * s.radius).collect();
-        let push = gamma.iter().map(|g| g * flow.amplitude()).collect();
+        let push: Vec<f64> = gamma.iter().map(|g| g * flow.amplitude()).collect();
+        let mut by_kind = Box::new([[0.0; 2]; 256]);
+        for (k, c) in by_kind.iter_mut().zip(gamma.iter().zip(&push)) {
+            *k = [*c.0, *c.1];
+        }
         Drag {
             six_pi_eta,
             gamma,
             push,
+            by_kind,
         }
     }
 
@@ -147,20 +182,13 @@ impl Drag {
         self.six_pi_eta == 0.0
     }
 
-    /// The drag on a disk of species k at velocity v and height y, -gamma_k v + gamma_k u(y)
-    /// e_x, as a function of (k, v, y): the push added only when the flow moves (as LAMMPS's
-    /// `fix addforce`, absent then), that branch on the flow taken once.
-    #[inline(always)]
-    pub fn kernel<'a>(&'a self, flow: &'a Flow) -> impl Fn(usize, Vec2, f64) -> Vec2 + Sync + 'a {
-        let pushing = flow.amplitude() != 0.0;
-        let (gamma, push) = (&self.gamma[..], &self.push[..]);
-        move |k, v, y| {
-            let g = gamma[k];
-            let mut f = Vec2::new(-(g * v.x), -(g * v.y));
-            if pushing {
-                f.x += push[k] * flow.shape(y);
-            }
-            f
+    /// The drag at one disk as a small copyable kernel for the passes over all disks.
+    pub fn kernel(&self, flow: &Flow) -> DragKernel<'_> {
+        DragKernel {
+            coeffs: &self.by_kind,
+            shape: flow.shape_formula(),
+            pushing: flow.amplitude() != 0.0,
+            off: self.is_off(),
         }
     }
 
@@ -178,7 +206,7 @@ impl Drag {
         let drag = self.kernel(flow);
         let run = |f: &mut [Vec2], v: &[Vec2], x: &[Vec2], k: &[u8]| {
             for (f, ((v, x), k)) in f.iter_mut().zip(v.iter().zip(x).zip(k)) {
-                *f = drag(*k as usize, *v, x.y);
+                *f = drag.at(*k, *v, x.y);
             }
         };
         if crate::system::parallel(n) {
