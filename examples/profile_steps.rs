@@ -19,7 +19,7 @@ fn main() {
     let steps = nums.get(1).copied().unwrap_or(10000.0) as u64;
     let cache = (args.iter()).find_map(|a| a.strip_prefix("state=").map(std::path::PathBuf::from));
     let make = || lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500);
-    let state = match &cache {
+    let mut state = match &cache {
         Some(p) if p.exists() => lanes::io::initial::read_checkpoint(p, &cfg).unwrap(),
         Some(p) => {
             let s = make().unwrap();
@@ -28,6 +28,9 @@ fn main() {
         }
         None => make().unwrap(),
     };
+    // Files list the disks in id order; the engine keeps them along a space-filling curve.
+    let order = state.spatial_order();
+    state.reorder(&order);
     let (r, b) = lanes::bench::with_threads(threads, || {
         lanes::bench::time_engine(&cfg, &state, kind, steps)
     });

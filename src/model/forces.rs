@@ -544,7 +544,9 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
                 }
             }
         }
-        for (&pair, &code) in tail_pairs.iter().zip(tail_codes) {
+        // The tail, mostly pairs apart: which touch is found LANES pairs at a time (the
+        // test of `pair_force`, so that the same pairs go on, in the same order).
+        let mut one = |pair: [u32; 2], code: u8| {
             let (i, j) = disks.index(pair);
             let (d, ny) = sep.get(code, disks.d.pos[i], disks.d.pos[j]);
             if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny) {
@@ -558,6 +560,32 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
                 force.add(j, -p.f);
                 record::<FULL>(&mut st, &p, i, j);
             }
+        };
+        let (tail_lanes, tail_codes_lanes) = (
+            tail_pairs.chunks_exact(LANES),
+            tail_codes.chunks_exact(LANES),
+        );
+        let rest = tail_lanes
+            .remainder()
+            .iter()
+            .zip(tail_codes_lanes.remainder());
+        for (pl, cl) in tail_lanes.zip(tail_codes_lanes) {
+            let touch: [bool; LANES] = std::array::from_fn(|l| {
+                let (i, j) = disks.index(pl[l]);
+                let (d, _) = sep.get(cl[l], disks.d.pos[i], disks.d.pos[j]);
+                let radsum = disks.d.radius[i] + disks.d.radius[j];
+                !(d.x * d.x + d.y * d.y >= radsum * radsum)
+            });
+            if touch.iter().any(|&t| t) {
+                for l in 0..LANES {
+                    if touch[l] {
+                        one(pl[l], cl[l]);
+                    }
+                }
+            }
+        }
+        for (&pair, &code) in rest {
+            one(pair, code);
         }
         total.merge(&st);
     }
