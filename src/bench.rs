@@ -17,6 +17,8 @@ pub struct BenchResult {
     pub steps: u64,
     /// Untimed steps of the flow before the timed runs (see [`warm_up`]).
     pub warmup_steps: u64,
+    /// Rounds of runs; every rate is the best of its rounds.
+    pub repeat: usize,
     pub engine_verlet: f64,
     pub engine_gear: f64,
     /// LAMMPS's best particle-steps/s over the skins tried (None when lmp is missing).
@@ -187,41 +189,61 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T 
         .install(f)
 }
 
+/// What to time, and how often.
+#[derive(Debug, Clone, Copy)]
+pub struct BenchOptions {
+    /// Scale the standard case to about this many disks (None: the standard 1455).
+    pub particles: Option<usize>,
+    /// Steps timed per run.
+    pub steps: u64,
+    /// Untimed steps of the flow first (see [`warm_up`]).
+    pub warmup_steps: u64,
+    /// Time LAMMPS too (when `lmp` is found).
+    pub with_lammps: bool,
+    /// Threads of the parallel engine run.
+    pub threads: usize,
+    /// Rounds of all the runs, one round after the other; each figure is the best of its
+    /// rounds (on a shared machine the speed of one run varies with the neighbours' load).
+    pub repeat: usize,
+}
+
 /// The whole benchmark from the warmed-up state: single-thread engine (both integrators), the
-/// engine on `threads` threads (Verlet), and LAMMPS on one core.
-pub fn run(
-    particles: Option<usize>,
-    steps: u64,
-    warmup_steps: u64,
-    with_lammps: bool,
-    threads: usize,
-) -> Result<BenchResult> {
-    let cfg = config_for(particles);
-    let state = warm_up(&cfg, &bench_state(&cfg)?, warmup_steps)?;
-    release_free_memory();
-    let (verlet, builds) = with_threads(1, || {
-        time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
-    });
-    release_free_memory();
-    let (gear, _) = with_threads(1, || time_engine(&cfg, &state, IntegratorKind::Gear, steps));
-    release_free_memory();
-    let (parallel, _) = with_threads(threads, || {
-        time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
-    });
-    let lammps = if with_lammps && runner::lmp_available() {
-        Some(time_lammps(
-            &cfg,
-            &state,
-            steps,
-            &[0.5, 1.0, 2.0, 3.0, 4.0, 5.0],
-        )?)
-    } else {
-        None
-    };
+/// engine on `threads` threads (Verlet), and LAMMPS on one core, in `repeat` rounds.
+pub fn run(o: &BenchOptions) -> Result<BenchResult> {
+    let (steps, threads) = (o.steps, o.threads);
+    let cfg = config_for(o.particles);
+    let state = warm_up(&cfg, &bench_state(&cfg)?, o.warmup_steps)?;
+    let lmp = o.with_lammps && runner::lmp_available();
+    let (mut verlet, mut builds, mut gear, mut parallel) = (0.0f64, 0.0, 0.0f64, 0.0f64);
+    let mut lammps: Option<(f64, f64)> = None;
+    for _ in 0..o.repeat.max(1) {
+        release_free_memory();
+        let (v, b) = with_threads(1, || {
+            time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
+        });
+        if v > verlet {
+            (verlet, builds) = (v, b);
+        }
+        release_free_memory();
+        let (g, _) = with_threads(1, || time_engine(&cfg, &state, IntegratorKind::Gear, steps));
+        gear = gear.max(g);
+        release_free_memory();
+        let (p, _) = with_threads(threads, || {
+            time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
+        });
+        parallel = parallel.max(p);
+        if lmp {
+            let l = time_lammps(&cfg, &state, steps, &[0.5, 1.0, 2.0, 3.0, 4.0, 5.0])?;
+            if lammps.is_none_or(|best| l.0 > best.0) {
+                lammps = Some(l);
+            }
+        }
+    }
     Ok(BenchResult {
         particles: state.len(),
         steps,
-        warmup_steps,
+        warmup_steps: o.warmup_steps,
+        repeat: o.repeat.max(1),
         engine_verlet: verlet,
         engine_gear: gear,
         lammps: lammps.map(|l| l.0),

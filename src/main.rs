@@ -62,6 +62,10 @@ enum Command {
         /// Threads of the parallel engine run (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Rounds of all the runs; each rate is the best of its rounds (a shared machine's
+        /// speed varies from run to run).
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
+        repeat: u64,
     },
     /// The paper's figures (Figs. 5, 6, 7) and a report, into a folder, using all cores.
     Reproduce {
@@ -202,16 +206,24 @@ fn dispatch(cmd: Command) -> Result<()> {
             json,
             no_lammps,
             threads,
+            repeat,
         } => {
             let threads = threads.unwrap_or_else(|| {
                 std::thread::available_parallelism()
                     .map(|n| n.get())
                     .unwrap_or(1)
             });
-            let r = lanes::bench::run(particles, steps, warmup, !no_lammps, threads)?;
+            let r = lanes::bench::run(&lanes::bench::BenchOptions {
+                particles,
+                steps,
+                warmup_steps: warmup,
+                with_lammps: !no_lammps,
+                threads,
+                repeat: repeat as usize,
+            })?;
             println!(
-                "{} disks, {} steps after {} untimed, single thread",
-                r.particles, r.steps, r.warmup_steps
+                "{} disks, {} steps after {} untimed, single thread, best of {} rounds",
+                r.particles, r.steps, r.warmup_steps, r.repeat
             );
             println!(
                 "  engine verlet  {:>12.3e} particle-steps/s  ({:.3} neighbour builds per step)",

@@ -3,13 +3,21 @@
 
 #[test]
 fn bench_reports_rates_builds_and_the_json_keys() {
-    let r = lanes::bench::run(Some(400), 30, 20, false, 2).unwrap();
+    let r = lanes::bench::run(&lanes::bench::BenchOptions {
+        particles: Some(400),
+        steps: 30,
+        warmup_steps: 20,
+        with_lammps: false,
+        threads: 2,
+        repeat: 2,
+    })
+    .unwrap();
     assert!(
         r.particles > 300 && r.particles < 500,
         "{} disks",
         r.particles
     );
-    assert_eq!((r.steps, r.warmup_steps), (30, 20));
+    assert_eq!((r.steps, r.warmup_steps, r.repeat), (30, 20, 2));
     for rate in [r.engine_verlet, r.engine_gear, r.engine_verlet_parallel] {
         assert!(rate.is_finite() && rate > 0.0, "rate {rate}");
     }

@@ -17,25 +17,38 @@ pub enum Flow {
     },
 }
 
-/// A flow's shape without a branch: (c0 + c2 q^2) + c1 d with d = y - y_c and q = s d. Shear
-/// (c0, c1, c2, s) = (0, 1, 0, 0) gives d, Poiseuille (1, 0, -1, 2/L) gives 1 - q^2, rest 0;
-/// the terms that vanish add an exact zero, so these are the bits of the formulas themselves.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ShapeFormula {
-    y_center: f64,
-    s: f64,
-    c0: f64,
-    c1: f64,
-    c2: f64,
+/// The forms of a flow's shape, for loops specialised on one at compile time.
+pub mod form {
+    /// Zero (fluid at rest).
+    pub const FLAT: u8 = 0;
+    /// y - y_c (simple shear).
+    pub const LINEAR: u8 = 1;
+    /// 1 - q^2, q = (y - y_c)(2/L) (Poiseuille).
+    pub const PARABOLIC: u8 = 2;
 }
 
-impl ShapeFormula {
-    /// The shape at height y.
+/// A flow's shape as plain numbers: [`at`](Self::at) with the flow's own form is
+/// [`Flow::shape`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shape {
+    /// One of [`form`].
+    pub form: u8,
+    y_center: f64,
+    two_over_height: f64,
+}
+
+impl Shape {
+    /// The shape at height y for the form `FORM`.
     #[inline(always)]
-    pub fn at(&self, y: f64) -> f64 {
-        let d = y - self.y_center;
-        let q = d * self.s;
-        (self.c0 + self.c2 * (q * q)) + self.c1 * d
+    pub fn at<const FORM: u8>(&self, y: f64) -> f64 {
+        match FORM {
+            form::LINEAR => y - self.y_center,
+            form::PARABOLIC => {
+                let q = (y - self.y_center) * self.two_over_height;
+                1.0 - q * q
+            }
+            _ => 0.0,
+        }
     }
 }
 
@@ -53,24 +66,27 @@ impl Flow {
     /// The dimensional shape: (y - y_c) for shear, 1 - q^2 with q = (y - y_c)*(2/L) for Poiseuille.
     #[inline]
     pub fn shape(&self, y: f64) -> f64 {
-        self.shape_formula().at(y)
+        let s = self.shape_fn();
+        match s.form {
+            form::LINEAR => s.at::<{ form::LINEAR }>(y),
+            form::PARABOLIC => s.at::<{ form::PARABOLIC }>(y),
+            _ => 0.0,
+        }
     }
 
-    /// The shape as one branch-free formula (what the passes over all disks evaluate).
-    pub fn shape_formula(&self) -> ShapeFormula {
-        let (y_center, s, c0, c1, c2) = match *self {
-            Flow::Rest => (0.0, 0.0, 0.0, 0.0, 0.0),
-            Flow::Shear { y_center, .. } => (y_center, 0.0, 0.0, 1.0, 0.0),
+    /// The shape as plain numbers, for the passes over all disks.
+    pub fn shape_fn(&self) -> Shape {
+        let (form, y_center, height) = match *self {
+            Flow::Rest => (form::FLAT, 0.0, 1.0),
+            Flow::Shear { y_center, .. } => (form::LINEAR, y_center, 1.0),
             Flow::Poiseuille {
                 y_center, height, ..
-            } => (y_center, 2.0 / height, 1.0, 0.0, -1.0),
+            } => (form::PARABOLIC, y_center, height),
         };
-        ShapeFormula {
+        Shape {
+            form,
             y_center,
-            s,
-            c0,
-            c1,
-            c2,
+            two_over_height: 2.0 / height,
         }
     }
 

@@ -35,6 +35,10 @@ impl VelocityVerlet {
 
 /// The opening of a step over a run of disks: v += dt/2 f/m (twice when the last step's closing
 /// kick was left to it), x += dt v, and, with `drag`, f = the drag at the new state.
+/// The form in [`KickDrift::go`] that leaves the forces alone (walls: the drag follows the
+/// reflections).
+const KEEP_FORCE: u8 = u8::MAX;
+
 struct KickDrift<'a> {
     dt: f64,
     twice: bool,
@@ -45,16 +49,21 @@ impl KickDrift<'_> {
     /// One plain loop per case, so that each stays tight.
     #[inline(always)]
     fn run(&self, x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], kind: &[u8]) {
+        let dt = self.dt;
         match (self.twice, self.drag) {
-            (false, None) => Self::go::<false>(self.dt, x, v, f, dtfm, kind, None),
-            (true, None) => Self::go::<true>(self.dt, x, v, f, dtfm, kind, None),
-            (false, Some(d)) => Self::go::<false>(self.dt, x, v, f, dtfm, kind, Some(d)),
-            (true, Some(d)) => Self::go::<true>(self.dt, x, v, f, dtfm, kind, Some(d)),
+            (false, None) => Self::go::<false, KEEP_FORCE>(dt, x, v, f, dtfm, kind, None),
+            (true, None) => Self::go::<true, KEEP_FORCE>(dt, x, v, f, dtfm, kind, None),
+            (twice, Some(d)) => crate::with_drag_form!(d.form, F => if twice {
+                Self::go::<true, F>(dt, x, v, f, dtfm, kind, Some(d))
+            } else {
+                Self::go::<false, F>(dt, x, v, f, dtfm, kind, Some(d))
+            }),
         }
     }
 
+    /// The loop for one case: `DRAG` is the drag's form, or [`KEEP_FORCE`].
     #[inline(always)]
-    fn go<const TWICE: bool>(
+    fn go<const TWICE: bool, const DRAG: u8>(
         dt: f64,
         x: &mut [Vec2],
         v: &mut [Vec2],
@@ -77,8 +86,10 @@ impl KickDrift<'_> {
             pos.x += dt * vel.x;
             pos.y += dt * vel.y;
             (*x, *v) = (pos, vel);
-            if let Some(drag) = &drag {
-                *f = drag.at(k, vel, pos.y);
+            if DRAG != KEEP_FORCE
+                && let Some(drag) = &drag
+            {
+                *f = drag.at::<DRAG>(k, vel, pos.y);
             }
         }
     }

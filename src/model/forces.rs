@@ -496,6 +496,8 @@ impl<S: Separation> Scatter<'_, S> {
     }
 }
 
+// The contact test is `!(rsq >= cut)`, as `pair_force` rejects a pair (a NaN goes on).
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
     job: &Scatter<S>,
     force: &mut impl Sink,

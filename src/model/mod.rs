@@ -132,28 +132,64 @@ pub struct Drag {
     by_kind: Box<[[f64; 2]; 256]>,
 }
 
+/// The forms of the drag at one disk ([`DragKernel::form`]): those of the flow's shape
+/// ([`crate::flow::form`]; `FLAT` also when the flow does not move, as LAMMPS then has no
+/// `fix addforce`), or `OFF` (no drag at all).
+pub mod drag_form {
+    pub use crate::flow::form::{FLAT, LINEAR, PARABOLIC};
+    /// No drag: zero force.
+    pub const OFF: u8 = 3;
+}
+
+/// Run `$body` with `$F` a constant equal to the drag form `$form` (one of [`drag_form`]), so
+/// that a loop in it is compiled once per form.
+#[macro_export]
+macro_rules! with_drag_form {
+    ($form:expr, $F:ident => $body:expr) => {
+        match $form {
+            $crate::model::drag_form::FLAT => {
+                const $F: u8 = $crate::model::drag_form::FLAT;
+                $body
+            }
+            $crate::model::drag_form::LINEAR => {
+                const $F: u8 = $crate::model::drag_form::LINEAR;
+                $body
+            }
+            $crate::model::drag_form::PARABOLIC => {
+                const $F: u8 = $crate::model::drag_form::PARABOLIC;
+                $body
+            }
+            _ => {
+                const $F: u8 = $crate::model::drag_form::OFF;
+                $body
+            }
+        }
+    };
+}
+
 /// The drag on a disk of species k at velocity v and height y, -gamma_k v + gamma_k u(y) e_x
-/// (`at`): the push added only when the flow moves (as LAMMPS's `fix addforce`, absent then),
+/// ([`at`](Self::at) with its own [`form`](Self::form)): the push only when the flow moves,
 /// zero when the drag is off. Plain values, so that a loop keeps them in registers.
 #[derive(Debug, Clone, Copy)]
 pub struct DragKernel<'a> {
     coeffs: &'a [[f64; 2]; 256],
-    shape: crate::flow::ShapeFormula,
-    pushing: bool,
-    off: bool,
+    shape: crate::flow::Shape,
+    /// One of [`drag_form`].
+    pub form: u8,
 }
 
 impl DragKernel<'_> {
-    /// The drag on a disk of species byte `k` at velocity `v` and height `y`.
+    /// The drag on a disk of species byte `k` at velocity `v` and height `y`, for `FORM` =
+    /// `self.form`.
     #[inline(always)]
-    pub fn at(&self, k: u8, v: Vec2, y: f64) -> Vec2 {
-        if self.off {
+    pub fn at<const FORM: u8>(&self, k: u8, v: Vec2, y: f64) -> Vec2 {
+        if FORM == drag_form::OFF {
             return Vec2::zeros();
         }
         let [g, push] = self.coeffs[k as usize];
         let mut f = Vec2::new(-(g * v.x), -(g * v.y));
-        if self.pushing {
-            f.x += push * self.shape.at(y);
+        if FORM != drag_form::FLAT {
+            f.x += push * self.shape.at::<FORM>(y);
         }
         f
     }
@@ -184,11 +220,18 @@ impl Drag {
 
     /// The drag at one disk as a small copyable kernel for the passes over all disks.
     pub fn kernel(&self, flow: &Flow) -> DragKernel<'_> {
+        let shape = flow.shape_fn();
+        let form = if self.is_off() {
+            drag_form::OFF
+        } else if flow.amplitude() == 0.0 {
+            drag_form::FLAT
+        } else {
+            shape.form
+        };
         DragKernel {
             coeffs: &self.by_kind,
-            shape: flow.shape_formula(),
-            pushing: flow.amplitude() != 0.0,
-            off: self.is_off(),
+            shape,
+            form,
         }
     }
 
@@ -205,9 +248,11 @@ impl Drag {
         // hands each thread blocks of it rather than single disks).
         let drag = self.kernel(flow);
         let run = |f: &mut [Vec2], v: &[Vec2], x: &[Vec2], k: &[u8]| {
-            for (f, ((v, x), k)) in f.iter_mut().zip(v.iter().zip(x).zip(k)) {
-                *f = drag.at(*k, *v, x.y);
-            }
+            crate::with_drag_form!(drag.form, F => {
+                for (f, ((v, x), k)) in f.iter_mut().zip(v.iter().zip(x).zip(k)) {
+                    *f = drag.at::<F>(*k, *v, x.y);
+                }
+            })
         };
         if crate::system::parallel(n) {
             (sys.force
