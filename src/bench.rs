@@ -210,13 +210,13 @@ pub struct BenchOptions {
 /// The whole benchmark from the warmed-up state: single-thread engine (both integrators), the
 /// engine on `threads` threads (Verlet), and LAMMPS on one core, in `repeat` rounds.
 pub fn run(o: &BenchOptions) -> Result<BenchResult> {
-    let (steps, threads) = (o.steps, o.threads);
+    let (steps, threads, repeat) = (o.steps, o.threads, o.repeat.max(1));
     let cfg = config_for(o.particles);
     let state = warm_up(&cfg, &bench_state(&cfg)?, o.warmup_steps)?;
     let lmp = o.with_lammps && runner::lmp_available();
     let (mut verlet, mut builds, mut gear, mut parallel) = (0.0f64, 0.0, 0.0f64, 0.0f64);
     let mut lammps: Option<(f64, f64)> = None;
-    for _ in 0..o.repeat.max(1) {
+    for _ in 0..repeat {
         release_free_memory();
         let (v, b) = with_threads(1, || {
             time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
@@ -243,7 +243,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         particles: state.len(),
         steps,
         warmup_steps: o.warmup_steps,
-        repeat: o.repeat.max(1),
+        repeat,
         engine_verlet: verlet,
         engine_gear: gear,
         lammps: lammps.map(|l| l.0),

@@ -33,45 +33,56 @@ impl VelocityVerlet {
     }
 }
 
-/// The opening of a step over a run of disks: v += dt/2 f/m (twice when the last step's closing
-/// kick was left to it), x += dt v, and, with `drag`, f = the drag at the new state.
 /// The form in [`KickDrift::go`] that leaves the forces alone (walls: the drag follows the
 /// reflections).
 const KEEP_FORCE: u8 = u8::MAX;
 
+/// The opening of a step over a run of disks: v += dt/2 f/m (twice when the last step's closing
+/// kick was left to it), x += dt v, and, with `set_drag`, f = the drag at the new state.
 struct KickDrift<'a> {
     dt: f64,
     twice: bool,
-    drag: Option<crate::model::DragKernel<'a>>,
+    set_drag: bool,
+    drag: crate::model::DragKernel<'a>,
 }
 
 impl KickDrift<'_> {
     /// One plain loop per case, so that each stays tight.
     #[inline(always)]
     fn run(&self, x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], kind: &[u8]) {
-        let dt = self.dt;
-        match (self.twice, self.drag) {
-            (false, None) => Self::go::<false, KEEP_FORCE>(dt, x, v, f, dtfm, kind, None),
-            (true, None) => Self::go::<true, KEEP_FORCE>(dt, x, v, f, dtfm, kind, None),
-            (twice, Some(d)) => crate::with_drag_form!(d.form, F => if twice {
-                Self::go::<true, F>(dt, x, v, f, dtfm, kind, Some(d))
-            } else {
-                Self::go::<false, F>(dt, x, v, f, dtfm, kind, Some(d))
-            }),
+        if !self.set_drag {
+            return self.go_twice::<KEEP_FORCE>(x, v, f, dtfm, kind);
+        }
+        crate::with_drag_form!(self.drag.form, F => self.go_twice::<F>(x, v, f, dtfm, kind))
+    }
+
+    #[inline(always)]
+    fn go_twice<const DRAG: u8>(
+        &self,
+        x: &mut [Vec2],
+        v: &mut [Vec2],
+        f: &mut [Vec2],
+        dtfm: &[f64],
+        kind: &[u8],
+    ) {
+        if self.twice {
+            self.go::<true, DRAG>(x, v, f, dtfm, kind)
+        } else {
+            self.go::<false, DRAG>(x, v, f, dtfm, kind)
         }
     }
 
     /// The loop for one case: `DRAG` is the drag's form, or [`KEEP_FORCE`].
     #[inline(always)]
     fn go<const TWICE: bool, const DRAG: u8>(
-        dt: f64,
+        &self,
         x: &mut [Vec2],
         v: &mut [Vec2],
         f: &mut [Vec2],
         dtfm: &[f64],
         kind: &[u8],
-        drag: Option<crate::model::DragKernel<'_>>,
     ) {
+        let (dt, drag) = (self.dt, self.drag);
         let disks = x.iter_mut().zip(v).zip(f.iter_mut().zip(dtfm).zip(kind));
         // Each disk's values are loaded once and stored once, whole (a vector load of a
         // value just stored as two halves would stall on store forwarding).
@@ -86,9 +97,7 @@ impl KickDrift<'_> {
             pos.x += dt * vel.x;
             pos.y += dt * vel.y;
             (*x, *v) = (pos, vel);
-            if DRAG != KEEP_FORCE
-                && let Some(drag) = &drag
-            {
+            if DRAG != KEEP_FORCE {
                 *f = drag.at::<DRAG>(k, vel, pos.y);
             }
         }
@@ -141,7 +150,8 @@ impl Integrator for VelocityVerlet {
         let pass = KickDrift {
             dt: d.dt,
             twice,
-            drag: drag_here.then(|| d.forces.drag_on()),
+            set_drag: drag_here,
+            drag: d.forces.drag_on(),
         };
         // The parallel path hands each thread blocks of disks.
         if par {

@@ -98,11 +98,8 @@ fn masses(sys: &System) -> String {
 /// engine's `Drag::start` evaluates it.
 fn push_variable(sys: &System, config: &Config, flow: &Flow) -> String {
     let drag = crate::model::Drag::new(config.fluid.viscosity, &sys.species, flow);
-    let coef: Vec<String> = drag
-        .push
-        .iter()
-        .enumerate()
-        .map(|(k, c)| format!("{}*(type=={})", g17(*c), k + 1))
+    let coef: Vec<String> = (0..sys.species.len())
+        .map(|k| format!("{}*(type=={})", g17(drag.push(k)), k + 1))
         .collect();
     let shape = match *flow {
         Flow::Shear { y_center, .. } => format!("(y-{})", g17(y_center)),

@@ -224,7 +224,8 @@ impl<'a> Disks<'a> {
 /// forces can alias them), read through accessors that clamp the index to n - 1 and skip the
 /// bounds check (the list holds only indices below n: it is rebuilt when the count changes, so
 /// the clamp never changes an index). The compiler kept the checks of plain indexing, each
-/// slice's length being a separate value: without them the loop is 23% faster.
+/// slice's length being a separate value: without them a step of the standard case is
+/// 12-24% faster (three paired series).
 #[derive(Clone, Copy)]
 struct Local<'a> {
     last: usize,

@@ -123,12 +123,9 @@ impl PairTable {
 pub struct Drag {
     /// 6 pi eta (LAMMPS's `fix viscous` gamma; scaled by r_k per type).
     pub six_pi_eta: f64,
-    /// gamma_k = 6 pi eta r_k per species.
-    pub gamma: Vec<f64>,
-    /// gamma_k * amplitude of the flow (the coefficient of fix addforce per species).
-    pub push: Vec<f64>,
-    /// (gamma_k, push_k) at every species byte (zero past the species): indexed by a disk's
-    /// byte without a bounds check.
+    /// (gamma_k, push_k) at every species byte k (zero past the species), with gamma_k = 6 pi
+    /// eta r_k and push_k = gamma_k * the flow's amplitude (the coefficient of `fix addforce`):
+    /// indexed by a disk's byte without a bounds check.
     by_kind: Box<[[f64; 2]; 256]>,
 }
 
@@ -199,18 +196,20 @@ impl Drag {
     /// Drag of viscosity `eta` (0: no drag) toward `flow`.
     pub fn new(eta: f64, species: &[Species], flow: &Flow) -> Drag {
         let six_pi_eta = 6.0 * std::f64::consts::PI * eta;
-        let gamma: Vec<f64> = species.iter().map(|s| six_pi_eta * s.radius).collect();
-        let push: Vec<f64> = gamma.iter().map(|g| g * flow.amplitude()).collect();
         let mut by_kind = Box::new([[0.0; 2]; 256]);
-        for (k, c) in by_kind.iter_mut().zip(gamma.iter().zip(&push)) {
-            *k = [*c.0, *c.1];
+        for (c, s) in by_kind.iter_mut().zip(species) {
+            let gamma = six_pi_eta * s.radius;
+            *c = [gamma, gamma * flow.amplitude()];
         }
         Drag {
             six_pi_eta,
-            gamma,
-            push,
             by_kind,
         }
+    }
+
+    /// push_k = gamma_k * amplitude of species k (the coefficient of `fix addforce`).
+    pub fn push(&self, k: usize) -> f64 {
+        self.by_kind.get(k).map_or(0.0, |c| c[1])
     }
 
     /// True when the drag is zero.
