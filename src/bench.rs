@@ -10,32 +10,60 @@ use crate::system::System;
 use serde::Serialize;
 use std::time::Instant;
 
-/// Results of one benchmark.
+/// Results of one benchmark. Rates are the best of their rounds; every ratio is the median over
+/// the rounds of the ratio of two runs of one round (runs minutes apart on a shared machine see
+/// different speeds, runs side by side mostly the same).
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchResult {
     pub particles: usize,
     pub steps: u64,
     /// Untimed steps of the flow before the timed runs (see [`warm_up`]).
     pub warmup_steps: u64,
-    /// Rounds of runs; every rate is the best of its rounds.
+    /// Rounds of runs.
     pub repeat: usize,
     pub engine_verlet: f64,
     pub engine_gear: f64,
     /// LAMMPS's best particle-steps/s over the skins tried (None when lmp is missing).
     pub lammps: Option<f64>,
     pub lammps_skin: Option<f64>,
+    /// Engine (Verlet) / LAMMPS, median over the rounds.
     pub ratio_verlet: Option<f64>,
+    /// Engine (Gear) / LAMMPS, median over the rounds.
     pub ratio_gear: Option<f64>,
+    /// Gear's cost per particle-step over Verlet's, median over the rounds.
+    pub gear_cost: f64,
     /// Neighbour-list builds per step in the Verlet run.
     pub builds_per_step: f64,
     /// Threads of the parallel run.
     pub threads: usize,
     /// Verlet particle-steps/s on `threads` threads.
     pub engine_verlet_parallel: f64,
-    /// engine_verlet_parallel / engine_verlet.
+    /// Verlet on `threads` threads over one thread, median over the rounds.
     pub parallel_speedup: f64,
     /// Peak resident memory of this process so far, bytes (VmHWM).
     pub peak_rss_bytes: Option<u64>,
+    /// Each round's rates, in the order run: Verlet, Gear, Verlet on `threads` threads, LAMMPS.
+    pub rounds: Vec<Round>,
+}
+
+/// The rates of one round of [`run`], particle-steps/s.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Round {
+    pub verlet: f64,
+    pub gear: f64,
+    pub verlet_parallel: f64,
+    pub lammps: Option<f64>,
+}
+
+/// The median of `v` (the mean of the middle two for an even count; NaN when empty).
+pub fn median(v: impl IntoIterator<Item = f64>) -> f64 {
+    let mut v: Vec<f64> = v.into_iter().collect();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
 }
 
 /// The standard case scaled to about `particles` disks at the same area fraction.
@@ -73,6 +101,43 @@ pub fn warm_up(cfg: &Config, state: &System, steps: u64) -> Result<System> {
     };
     simulation::run_stage(&c, &mut sys, stage)?;
     Ok(sys)
+}
+
+/// The warmed-up state of `cfg` (see [`warm_up`]), numbered along the space-filling curve; with
+/// a folder `keep`, read from its checkpoint for this case when there (the disk count
+/// checked), else made and written there (the checkpoint and its LAMMPS data file).
+pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -> Result<System> {
+    let disks: usize = cfg.species_counts().iter().sum();
+    let [lx, ly] = cfg.system.box_size;
+    let file = keep.map(|d| {
+        d.join(format!(
+            "bench-{disks}-disks-{lx}x{ly}-warmup-{warmup}.json"
+        ))
+    });
+    let mut state = match &file {
+        Some(f) if f.exists() => {
+            let s = crate::io::initial::read_checkpoint(f, cfg)?;
+            if s.len() != disks {
+                return Err(Error::parse(
+                    f,
+                    1,
+                    format!("{} disks where the case has {disks}", s.len()),
+                ));
+            }
+            s
+        }
+        _ => {
+            let s = warm_up(cfg, &bench_state(cfg)?, warmup)?;
+            if let (Some(f), Some(dir)) = (&file, keep) {
+                std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+                crate::run::write_state(&s, f)?;
+            }
+            s
+        }
+    };
+    let order = state.spatial_order();
+    state.reorder(&order);
+    Ok(state)
 }
 
 /// Time `steps` production steps of `kind` from `state`; returns (particle-steps/s, builds/step).
@@ -202,8 +267,9 @@ pub struct BenchOptions {
     pub with_lammps: bool,
     /// Threads of the parallel engine run.
     pub threads: usize,
-    /// Rounds of all the runs, one round after the other; each figure is the best of its
-    /// rounds (on a shared machine the speed of one run varies with the neighbours' load).
+    /// Rounds of all the runs, one round after the other; each rate is the best of its rounds,
+    /// each ratio the median of its rounds' (on a shared machine the speed of one run varies
+    /// with the neighbours' load).
     pub repeat: usize,
 }
 
@@ -214,46 +280,173 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
     let cfg = config_for(o.particles);
     let state = warm_up(&cfg, &bench_state(&cfg)?, o.warmup_steps)?;
     let lmp = o.with_lammps && runner::lmp_available();
-    let (mut verlet, mut builds, mut gear, mut parallel) = (0.0f64, 0.0, 0.0f64, 0.0f64);
-    let mut lammps: Option<(f64, f64)> = None;
+    let (mut rounds, mut builds, mut lammps_skin) = (Vec::with_capacity(repeat), 0.0, None);
+    let mut lammps_best = 0.0f64;
     for _ in 0..repeat {
         release_free_memory();
-        let (v, b) = with_threads(1, || {
+        let (verlet, b) = with_threads(1, || {
             time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
         });
-        if v > verlet {
-            (verlet, builds) = (v, b);
+        if rounds.iter().all(|r: &Round| verlet > r.verlet) {
+            builds = b;
         }
         release_free_memory();
-        let (g, _) = with_threads(1, || time_engine(&cfg, &state, IntegratorKind::Gear, steps));
-        gear = gear.max(g);
+        let (gear, _) = with_threads(1, || time_engine(&cfg, &state, IntegratorKind::Gear, steps));
         release_free_memory();
-        let (p, _) = with_threads(threads, || {
+        let (verlet_parallel, _) = with_threads(threads, || {
             time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
         });
-        parallel = parallel.max(p);
+        let mut lammps = None;
         if lmp {
-            let l = time_lammps(&cfg, &state, steps, &[0.5, 1.0, 2.0, 3.0, 4.0, 5.0])?;
-            if lammps.is_none_or(|best| l.0 > best.0) {
-                lammps = Some(l);
+            let (rate, skin) = time_lammps(&cfg, &state, steps, &[0.5, 1.0, 2.0, 3.0, 4.0, 5.0])?;
+            if rate > lammps_best {
+                (lammps_best, lammps_skin) = (rate, Some(skin));
             }
+            lammps = Some(rate);
         }
+        rounds.push(Round {
+            verlet,
+            gear,
+            verlet_parallel,
+            lammps,
+        });
     }
+    let best = |f: fn(&Round) -> f64| rounds.iter().map(f).fold(0.0, f64::max);
+    let ratio = |f: fn(&Round) -> f64| median(rounds.iter().map(f));
+    let vs_lammps = |f: fn(&Round) -> f64| {
+        lmp.then(|| median(rounds.iter().map(|r| f(r) / r.lammps.unwrap_or(f64::NAN))))
+    };
     Ok(BenchResult {
         particles: state.len(),
         steps,
         warmup_steps: o.warmup_steps,
         repeat,
-        engine_verlet: verlet,
-        engine_gear: gear,
-        lammps: lammps.map(|l| l.0),
-        lammps_skin: lammps.map(|l| l.1),
-        ratio_verlet: lammps.map(|l| verlet / l.0),
-        ratio_gear: lammps.map(|l| gear / l.0),
+        engine_verlet: best(|r| r.verlet),
+        engine_gear: best(|r| r.gear),
+        lammps: lmp.then_some(lammps_best),
+        lammps_skin,
+        ratio_verlet: vs_lammps(|r| r.verlet),
+        ratio_gear: vs_lammps(|r| r.gear),
+        gear_cost: ratio(|r| r.verlet / r.gear),
         builds_per_step: builds,
         threads,
-        engine_verlet_parallel: parallel,
-        parallel_speedup: parallel / verlet,
+        engine_verlet_parallel: best(|r| r.verlet_parallel),
+        parallel_speedup: ratio(|r| r.verlet_parallel / r.verlet),
         peak_rss_bytes: peak_rss(),
+        rounds,
+    })
+}
+
+/// What the scaling benchmark times: the standard case scaled to each of `sizes` disks.
+#[derive(Debug, Clone)]
+pub struct ScalingOptions {
+    /// Disk counts (each rounded as [`config_for`] scales the box).
+    pub sizes: Vec<usize>,
+    /// Particle-steps per timed run: a run of N disks takes max(min_steps, this / N) steps.
+    pub particle_steps: f64,
+    /// The fewest steps of a run (a list lives about 60 steps: a run must see several).
+    pub min_steps: u64,
+    /// Untimed steps of the flow first (see [`warm_up`]).
+    pub warmup_steps: u64,
+    /// Threads of the parallel runs (sizes from PARALLEL_MIN_PARTICLES on).
+    pub threads: usize,
+    /// Rounds; each round runs every size once, one after the other.
+    pub repeat: usize,
+    /// Folder that keeps the warmed-up states between runs (read when there, else written).
+    pub states: Option<std::path::PathBuf>,
+}
+
+/// One size of the scaling benchmark; the rates of every round, particle-steps/s.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScalingRow {
+    pub particles: usize,
+    pub steps: u64,
+    /// Verlet on one thread, per round.
+    pub verlet: Vec<f64>,
+    /// Verlet on `threads` threads, per round (empty below PARALLEL_MIN_PARTICLES disks).
+    pub verlet_parallel: Vec<f64>,
+    /// Best of the rounds, one thread.
+    pub verlet_best: f64,
+    /// verlet_parallel / verlet, median over the rounds (None when not run in parallel).
+    pub parallel_speedup: Option<f64>,
+    /// Neighbour builds per step (first round).
+    pub builds_per_step: f64,
+}
+
+/// The scaling benchmark.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScalingResult {
+    pub rows: Vec<ScalingRow>,
+    pub threads: usize,
+    pub repeat: usize,
+    /// Per round: the largest cost per particle-step over the smallest among the sizes (one
+    /// thread), i.e. the fastest size's rate over the slowest's.
+    pub cost_spread: Vec<f64>,
+    /// The median of `cost_spread`.
+    pub cost_spread_median: f64,
+}
+
+/// The standard case at every size, from each size's warmed-up state: `repeat` rounds, each
+/// timing every size on one thread (and on `threads` threads from PARALLEL_MIN_PARTICLES disks)
+/// back to back, so that the sizes of one round see the machine at about the same speed.
+pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
+    let repeat = o.repeat.max(1);
+    let mut cases = Vec::with_capacity(o.sizes.len());
+    for &n in &o.sizes {
+        let cfg = config_for(Some(n));
+        let state = warmed_state(&cfg, o.warmup_steps, o.states.as_deref())?;
+        let steps = ((o.particle_steps / state.len() as f64) as u64).max(o.min_steps);
+        cases.push((cfg, state, steps));
+    }
+    let mut rows: Vec<ScalingRow> = (cases.iter())
+        .map(|(_, state, steps)| ScalingRow {
+            particles: state.len(),
+            steps: *steps,
+            verlet: vec![],
+            verlet_parallel: vec![],
+            verlet_best: 0.0,
+            parallel_speedup: None,
+            builds_per_step: 0.0,
+        })
+        .collect();
+    for _ in 0..repeat {
+        for ((cfg, state, steps), row) in cases.iter().zip(&mut rows) {
+            release_free_memory();
+            let (rate, builds) = with_threads(1, || {
+                time_engine(cfg, state, IntegratorKind::Verlet, *steps)
+            });
+            if row.verlet.is_empty() {
+                row.builds_per_step = builds;
+            }
+            row.verlet.push(rate);
+            if state.len() >= crate::model::forces::PARALLEL_MIN_PARTICLES && o.threads > 1 {
+                release_free_memory();
+                let (p, _) = with_threads(o.threads, || {
+                    time_engine(cfg, state, IntegratorKind::Verlet, *steps)
+                });
+                row.verlet_parallel.push(p);
+            }
+        }
+    }
+    for row in &mut rows {
+        row.verlet_best = row.verlet.iter().copied().fold(0.0, f64::max);
+        row.parallel_speedup = (!row.verlet_parallel.is_empty())
+            .then(|| median((row.verlet_parallel.iter().zip(&row.verlet)).map(|(p, s)| p / s)));
+    }
+    let cost_spread: Vec<f64> = (0..repeat)
+        .map(|k| {
+            let rates = rows.iter().map(|r| r.verlet[k]);
+            let (lo, hi) = rates.fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+                (lo.min(r), hi.max(r))
+            });
+            hi / lo
+        })
+        .collect();
+    Ok(ScalingResult {
+        cost_spread_median: median(cost_spread.iter().copied()),
+        rows,
+        threads: o.threads,
+        repeat,
+        cost_spread,
     })
 }

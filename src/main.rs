@@ -47,9 +47,10 @@ enum Command {
         /// Scale the standard case to about this many disks (same area fraction).
         #[arg(long)]
         particles: Option<usize>,
-        /// Steps timed per run.
-        #[arg(long, default_value_t = 2000)]
-        steps: u64,
+        /// Steps timed per run (default 2000; with --scaling the fewest steps of a run, default
+        /// 300).
+        #[arg(long)]
+        steps: Option<u64>,
         /// Untimed steps of the flow first (past the start-up transient of the fresh flow).
         #[arg(long, default_value_t = 500)]
         warmup: u64,
@@ -62,10 +63,24 @@ enum Command {
         /// Threads of the parallel engine run (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Rounds of all the runs; each rate is the best of its rounds (a shared machine's
-        /// speed varies from run to run).
+        /// Rounds of all the runs; each rate is the best of its rounds, each ratio the median of
+        /// its rounds' (a shared machine's speed varies from run to run).
         #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
         repeat: u64,
+        /// Scaling instead: the standard case scaled to each of these disk counts (e.g.
+        /// 1000,10000,100000,1000000), Verlet on one thread and on --threads, the sizes back to
+        /// back in every round.
+        #[arg(long, value_delimiter = ',', value_name = "N,N,...",
+              value_parser = clap::value_parser!(u64).range(100..=100_000_000))]
+        scaling: Vec<u64>,
+        /// Scaling: particle-steps per timed run (a run of N disks takes this / N steps, at
+        /// least --steps).
+        #[arg(long, default_value_t = 4.0e7, value_parser = positive_number)]
+        particle_steps: f64,
+        /// Scaling: keep the warmed-up states in this folder between runs (read when there,
+        /// else written; preparing 10^6 disks takes minutes).
+        #[arg(long, value_name = "DIR")]
+        states: Option<PathBuf>,
     },
     /// The paper's figures (Figs. 5, 6, 7) and a report, into a folder, using all cores.
     Reproduce {
@@ -207,22 +222,37 @@ fn dispatch(cmd: Command) -> Result<()> {
             no_lammps,
             threads,
             repeat,
+            scaling,
+            particle_steps,
+            states,
         } => {
             let threads = threads.unwrap_or_else(|| {
                 std::thread::available_parallelism()
                     .map(|n| n.get())
                     .unwrap_or(1)
             });
+            if !scaling.is_empty() {
+                let o = lanes::bench::ScalingOptions {
+                    sizes: scaling.into_iter().map(|n| n as usize).collect(),
+                    particle_steps,
+                    min_steps: steps.unwrap_or(300),
+                    warmup_steps: warmup,
+                    threads,
+                    repeat: repeat as usize,
+                    states,
+                };
+                return bench_scaling(&o, json);
+            }
             let r = lanes::bench::run(&lanes::bench::BenchOptions {
                 particles,
-                steps,
+                steps: steps.unwrap_or(2000),
                 warmup_steps: warmup,
                 with_lammps: !no_lammps,
                 threads,
                 repeat: repeat as usize,
             })?;
             println!(
-                "{} disks, {} steps after {} untimed, single thread, best of {} rounds",
+                "{} disks, {} steps after {} untimed, single thread; rates the best of {} rounds, ratios their rounds' median",
                 r.particles, r.steps, r.warmup_steps, r.repeat
             );
             println!(
@@ -231,8 +261,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             );
             println!(
                 "  engine gear    {:>12.3e} particle-steps/s  (gear costs {:.2}x verlet)",
-                r.engine_gear,
-                r.engine_verlet / r.engine_gear
+                r.engine_gear, r.gear_cost
             );
             println!(
                 "  engine verlet  {:>12.3e} particle-steps/s on {} threads ({:.2}x; multi-threaded from {} disks)",
@@ -286,6 +315,56 @@ fn dispatch(cmd: Command) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// A finite number above zero (for clap).
+fn positive_number(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
+}
+
+/// `lanes bench --scaling N,N,...`: the table of rates per size and each round's spread.
+fn bench_scaling(o: &lanes::bench::ScalingOptions, json: bool) -> Result<()> {
+    let r = lanes::bench::scaling(o)?;
+    println!(
+        "scaling, Verlet, {} rounds (the sizes back to back in each); rates the best of the rounds, particle-steps/s",
+        r.repeat
+    );
+    println!(
+        "  {:>9}  {:>6}  {:>10}  {:>10}  {:>16}  {:>7}",
+        "disks",
+        "steps",
+        "1 thread",
+        format!("{} threads", r.threads),
+        "speedup (median)",
+        "builds"
+    );
+    for row in &r.rows {
+        let best_parallel = row.verlet_parallel.iter().copied().fold(0.0, f64::max);
+        let (p, s) = match row.parallel_speedup {
+            Some(s) => (format!("{best_parallel:.3e}"), format!("{s:.2}x")),
+            None => ("-".into(), "-".into()),
+        };
+        println!(
+            "  {:>9}  {:>6}  {:>10.3e}  {p:>10}  {s:>16}  {:>7.3}",
+            row.particles, row.steps, row.verlet_best, row.builds_per_step
+        );
+    }
+    let spreads: Vec<String> = r.cost_spread.iter().map(|s| format!("{s:.2}")).collect();
+    println!(
+        "  cost spread (slowest size's cost per particle-step over the fastest's) per round: {}; median {:.2}x",
+        spreads.join(", "),
+        r.cost_spread_median
+    );
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string(&r).map_err(|e| Error::Lammps(e.to_string()))?
+        );
+    }
+    Ok(())
 }
 
 fn lammps(cmd: LammpsCommand) -> Result<()> {

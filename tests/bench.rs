@@ -23,6 +23,12 @@ fn bench_reports_rates_builds_and_the_json_keys() {
     }
     assert!(r.builds_per_step > 0.0 && r.builds_per_step < 1.0);
     assert!(r.lammps.is_none() && r.ratio_verlet.is_none());
+    // Rates the best of the rounds, ratios the median of the rounds' ratios.
+    assert_eq!(r.rounds.len(), 2);
+    let best = r.rounds.iter().map(|x| x.verlet).fold(0.0, f64::max);
+    assert_eq!(r.engine_verlet, best);
+    let cost = lanes::bench::median(r.rounds.iter().map(|x| x.verlet / x.gear));
+    assert_eq!(r.gear_cost, cost);
     let json: serde_json::Value = serde_json::to_value(&r).unwrap();
     for key in [
         "engine_verlet",
@@ -33,4 +39,91 @@ fn bench_reports_rates_builds_and_the_json_keys() {
     ] {
         assert!(json.get(key).is_some(), "JSON has no {key}");
     }
+}
+
+/// The scaling benchmark: every size timed in every round, the spread the fastest size's rate
+/// over the slowest's within each round, and the parallel runs only from
+/// PARALLEL_MIN_PARTICLES disks.
+#[test]
+fn scaling_times_every_size_in_every_round() {
+    let r = lanes::bench::scaling(&lanes::bench::ScalingOptions {
+        sizes: vec![300, 600],
+        particle_steps: 6000.0,
+        min_steps: 15,
+        warmup_steps: 10,
+        threads: 2,
+        repeat: 3,
+        states: None,
+    })
+    .unwrap();
+    assert_eq!((r.rows.len(), r.repeat, r.cost_spread.len()), (2, 3, 3));
+    for row in &r.rows {
+        assert_eq!(row.verlet.len(), 3);
+        assert!(row.verlet_parallel.is_empty() && row.parallel_speedup.is_none());
+        assert_eq!(row.steps, (6000 / row.particles as u64).max(15));
+        let best = row.verlet.iter().copied().fold(0.0, f64::max);
+        assert_eq!(row.verlet_best, best);
+    }
+    for (k, &s) in r.cost_spread.iter().enumerate() {
+        let (a, b) = (r.rows[0].verlet[k], r.rows[1].verlet[k]);
+        assert_eq!(s, a.max(b) / a.min(b));
+    }
+    let mut sorted = r.cost_spread.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert_eq!(r.cost_spread_median, sorted[1]);
+}
+
+#[test]
+fn median_of_odd_and_even_counts() {
+    use lanes::bench::median;
+    assert_eq!(median([3.0, 1.0, 2.0]), 2.0);
+    assert_eq!(median([4.0, 1.0, 3.0, 2.0]), 2.5);
+    assert!(median([]).is_nan());
+}
+
+/// The scaling bench's kept states: made and written once, then read back the same (in the
+/// same order); a file whose disk count is not the case's is refused, naming the file.
+#[test]
+fn warmed_states_are_kept_and_checked() {
+    let dir = std::env::temp_dir().join(format!("lanes-bench-states-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = lanes::bench::config_for(Some(300));
+    let made = lanes::bench::warmed_state(&cfg, 10, Some(&dir)).unwrap();
+    let checkpoints = || -> Vec<std::path::PathBuf> {
+        (std::fs::read_dir(&dir).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "json"))
+            .collect()
+    };
+    assert_eq!(checkpoints().len(), 1, "{:?}", checkpoints());
+    let read = lanes::bench::warmed_state(&cfg, 10, Some(&dir)).unwrap();
+    assert_eq!(
+        (&made.pos, &made.vel, &made.id),
+        (&read.pos, &read.vel, &read.id)
+    );
+    // The file of another size under this case's name.
+    let other = lanes::bench::config_for(Some(600));
+    let theirs = lanes::bench::warmed_state(&other, 10, Some(&dir)).unwrap();
+    assert!(theirs.len() != read.len());
+    let files = checkpoints();
+    let (mine, big) = (files_of(&files, read.len()), files_of(&files, theirs.len()));
+    std::fs::copy(&big, &mine).unwrap();
+    let err = lanes::bench::warmed_state(&cfg, 10, Some(&dir))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains(mine.to_str().unwrap()) && err.contains("disks where the case has"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The file among `files` named for `disks` disks.
+fn files_of(files: &[std::path::PathBuf], disks: usize) -> std::path::PathBuf {
+    let tag = format!("bench-{disks}-disks-");
+    files
+        .iter()
+        .find(|f| f.to_str().unwrap().contains(&tag))
+        .unwrap()
+        .clone()
 }

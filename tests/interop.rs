@@ -425,6 +425,25 @@ fn initial_states_from_data_files_and_dumps() {
     assert!(e.contains("s.data") && e.contains("2 atom types"), "{e}");
 }
 
+/// A checkpoint read back holds the same bits: written again it is the same text (serde_json
+/// parses floats exactly only with its `float_roundtrip` feature; without it some values came
+/// back one unit in the last place off).
+#[test]
+fn a_checkpoint_reads_back_bit_for_bit() {
+    let a = tempfile::tempdir().unwrap();
+    small_run(a.path(), &["integrator.kind=\"verlet\""]).unwrap();
+    let cfg = Config::load(None, &["system.box=[30.0,30.0]".into()]).unwrap();
+    let first = a.path().join("final_state.json");
+    let state = lanes::io::initial::read_checkpoint(&first, &cfg).unwrap();
+    let again = a.path().join("again.json");
+    lanes::run::write_state(&state, &again).unwrap();
+    let (x, y) = (
+        std::fs::read(&first).unwrap(),
+        std::fs::read(&again).unwrap(),
+    );
+    assert!(x == y, "the checkpoint changed on a read and write");
+}
+
 #[test]
 fn a_run_continues_from_its_checkpoint() {
     let a = tempfile::tempdir().unwrap();
