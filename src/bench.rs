@@ -111,7 +111,7 @@ pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -
     let [lx, ly] = cfg.system.box_size;
     let file = keep.map(|d| {
         d.join(format!(
-            "bench-{disks}-disks-{lx}x{ly}-warmup-{warmup}.json"
+            "bench-{disks}-disks-{lx:.4}x{ly:.4}-warmup-{warmup}.json"
         ))
     });
     let mut state = match &file {
