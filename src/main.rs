@@ -49,7 +49,7 @@ enum Command {
         particles: Option<usize>,
         /// Steps timed per run (default 2000; with --scaling the fewest steps of a run, default
         /// 300).
-        #[arg(long)]
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         steps: Option<u64>,
         /// Untimed steps of the flow first (past the start-up transient of the fresh flow).
         #[arg(long, default_value_t = 500)]

@@ -127,3 +127,27 @@ fn files_of(files: &[std::path::PathBuf], disks: usize) -> std::path::PathBuf {
         .unwrap()
         .clone()
 }
+
+/// Bad bench flags are refused before anything runs, naming the flag and the value.
+#[test]
+fn bad_bench_flags_are_refused_by_name() {
+    for (args, flag, value) in [
+        (&["--steps", "0"][..], "--steps", "'0'"),
+        (&["--scaling", "1000,50"][..], "--scaling", "'50'"),
+        (
+            &["--scaling", "1000", "--particle-steps=-3"][..],
+            "--particle-steps",
+            "'-3'",
+        ),
+        (&["--repeat", "0"][..], "--repeat", "'0'"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_lanes"))
+            .arg("bench")
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} ran");
+        assert!(err.contains(flag) && err.contains(value), "{args:?}: {err}");
+    }
+}
