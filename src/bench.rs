@@ -55,6 +55,11 @@ pub struct Round {
     pub lammps: Option<f64>,
 }
 
+/// The largest of `v` (0 when empty): the best of a run's rounds.
+pub fn best(v: impl IntoIterator<Item = f64>) -> f64 {
+    v.into_iter().fold(0.0, f64::max)
+}
+
 /// The median of `v` (the mean of the middle two for an even count; NaN when empty).
 pub fn median(v: impl IntoIterator<Item = f64>) -> f64 {
     let mut v: Vec<f64> = v.into_iter().collect();
@@ -278,7 +283,7 @@ pub struct BenchOptions {
 pub fn run(o: &BenchOptions) -> Result<BenchResult> {
     let (steps, threads, repeat) = (o.steps, o.threads, o.repeat.max(1));
     let cfg = config_for(o.particles);
-    let state = warm_up(&cfg, &bench_state(&cfg)?, o.warmup_steps)?;
+    let state = warmed_state(&cfg, o.warmup_steps, None)?;
     let lmp = o.with_lammps && runner::lmp_available();
     let (mut rounds, mut builds, mut lammps_skin) = (Vec::with_capacity(repeat), 0.0, None);
     let mut lammps_best = 0.0f64;
@@ -311,7 +316,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
             lammps,
         });
     }
-    let best = |f: fn(&Round) -> f64| rounds.iter().map(f).fold(0.0, f64::max);
+    let best = |f: fn(&Round) -> f64| best(rounds.iter().map(f));
     let ratio = |f: fn(&Round) -> f64| median(rounds.iter().map(f));
     let vs_lammps = |f: fn(&Round) -> f64| {
         lmp.then(|| median(rounds.iter().map(|r| f(r) / r.lammps.unwrap_or(f64::NAN))))
@@ -429,7 +434,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
         }
     }
     for row in &mut rows {
-        row.verlet_best = row.verlet.iter().copied().fold(0.0, f64::max);
+        row.verlet_best = best(row.verlet.iter().copied());
         row.parallel_speedup = (!row.verlet_parallel.is_empty())
             .then(|| median((row.verlet_parallel.iter().zip(&row.verlet)).map(|(p, s)| p / s)));
     }

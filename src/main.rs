@@ -287,10 +287,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 );
             }
             if json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&r).map_err(|e| Error::Lammps(e.to_string()))?
-                );
+                print_json_line(&r)?;
             }
             Ok(())
         }
@@ -342,7 +339,7 @@ fn bench_scaling(o: &lanes::bench::ScalingOptions, json: bool) -> Result<()> {
         "builds"
     );
     for row in &r.rows {
-        let best_parallel = row.verlet_parallel.iter().copied().fold(0.0, f64::max);
+        let best_parallel = lanes::bench::best(row.verlet_parallel.iter().copied());
         let (p, s) = match row.parallel_speedup {
             Some(s) => (format!("{best_parallel:.3e}"), format!("{s:.2}x")),
             None => ("-".into(), "-".into()),
@@ -359,11 +356,15 @@ fn bench_scaling(o: &lanes::bench::ScalingOptions, json: bool) -> Result<()> {
         r.cost_spread_median
     );
     if json {
-        println!(
-            "{}",
-            serde_json::to_string(&r).map_err(|e| Error::Lammps(e.to_string()))?
-        );
+        print_json_line(&r)?;
     }
+    Ok(())
+}
+
+/// Print a bench result as one JSON line.
+fn print_json_line(result: &impl serde::Serialize) -> Result<()> {
+    let line = serde_json::to_string(result).map_err(|e| Error::Lammps(e.to_string()))?;
+    println!("{line}");
     Ok(())
 }
 

@@ -46,44 +46,32 @@ struct KickDrift<'a> {
     drag: crate::model::DragKernel<'a>,
 }
 
+/// The arrays of a run of disks that [`KickDrift`] reads and writes.
+struct Run<'a> {
+    x: &'a mut [Vec2],
+    v: &'a mut [Vec2],
+    f: &'a mut [Vec2],
+    dtfm: &'a [f64],
+    kind: &'a [u8],
+}
+
 impl KickDrift<'_> {
     /// One plain loop per case, so that each stays tight.
     #[inline(always)]
-    fn run(&self, x: &mut [Vec2], v: &mut [Vec2], f: &mut [Vec2], dtfm: &[f64], kind: &[u8]) {
-        if !self.set_drag {
-            return self.go_twice::<KEEP_FORCE>(x, v, f, dtfm, kind);
-        }
-        crate::with_drag_form!(self.drag.form, F => self.go_twice::<F>(x, v, f, dtfm, kind))
-    }
-
-    #[inline(always)]
-    fn go_twice<const DRAG: u8>(
-        &self,
-        x: &mut [Vec2],
-        v: &mut [Vec2],
-        f: &mut [Vec2],
-        dtfm: &[f64],
-        kind: &[u8],
-    ) {
-        if self.twice {
-            self.go::<true, DRAG>(x, v, f, dtfm, kind)
-        } else {
-            self.go::<false, DRAG>(x, v, f, dtfm, kind)
+    fn run(&self, r: Run) {
+        match (self.set_drag, self.twice) {
+            (false, true) => self.go::<true, KEEP_FORCE>(r),
+            (false, false) => self.go::<false, KEEP_FORCE>(r),
+            (true, true) => crate::with_drag_form!(self.drag.form, F => self.go::<true, F>(r)),
+            (true, false) => crate::with_drag_form!(self.drag.form, F => self.go::<false, F>(r)),
         }
     }
 
     /// The loop for one case: `DRAG` is the drag's form, or [`KEEP_FORCE`].
     #[inline(always)]
-    fn go<const TWICE: bool, const DRAG: u8>(
-        &self,
-        x: &mut [Vec2],
-        v: &mut [Vec2],
-        f: &mut [Vec2],
-        dtfm: &[f64],
-        kind: &[u8],
-    ) {
+    fn go<const TWICE: bool, const DRAG: u8>(&self, r: Run) {
         let (dt, drag) = (self.dt, self.drag);
-        let disks = x.iter_mut().zip(v).zip(f.iter_mut().zip(dtfm).zip(kind));
+        let disks = (r.x.iter_mut().zip(r.v)).zip(r.f.iter_mut().zip(r.dtfm).zip(r.kind));
         // Each disk's values are loaded once and stored once, whole (a vector load of a
         // value just stored as two halves would stall on store forwarding).
         for ((x, v), ((f, &dtfm), &k)) in disks {
@@ -153,26 +141,35 @@ impl Integrator for VelocityVerlet {
             set_drag: drag_here,
             drag: d.forces.drag_on(),
         };
+        let (x, v, f, dtfm, kind) = (
+            &mut sys.pos,
+            &mut sys.vel,
+            &mut sys.force,
+            &self.dtfm,
+            &sys.kind,
+        );
         // The parallel path hands each thread blocks of disks.
         if par {
-            (sys.pos
-                .par_chunks_mut(BLOCK)
-                .zip(sys.vel.par_chunks_mut(BLOCK)))
-            .zip(
-                sys.force
-                    .par_chunks_mut(BLOCK)
-                    .zip(self.dtfm.par_chunks(BLOCK)),
-            )
-            .zip(sys.kind.par_chunks(BLOCK))
-            .for_each(|(((x, v), (f, m)), k)| pass.run(x, v, f, m, k));
+            (x.par_chunks_mut(BLOCK).zip(v.par_chunks_mut(BLOCK)))
+                .zip(f.par_chunks_mut(BLOCK).zip(dtfm.par_chunks(BLOCK)))
+                .zip(kind.par_chunks(BLOCK))
+                .for_each(|(((x, v), (f, dtfm)), kind)| {
+                    pass.run(Run {
+                        x,
+                        v,
+                        f,
+                        dtfm,
+                        kind,
+                    })
+                });
         } else {
-            pass.run(
-                &mut sys.pos,
-                &mut sys.vel,
-                &mut sys.force,
-                &self.dtfm,
-                &sys.kind,
-            );
+            pass.run(Run {
+                x,
+                v,
+                f,
+                dtfm,
+                kind,
+            });
         }
         reflect_walls(sys, |_| {});
         let n = sys.step + 1;
