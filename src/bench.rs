@@ -36,6 +36,9 @@ pub struct BenchResult {
     pub builds_per_step: f64,
     /// Threads of the parallel run.
     pub threads: usize,
+    /// CPU time the host took from the machine during the rounds, seconds (see
+    /// [`stolen_cpu_seconds`]; None off Linux).
+    pub stolen_seconds: Option<f64>,
     /// Verlet particle-steps/s on `threads` threads.
     pub engine_verlet_parallel: f64,
     /// Verlet on `threads` threads over one thread, median over the rounds.
@@ -233,6 +236,22 @@ pub fn peak_rss() -> Option<u64> {
     Some(kb * 1024)
 }
 
+/// CPU time the host has taken from this virtual machine's CPUs since boot (the steal column of
+/// /proc/stat, in USER_HZ = 1/100 s), in seconds; None where there is no /proc/stat. A
+/// benchmark reports the difference over its timed runs: on a shared host it tells a slow
+/// round from a slow engine.
+pub fn stolen_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/stat").ok()?;
+    let cpu = s.lines().find(|l| l.starts_with("cpu "))?;
+    let steal: f64 = cpu.split_whitespace().nth(8)?.parse().ok()?;
+    Some(steal / 100.0)
+}
+
+/// Seconds stolen since `start` (a reading of [`stolen_cpu_seconds`]).
+fn stolen_since(start: Option<f64>) -> Option<f64> {
+    Some(stolen_cpu_seconds()? - start?)
+}
+
 /// Give the memory freed by a finished run back to the system, so that the peak RSS is that of
 /// the largest single run: each run allocates on the threads of its own pool, and glibc keeps
 /// the freed memory of every thread's arena resident (without this the three runs at 10^6 disks
@@ -287,6 +306,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
     let lmp = o.with_lammps && runner::lmp_available();
     let (mut rounds, mut builds, mut lammps_skin) = (Vec::with_capacity(repeat), 0.0, None);
     let mut lammps_best = 0.0f64;
+    let stolen_at_start = stolen_cpu_seconds();
     for _ in 0..repeat {
         release_free_memory();
         let (verlet, b) = with_threads(1, || {
@@ -335,6 +355,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         gear_cost: ratio(|r| r.verlet / r.gear),
         builds_per_step: builds,
         threads,
+        stolen_seconds: stolen_since(stolen_at_start),
         engine_verlet_parallel: best(|r| r.verlet_parallel),
         parallel_speedup: ratio(|r| r.verlet_parallel / r.verlet),
         peak_rss_bytes: peak_rss(),
@@ -389,6 +410,9 @@ pub struct ScalingResult {
     pub cost_spread: Vec<f64>,
     /// The median of `cost_spread`.
     pub cost_spread_median: f64,
+    /// CPU time the host took from the machine during the rounds, seconds (see
+    /// [`stolen_cpu_seconds`]).
+    pub stolen_seconds: Option<f64>,
 }
 
 /// The standard case at every size, from each size's warmed-up state: `repeat` rounds, each
@@ -414,6 +438,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
             builds_per_step: 0.0,
         })
         .collect();
+    let stolen_at_start = stolen_cpu_seconds();
     for _ in 0..repeat {
         for ((cfg, state, steps), row) in cases.iter().zip(&mut rows) {
             release_free_memory();
@@ -448,6 +473,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
         })
         .collect();
     Ok(ScalingResult {
+        stolen_seconds: stolen_since(stolen_at_start),
         cost_spread_median: median(cost_spread.iter().copied()),
         rows,
         threads: o.threads,

@@ -286,6 +286,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                     b as f64 / r.particles as f64
                 );
             }
+            print_stolen(r.stolen_seconds);
             if json {
                 print_json_line(&r)?;
             }
@@ -355,10 +356,18 @@ fn bench_scaling(o: &lanes::bench::ScalingOptions, json: bool) -> Result<()> {
         spreads.join(", "),
         r.cost_spread_median
     );
+    print_stolen(r.stolen_seconds);
     if json {
         print_json_line(&r)?;
     }
     Ok(())
+}
+
+/// The CPU time the host took during a benchmark's rounds, when known.
+fn print_stolen(seconds: Option<f64>) {
+    if let Some(s) = seconds {
+        println!("  CPU time taken by the host (steal) during the rounds: {s:.1} s");
+    }
 }
 
 /// Print a bench result as one JSON line.

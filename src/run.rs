@@ -92,8 +92,18 @@ pub struct RunOptions {
     pub progress: bool,
 }
 
-/// Execute a whole run into `opts.out_dir`.
+/// Execute a whole run into `opts.out_dir` (with the thread pool kept awake for a system large
+/// enough for its parallel phases, see [`crate::system::keep_awake`]).
 pub fn execute(config: &Config, start: Start, opts: &RunOptions) -> Result<Summary> {
+    let n = match &start {
+        Start::Prepare => config.species_counts().iter().sum(),
+        Start::State(s) => s.len(),
+    };
+    crate::system::keep_awake(n, || execute_here(config, start, opts))
+}
+
+/// [`execute`] on the calling thread.
+fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summary> {
     let dir = &opts.out_dir;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     write_atomic(&dir.join("config.toml"), config.to_toml().as_bytes())?;

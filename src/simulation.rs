@@ -129,11 +129,13 @@ pub fn run_stage(config: &Config, sys: &mut System, stage: Stage) -> Result<()> 
     integ.setup(sys, &mut d);
     // Nothing reads the virial of a stage run here (preparation, benchmark warm-up).
     d.forces.full_stats = false;
-    for _ in 0..stage.steps {
-        integ.advance(sys, &mut d);
-        check_health(sys, &d, None)?;
-    }
-    Ok(())
+    crate::system::keep_awake(sys.len(), || {
+        for _ in 0..stage.steps {
+            integ.advance(sys, &mut d);
+            check_health(sys, &d, None)?;
+        }
+        Ok(())
+    })
 }
 
 /// The paper's preparation: random positions (overlaps allowed) in a box without fluid,

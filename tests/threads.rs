@@ -73,3 +73,27 @@ fn two_halves_give_the_forces_of_one_scatter() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-12, "halves and one scatter differ by {worst:e}");
 }
+
+/// `keep_awake` returns what its work returns, from outside the pool, inside it, nested, and
+/// inside jobs of a parallel iterator (as `lanes reproduce` runs its simulations), without
+/// hanging: a poller that lands on the thread of the work returns at once.
+#[test]
+fn keep_awake_runs_its_work_wherever_it_is_called() {
+    use lanes::system::keep_awake;
+    use rayon::prelude::*;
+    let big = lanes::model::forces::PARALLEL_MIN_PARTICLES;
+    let sum = |k: u64| (0..10_000u64).into_par_iter().map(|i| i * k).sum::<u64>();
+    let want = |k: u64| k * 10_000 * 9_999 / 2;
+    assert_eq!(keep_awake(big, || sum(1)), want(1));
+    assert_eq!(keep_awake(10, || sum(2)), want(2));
+    for threads in [1, 2, 3] {
+        lanes::bench::with_threads(threads, || {
+            assert_eq!(keep_awake(big, || keep_awake(big, || sum(3))), want(3));
+            let jobs: Vec<u64> = (0..8u64)
+                .into_par_iter()
+                .map(|k| keep_awake(big, || sum(k)))
+                .collect();
+            assert_eq!(jobs, (0..8).map(want).collect::<Vec<_>>());
+        });
+    }
+}

@@ -61,15 +61,17 @@ pub trait Integrator: Send {
     /// `steps` times [`advance`](Self::advance), the state whole (velocities at the step) only
     /// at the end: what a caller that observes nothing in between should call.
     fn advance_by(&mut self, sys: &mut System, d: &mut Dynamics, steps: u64) {
-        for k in 1..=steps {
-            self.step_then(sys, d, k == steps);
-            if d.sort_every > 0 && sys.step.is_multiple_of(d.sort_every) {
-                let order = sys.spatial_order();
-                sys.reorder(&order);
-                self.reorder(&order);
-                d.forces.reorder(&order);
+        crate::system::keep_awake(sys.len(), || {
+            for k in 1..=steps {
+                self.step_then(sys, d, k == steps);
+                if d.sort_every > 0 && sys.step.is_multiple_of(d.sort_every) {
+                    let order = sys.spatial_order();
+                    sys.reorder(&order);
+                    self.reorder(&order);
+                    d.forces.reorder(&order);
+                }
             }
-        }
+        })
     }
 }
 

@@ -380,3 +380,46 @@ mod tests {
         }
     }
 }
+
+thread_local! {
+    /// Whether this thread is inside [`keep_awake`] (nested calls add no pollers).
+    static AWAKE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Run `work` (stepping `n` disks) in the rayon pool with its other threads kept awake while it
+/// runs: each polls the pool for jobs (`rayon::yield_now`) instead of going to sleep between
+/// the short parallel phases of the steps, as OpenMP's active wait policy. On a virtual machine
+/// a sleeping thread halts its virtual CPU, and the host may take long to run it again: on
+/// this project's 2-CPU machine the two-thread rate of 10^5 disks fell to 1.2-1.4x the
+/// one-thread rate with 7-9 s of the CPUs' time stolen in a 12 s run, against 1.5-2.1x and
+/// 0.2-2.5 s with the threads awake. Below [`parallel`]'s size, or nested, just `work()`.
+/// The results do not change (the parallel phases split their work as before).
+pub fn keep_awake<T: Send>(n: usize, work: impl FnOnce() -> T + Send) -> T {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if !parallel(n) || AWAKE.with(|a| a.get()) {
+        return work();
+    }
+    let done = &AtomicBool::new(false);
+    rayon::scope(|s| {
+        let owner = rayon::current_thread_index();
+        for _ in 1..rayon::current_num_threads() {
+            s.spawn(move |_| {
+                // If the thread of `work` picks a poller up (while it waits for a stolen job),
+                // it must not poll until `work` ends: `work` is below it on its stack.
+                if rayon::current_thread_index() == owner {
+                    return;
+                }
+                while !done.load(Ordering::Acquire) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
+                    }
+                }
+            });
+        }
+        AWAKE.with(|a| a.set(true));
+        let out = work();
+        AWAKE.with(|a| a.set(false));
+        done.store(true, Ordering::Release);
+        out
+    })
+}
