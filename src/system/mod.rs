@@ -390,9 +390,10 @@ thread_local! {
 /// runs: each polls the pool for jobs (`rayon::yield_now`) instead of going to sleep between
 /// the short parallel phases of the steps, as OpenMP's active wait policy. On a virtual machine
 /// a sleeping thread halts its virtual CPU, and the host may take long to run it again: on
-/// this project's 2-CPU machine the two-thread rate of 10^5 disks fell to 1.2-1.4x the
-/// one-thread rate with 7-9 s of the CPUs' time stolen in a 12 s run, against 1.5-2.1x and
-/// 0.2-2.5 s with the threads awake. Below [`parallel`]'s size, or nested, just `work()`.
+/// this project's 2-CPU machine, 10^5 disks on two threads ran at 1.2-1.5e7 particle-steps/s
+/// (once 2.1e7) with 5-9 s of CPU time stolen by the host per run of about 10 s, against
+/// 1.8-2.5e7 and 0.2-2.5 s stolen with the threads awake (one thread: 1.1-1.3e7). Below
+/// [`parallel`]'s size, or nested, just `work()`.
 /// The results do not change (the parallel phases split their work as before).
 pub fn keep_awake<T: Send>(n: usize, work: impl FnOnce() -> T + Send) -> T {
     use std::sync::atomic::{AtomicBool, Ordering};
