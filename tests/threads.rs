@@ -4,7 +4,8 @@
 use lanes::config::IntegratorKind;
 use lanes::simulation::{self, Stage};
 
-fn run(threads: usize, kind: IntegratorKind) -> lanes::system::System {
+/// The state after 60 steps on `threads` threads, with the list's builds and kept steps.
+fn run(threads: usize, kind: IntegratorKind) -> (lanes::system::System, u64, u64) {
     let cfg = lanes::bench::config_for(Some(lanes::model::forces::PARALLEL_MIN_PARTICLES + 5000));
     let mut c = cfg.clone();
     c.integrator.kind = kind;
@@ -30,16 +31,19 @@ fn run(threads: usize, kind: IntegratorKind) -> lanes::system::System {
         }
         assert!(d.forces.list.builds >= 2);
         assert!(!sys.in_id_order());
-        sys
+        (sys, d.forces.list.builds, d.forces.list.kept)
     })
 }
 
 #[test]
 fn one_and_two_threads_give_identical_trajectories() {
     for kind in [IntegratorKind::Verlet, IntegratorKind::Gear] {
-        let a = run(1, kind);
-        let b = run(2, kind);
+        let (a, builds_a, kept_a) = run(1, kind);
+        let (b, builds_b, kept_b) = run(2, kind);
         assert!(a.len() > lanes::model::forces::PARALLEL_MIN_PARTICLES);
+        // The fast-disk check of the kept list ran (on all threads with two) and decided alike.
+        assert!(kept_a > 0, "{kind:?}: the check never kept the list");
+        assert_eq!((builds_a, kept_a), (builds_b, kept_b), "{kind:?}");
         assert!(
             a.pos == b.pos && a.vel == b.vel && a.image == b.image,
             "{kind:?}: thread count changed the result"

@@ -360,18 +360,18 @@ impl VerletList {
         let sigma = 1.0 - lambda;
         let shifts = ImageShifts::new(&sys.cell);
         let (pos, radius, lx, skin) = (&sys.pos[..], &sys.radius[..], g.lx, self.skin);
-        for &(i, a2) in fast {
+        let ref_pos = &self.ref_pos[..];
+        // One fast disk: None when the check cannot tell, else (candidates visited, whether
+        // one of them touches unlisted).
+        let check = |&(i, a2): &(u32, f64)| -> Option<(usize, bool)> {
             let i = i as usize;
             let ri = radius[i];
             let gap = a2.sqrt() + a_max;
             let reach = (ri + r_max + gap) / sigma * (1.0 + 1e-9);
-            let p0 = self.ref_pos[i];
+            let p0 = ref_pos[i];
             let fi = floor_i64(p0.x / lx);
             if !g.fits(reach) || fi.abs() > 100 {
                 return None;
-            }
-            if self.checked > self.check_budget.saturating_mul(sys.len()) {
-                return Some(false);
             }
             let xi0 = p0.x - fi as f64 * lx;
             let mut unlisted = false;
@@ -408,12 +408,31 @@ impl VerletList {
                     }
                 },
             );
-            self.checked += visited;
-            if unlisted {
-                return Some(false);
+            Some((visited, unlisted))
+        };
+        // The disks in order, each checked on its own (on all threads for a large system,
+        // then all of them; else one by one up to the verdict): the same verdict and count.
+        let budget = self.check_budget.saturating_mul(sys.len());
+        let verdict = |checked: &mut usize, r: Option<(usize, bool)>| -> Option<Option<bool>> {
+            let (visited, unlisted) = match r {
+                None => return Some(None),
+                Some(r) => r,
+            };
+            if *checked > budget {
+                return Some(Some(false));
             }
-        }
-        Some(true)
+            *checked += visited;
+            unlisted.then_some(Some(false))
+        };
+        let mut checked = self.checked;
+        let found = if crate::system::parallel(sys.len()) {
+            let each: Vec<Option<(usize, bool)>> = fast.par_iter().map(check).collect();
+            each.into_iter().find_map(|r| verdict(&mut checked, r))
+        } else {
+            fast.iter().find_map(|f| verdict(&mut checked, check(f)))
+        };
+        self.checked = checked;
+        found.unwrap_or(Some(true))
     }
 
     /// If some contact could be missing, wrap every disk into the cell and rebuild; returns
