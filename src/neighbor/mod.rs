@@ -133,6 +133,9 @@ pub struct VerletList {
     /// Candidates the checks of the fast disks visited since the build.
     checked: usize,
     built: bool,
+    /// The pairs and codes of each chunk of disks searched in parallel, kept from build to
+    /// build (fresh ones cost a page fault per 4 KiB at every build of a large list).
+    parts: Vec<(Vec<[u32; 2]>, Vec<u8>)>,
 }
 
 /// The cell grid of a build: the disks binned row by row by their positions then, and the
@@ -680,21 +683,23 @@ impl VerletList {
         let mut codes = std::mem::take(&mut self.codes);
         codes.clear();
         if n >= PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1 {
-            let parts: Vec<(Vec<[u32; 2]>, Vec<u8>)> = (0..chunks)
-                .into_par_iter()
-                .map(|c| {
-                    let mut out = Vec::with_capacity(4 * CHUNK);
-                    let mut codes = Vec::with_capacity(4 * CHUNK);
-                    for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                        search(i, &mut out, &mut codes);
-                    }
-                    (out, codes)
-                })
-                .collect();
-            for (p, c) in parts {
-                self.pairs.extend_from_slice(&p);
-                codes.extend_from_slice(&c);
+            let mut parts = std::mem::take(&mut self.parts);
+            parts.resize_with(chunks, || {
+                (Vec::with_capacity(4 * CHUNK), Vec::with_capacity(4 * CHUNK))
+            });
+            parts.truncate(chunks);
+            (parts.par_iter_mut().enumerate()).for_each(|(c, (out, codes))| {
+                out.clear();
+                codes.clear();
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    search(i, out, codes);
+                }
+            });
+            for (p, c) in &parts {
+                self.pairs.extend_from_slice(p);
+                codes.extend_from_slice(c);
             }
+            self.parts = parts;
         } else {
             let mut out = std::mem::take(&mut self.pairs);
             for i in 0..n {
