@@ -480,12 +480,19 @@ trait Sink {
     fn disks(&self) -> usize;
     /// force[k] += f (k < n).
     fn add(&mut self, k: usize, f: Vec2);
+    /// Ask the cache for force[k] ahead of its use.
+    fn prefetch(&self, k: usize);
+    /// Whether the loop prefetches the second disks of its pairs: for large systems only (the
+    /// two halves' sinks), whose disks do not stay in cache from one step to the next.
+    const PREFETCH: bool;
 }
 
 /// The forces of all n disks.
 struct AllForces<'a>(&'a mut [Vec2]);
 
 impl Sink for AllForces<'_> {
+    const PREFETCH: bool = false;
+
     fn disks(&self) -> usize {
         self.0.len()
     }
@@ -493,6 +500,11 @@ impl Sink for AllForces<'_> {
     #[inline(always)]
     fn add(&mut self, k: usize, f: Vec2) {
         self.0[k] += f;
+    }
+
+    #[inline(always)]
+    fn prefetch(&self, k: usize) {
+        prefetch(self.0.as_ptr().wrapping_add(k));
     }
 }
 
@@ -506,6 +518,8 @@ struct RangeForces<'a> {
 }
 
 impl Sink for RangeForces<'_> {
+    const PREFETCH: bool = true;
+
     fn disks(&self) -> usize {
         self.n
     }
@@ -517,6 +531,24 @@ impl Sink for RangeForces<'_> {
             None => self.spill.push((k as u32, f)),
         }
     }
+
+    #[inline(always)]
+    fn prefetch(&self, k: usize) {
+        prefetch(self.force.as_ptr().wrapping_add(k.wrapping_sub(self.lo)));
+    }
+}
+
+/// Pairs ahead of the head's current ones whose second disk is prefetched.
+const AHEAD: usize = 16;
+
+/// A hint to load the cache line at `p` (no access: any address is allowed).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch does not access memory and cannot fault.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
 }
 
 /// One scatter of listed pairs (starting at list index `offset`) into a force array.
@@ -535,19 +567,19 @@ impl<S: Separation> Scatter<'_, S> {
     /// Run the variant for the statistics and masses chosen at run time.
     fn run(&self, full: bool, per_atom_mass: bool, force: &mut impl Sink) -> ContactStats {
         match (full, per_atom_mass) {
-            (true, true) => scatter_forces::<true, true, S>(self, force),
-            (true, false) => scatter_forces::<true, false, S>(self, force),
-            (false, true) => scatter_forces::<false, true, S>(self, force),
-            (false, false) => scatter_forces::<false, false, S>(self, force),
+            (true, true) => scatter_forces::<true, true, S, _>(self, force),
+            (true, false) => scatter_forces::<true, false, S, _>(self, force),
+            (false, true) => scatter_forces::<false, true, S, _>(self, force),
+            (false, false) => scatter_forces::<false, false, S, _>(self, force),
         }
     }
 }
 
 // The contact test is `!(rsq >= cut)`, as `pair_force` rejects a pair (a NaN goes on).
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
+fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K: Sink>(
     job: &Scatter<S>,
-    force: &mut impl Sink,
+    force: &mut K,
 ) -> ContactStats {
     let Scatter {
         table,
@@ -577,10 +609,20 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation>(
         let head = contacts.get(c).map_or(0, |&h| h as usize).min(pairs.len()) / LANES * LANES;
         let (head_pairs, tail_pairs) = pairs.split_at(head);
         let (head_codes, tail_codes) = codes.split_at(head);
-        for (pl, cl) in head_pairs
+        for (q, (pl, cl)) in head_pairs
             .chunks_exact(LANES)
             .zip(head_codes.chunks_exact(LANES))
+            .enumerate()
         {
+            let ahead = q * LANES + AHEAD..q * LANES + AHEAD + LANES;
+            if let Some(ahead) = head_pairs.get(ahead).filter(|_| K::PREFETCH) {
+                for p in ahead {
+                    let j = (p[1] as usize).min(disks.last);
+                    prefetch(disks.d.pos.as_ptr().wrapping_add(j));
+                    prefetch(disks.d.vel.as_ptr().wrapping_add(j));
+                    force.prefetch(j);
+                }
+            }
             let ij: [(usize, usize); LANES] = std::array::from_fn(|l| disks.index(pl[l]));
             let codes: [u8; LANES] = std::array::from_fn(|l| cl[l]);
             let forces =
