@@ -98,6 +98,10 @@ fn keep_awake_runs_its_work_wherever_it_is_called() {
                 .map(|k| keep_awake(big, || sum(k)))
                 .collect();
             assert_eq!(jobs, (0..8).map(want).collect::<Vec<_>>());
+            // A panic in the work reaches the caller (the pollers stop).
+            let caught = std::panic::catch_unwind(|| keep_awake(big, || -> u64 { panic!("work") }));
+            assert!(caught.is_err());
+            assert_eq!(keep_awake(big, || sum(4)), want(4));
         });
     }
 }

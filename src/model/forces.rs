@@ -480,8 +480,8 @@ trait Sink {
     fn disks(&self) -> usize;
     /// force[k] += f (k < n).
     fn add(&mut self, k: usize, f: Vec2);
-    /// Ask the cache for force[k] ahead of its use.
-    fn prefetch(&self, k: usize);
+    /// Ask the cache for force[k] ahead of its use (with PREFETCH).
+    fn prefetch(&self, _k: usize) {}
     /// Whether the loop prefetches the second disks of its pairs: for large systems only (the
     /// two halves' sinks), whose disks do not stay in cache from one step to the next.
     const PREFETCH: bool;
@@ -500,11 +500,6 @@ impl Sink for AllForces<'_> {
     #[inline(always)]
     fn add(&mut self, k: usize, f: Vec2) {
         self.0[k] += f;
-    }
-
-    #[inline(always)]
-    fn prefetch(&self, k: usize) {
-        prefetch(self.0.as_ptr().wrapping_add(k));
     }
 }
 
@@ -617,7 +612,7 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K:
             let ahead = q * LANES + AHEAD..q * LANES + AHEAD + LANES;
             if let Some(ahead) = head_pairs.get(ahead).filter(|_| K::PREFETCH) {
                 for p in ahead {
-                    let j = (p[1] as usize).min(disks.last);
+                    let j = p[1] as usize;
                     prefetch(disks.d.pos.as_ptr().wrapping_add(j));
                     prefetch(disks.d.vel.as_ptr().wrapping_add(j));
                     force.prefetch(j);

@@ -687,7 +687,6 @@ impl VerletList {
             parts.resize_with(chunks, || {
                 (Vec::with_capacity(4 * CHUNK), Vec::with_capacity(4 * CHUNK))
             });
-            parts.truncate(chunks);
             (parts.par_iter_mut().enumerate()).for_each(|(c, (out, codes))| {
                 out.clear();
                 codes.clear();

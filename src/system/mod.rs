@@ -417,10 +417,17 @@ pub fn keep_awake<T: Send>(n: usize, work: impl FnOnce() -> T + Send) -> T {
                 }
             });
         }
+        // Ends the polling when `work` returns or panics (a panic then reaches the caller
+        // instead of the scope waiting for pollers that never stop).
+        struct Awake<'a>(&'a AtomicBool);
+        impl Drop for Awake<'_> {
+            fn drop(&mut self) {
+                AWAKE.with(|a| a.set(false));
+                self.0.store(true, Ordering::Release);
+            }
+        }
         AWAKE.with(|a| a.set(true));
-        let out = work();
-        AWAKE.with(|a| a.set(false));
-        done.store(true, Ordering::Release);
-        out
+        let _awake = Awake(done);
+        work()
     })
 }
