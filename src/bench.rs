@@ -184,6 +184,7 @@ pub fn time_lammps(cfg: &Config, state: &System, steps: u64, skins: &[f64]) -> R
             title: format!("benchmark, skin {skin}"),
             data_file: "state.data".into(),
             dump_file: "unused.lammpstrj".into(),
+            final_data: None,
             thermo_every: steps,
             check: true,
             skin,

@@ -108,7 +108,7 @@ pub enum FlowKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FluidConfig {
-    /// Viscosity eta > 0. Default 0.01 (bands); 0.001 gives no bands.
+    /// Viscosity eta >= 0 (0: no fluid, no drag). Default 0.01 (bands); 0.001 gives no bands.
     pub viscosity: f64,
     /// Flow profile: `shear` (default), `poiseuille` or `rest`.
     pub flow: FlowKind,
@@ -145,6 +145,32 @@ pub struct IntegratorConfig {
     /// Steps between renumberings of the disks along a space-filling curve, which keep
     /// neighbours in space near in memory as the shear mixes them (0: never). Default 1000.
     pub sort_every: u64,
+    /// When the neighbour list is rebuilt and the disks wrapped into the cell: `auto` (default:
+    /// `lammps` for `lammps_verlet`, else `lanes`), `lanes` (the engine's exact rule), `lammps`
+    /// (LAMMPS's `neigh_modify every 1 delay 0 check yes`, as the exported deck runs) or
+    /// `every_step` (LAMMPS's `check no`).
+    pub rebuild: RebuildKind,
+}
+
+/// The neighbour-list rebuild rule of a config (see [`crate::neighbor::RebuildRule`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RebuildKind {
+    Auto,
+    Lanes,
+    Lammps,
+    EveryStep,
+}
+
+impl IntegratorConfig {
+    /// The rebuild rule with `auto` resolved.
+    pub fn rebuild_rule(&self) -> RebuildKind {
+        match (self.rebuild, self.kind) {
+            (RebuildKind::Auto, IntegratorKind::LammpsVerlet) => RebuildKind::Lammps,
+            (RebuildKind::Auto, _) => RebuildKind::Lanes,
+            (r, _) => r,
+        }
+    }
 }
 
 /// The paper's preparation: random positions, periodic box, no fluid; e = damped_restitution
@@ -257,6 +283,7 @@ impl Default for IntegratorConfig {
             dt: 0.15,
             skin: 1.0,
             sort_every: 1000,
+            rebuild: RebuildKind::Auto,
         }
     }
 }
@@ -438,7 +465,14 @@ impl Config {
                 "must lie in (0, 1]",
             ));
         }
-        positive("fluid.viscosity", self.fluid.viscosity)?;
+        let eta = self.fluid.viscosity;
+        if !(eta.is_finite() && eta >= 0.0) {
+            return Err(Error::config(
+                "fluid.viscosity",
+                eta,
+                "must be a finite number >= 0 (0: no fluid, no drag)",
+            ));
+        }
         if !(self.fluid.shear_rate.is_finite() && self.fluid.shear_rate >= 0.0) {
             return Err(Error::config(
                 "fluid.shear_rate",

@@ -402,8 +402,9 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
                 ),
                 data_file: "state.data".into(),
                 dump_file: "trajectory.lammpstrj".into(),
+                final_data: Some("final_state.data".into()),
                 thermo_every: cfg.output.sample_every,
-                check: true,
+                check: cfg.integrator.rebuild_rule() != lanes::config::RebuildKind::EveryStep,
                 skin: cfg.integrator.skin,
             };
             let text = deck::deck(&cfg, &sys, &deck::export_segments(&cfg, prep), &opts);
@@ -426,7 +427,7 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
                 let ord = verify::orders(&rows);
                 println!(
                     "{name}: Gear vs LAMMPS velocity Verlet at t = {}",
-                    c.steps as f64 * c.config.integrator.dt
+                    c.steps() as f64 * c.config.integrator.dt
                 );
                 for (k, r) in rows.iter().enumerate() {
                     let o = if k > 0 {

@@ -75,6 +75,15 @@ impl Stream {
     }
 }
 
+/// Append a trajectory frame of `sys`, its disks shown as [`Dynamics::frame_cell`] says (so that
+/// a LAMMPS-compatible run's frames are LAMMPS's).
+///
+/// [`Dynamics::frame_cell`]: crate::integrate::Dynamics::frame_cell
+fn write_frame(out: &mut Stream, sys: &System, d: &crate::integrate::Dynamics) -> Result<()> {
+    let wrap = d.frame_cell(&sys.cell);
+    dump::write_frame_in(&mut out.out, sys, wrap.as_ref(), sys.step).map_err(|e| out.err(e))
+}
+
 /// Save a state as a JSON checkpoint and a LAMMPS data file beside it.
 pub fn write_state(sys: &System, json: &Path) -> Result<()> {
     let sys = &*sys.by_id();
@@ -132,7 +141,7 @@ fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summ
     let mut traj = Stream::create(dir.join("trajectory.lammpstrj"))?;
     let first = Sample::measure(&sys, &d, gdot);
     writeln!(ts.out, "{}", first.csv()).map_err(|e| ts.err(e))?;
-    dump::write_frame(&mut traj.out, &sys, sys.step).map_err(|e| traj.err(e))?;
+    write_frame(&mut traj, &sys, &d)?;
     let mut delta_series = vec![(first.strain, first.delta)];
     let pictures = config.output.pictures;
     let v_scale = (0..sys.len())
@@ -193,7 +202,7 @@ fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summ
             ));
         }
         if (out.trajectory_every > 0 && k % out.trajectory_every == 0) || k == steps {
-            dump::write_frame(&mut traj.out, &sys, sys.step).map_err(|e| traj.err(e))?;
+            write_frame(&mut traj, &sys, &d)?;
         }
         if out.checkpoint_every > 0 && k % out.checkpoint_every == 0 {
             write_state(&sys, &dir.join("checkpoint.json"))?;

@@ -3,13 +3,13 @@
 
 use crate::analysis::{self, Strips};
 use crate::boundary::Vec2;
-use crate::config::{BoundaryKind, Config, FlowKind, IntegratorKind};
+use crate::config::{BoundaryKind, Config, FlowKind, IntegratorKind, RebuildKind};
 use crate::error::{Error, Result};
 use crate::flow::Flow;
 use crate::integrate::{self, Dynamics, TiltSchedule};
 use crate::model::forces::ForceField;
 use crate::model::{ConstantRestitution, Drag, PairTable};
-use crate::neighbor::VerletList;
+use crate::neighbor::{RebuildRule, VerletList};
 use crate::system::System;
 
 /// The background flow of a config in a cell of height `ly`.
@@ -63,8 +63,16 @@ pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Dynamics {
     } else {
         TiltSchedule::exact(sys, config.fluid.shear_rate)
     };
+    let mut list = VerletList::new(config.integrator.skin);
+    list.rule = match config.integrator.rebuild_rule() {
+        RebuildKind::Lammps => RebuildRule::Lammps {
+            box_changes: sheared,
+        },
+        RebuildKind::EveryStep => RebuildRule::EveryStep,
+        _ => RebuildRule::Lanes,
+    };
     Dynamics {
-        forces: ForceField::new(pairs, drag, flow, VerletList::new(config.integrator.skin)),
+        forces: ForceField::new(pairs, drag, flow, list),
         schedule,
         dt,
         sort_every: config.integrator.sort_every,

@@ -75,7 +75,7 @@ fn set_overrides_keys_and_names_bad_ones() {
     let e = Config::load(None, &["fluid.viscosity=-1".into()]).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "config key `fluid.viscosity` = -1: must be a finite number > 0"
+        "config key `fluid.viscosity` = -1: must be a finite number >= 0 (0: no fluid, no drag)"
     );
     let e = Config::load(None, &["species.5.radius_ratio=3".into()]).unwrap_err();
     assert_eq!(

@@ -23,48 +23,47 @@ fn golden(name: &str) -> std::path::PathBuf {
         .join(name)
 }
 
+/// The cases whose LAMMPS outputs are kept in reference/lammps (small files).
+const GOLDEN: [&str; 5] = [
+    "collisions",
+    "relaxation",
+    "lees_edwards",
+    "three_species",
+    "channel",
+];
+
 #[test]
-fn engine_matches_golden_lammps_outputs() {
-    for name in [
-        "collisions",
-        "relaxation",
-        "lees_edwards",
-        "three_species",
-        "channel",
-    ] {
+fn engine_files_match_golden_lammps_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    for name in GOLDEN {
         let case = verify::case(name).unwrap();
-        let dir = golden(name);
-        let engine = verify::engine_frames(&case);
-        let r = verify::compare(
-            &case,
-            &dir.join("lammps.lammpstrj"),
-            &dir.join("log.lammps"),
-            &engine,
-        )
-        .unwrap();
+        let dir = tmp.path().join(name);
+        verify::run_engine(&case, &dir).unwrap();
+        let r = verify::compare(&case, &dir, &golden(name)).unwrap();
         eprintln!("golden {}", r.line());
         assert!(r.pass, "{}", r.line());
-        assert!(r.frames.len() > 10);
+        assert!(r.frames_compared > 10 && r.final_state.is_some());
     }
 }
 
 #[test]
-fn golden_decks_are_what_the_exporter_writes_today() {
-    // The stored inputs are those the harness generates now, so the goldens stay meaningful.
-    for name in [
-        "collisions",
-        "relaxation",
-        "lees_edwards",
-        "three_species",
-        "channel",
-    ] {
+fn golden_inputs_are_what_the_exporter_writes_today() {
+    // The stored inputs (deck and data file) are those the harness writes now, so the goldens
+    // stay meaningful: a change to the exporter's physics fails here, offline.
+    let tmp = tempfile::tempdir().unwrap();
+    for name in GOLDEN {
         let case = verify::case(name).unwrap();
-        let data = lanes::lammps::deck::data_file(&case.state);
-        let stored = std::fs::read_to_string(golden(name).join("state.data")).unwrap();
-        assert_eq!(
-            data, stored,
-            "{name}: state.data changed; regenerate the golden outputs"
-        );
+        let dir = tmp.path().join(name);
+        // Writes the inputs, then runs LAMMPS (which may be missing: the inputs are there).
+        let _ = verify::run_lammps(&case, &dir, 1);
+        for file in ["in.lanes", "state.data"] {
+            let now = std::fs::read_to_string(dir.join(file)).unwrap();
+            let stored = std::fs::read_to_string(golden(name).join(file)).unwrap();
+            assert_eq!(
+                now, stored,
+                "{name}: {file} changed; regenerate reference/lammps (see its README)"
+            );
+        }
     }
 }
 
@@ -74,13 +73,7 @@ fn live_few_disk_cases_agree_to_1e10() {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
-    for name in [
-        "collisions",
-        "relaxation",
-        "lees_edwards",
-        "three_species",
-        "channel",
-    ] {
+    for name in GOLDEN {
         let case = verify::case(name).unwrap();
         let r = verify::run_case(&case, &tmp.path().join(name)).unwrap();
         eprintln!("live {}", r.line());
@@ -95,21 +88,66 @@ fn live_dense_case_agrees_and_analyze_reproduces_delta() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let case = verify::case("dense").unwrap();
-    let (r, dump) = verify::run_case_on(&case, tmp.path(), 1).unwrap();
+    let r = verify::run_case_on(&case, tmp.path(), 1).unwrap();
     eprintln!("live {}", r.line());
     assert!(r.pass, "{}", r.line());
-    // `lanes analyze` on LAMMPS's dump gives the engine's delta(t).
-    let engine = verify::engine_frames(&case);
+    // `lanes analyze` on LAMMPS's dump (read through chemfiles) gives the engine's delta(t).
+    let dump = tmp.path().join("lammps").join(verify::TRAJECTORY);
     let report = lanes::analysis::analyze_dump(&dump).unwrap();
+    let series = std::fs::read_to_string(tmp.path().join("engine/timeseries.csv")).unwrap();
+    let engine: Vec<f64> = (series.lines().skip(1))
+        .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+        .collect();
     assert_eq!(report.frames.len(), engine.len());
-    let worst = report
-        .frames
-        .iter()
-        .zip(&engine)
-        .map(|(a, e)| (a.1 - e.delta).abs())
+    let worst = (report.frames.iter().zip(&engine))
+        .map(|(a, e)| (a.1 - e).abs())
         .fold(0.0, f64::max);
     eprintln!("analyze: largest delta difference {worst:e}");
     assert!(worst < 1e-8, "delta differs by {worst}");
+}
+
+#[test]
+fn live_disks_crossing_between_builds_are_where_lammps_has_them() {
+    if !lmp() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let case = verify::case("crossing").unwrap();
+    let r = verify::run_case(&case, tmp.path()).unwrap();
+    eprintln!("live {}", r.line());
+    assert!(r.pass, "{}", r.line());
+    assert!(
+        r.frames_with_disks_outside > 0,
+        "no frame shows a disk between its crossing and the next build"
+    );
+}
+
+#[test]
+fn live_final_state_continued_by_lammps_continues_the_engine() {
+    if !lmp() {
+        return;
+    }
+    // A run of the dense case writes final_state.{json,data}; LAMMPS reads the data file and the
+    // engine the checkpoint, and both continue: the same trajectory to rounding.
+    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tmp.path();
+    let first = verify::case("dense").unwrap();
+    verify::run_engine(&first, &tmp.join("first")).unwrap();
+    let mut next = first.clone();
+    next.name = "continued".into();
+    next.state =
+        lanes::io::initial::read_checkpoint(&tmp.join("first/final_state.json"), &first.config)
+            .unwrap();
+    let r = verify::run_case(&next, &tmp.join("next")).unwrap();
+    let read_by_lammps = std::fs::read(tmp.join("next/lammps/state.data")).unwrap();
+    let written = std::fs::read(tmp.join("first").join(verify::FINAL_STATE)).unwrap();
+    assert!(
+        read_by_lammps == written,
+        "LAMMPS did not start from final_state.data itself"
+    );
+    eprintln!("live {}", r.line());
+    assert!(r.pass, "{}", r.line());
+    assert!(r.frames_compared == 21 && r.final_state.is_some());
 }
 
 #[test]
@@ -132,7 +170,7 @@ fn live_two_mpi_ranks_agree_to_rounding() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let case = verify::case("dense").unwrap();
-    let (r, _) = verify::run_case_on(&case, tmp.path(), 2).unwrap();
+    let r = verify::run_case_on(&case, tmp.path(), 2).unwrap();
     eprintln!("live, 2 ranks: {}", r.line());
     assert!(r.pass, "{}", r.line());
 }
@@ -159,6 +197,7 @@ fn live_exported_deck_runs_with_preparation_serial_and_mpi() {
             title: "export test".into(),
             data_file: "state.data".into(),
             dump_file: "trajectory.lammpstrj".into(),
+            final_data: None,
             thermo_every: 100,
             check: true,
             skin: cfg.integrator.skin,
@@ -232,7 +271,7 @@ fn lees_edwards_case_has_contacts_across_the_boundary_and_flips() {
     let case = verify::case("lees_edwards").unwrap();
     let (mut sys, mut d, mut integ) = case.stepper(lanes::config::IntegratorKind::LammpsVerlet);
     let (mut across, mut flips, mut last_tilt) = (0, 0, sys.cell.tilt);
-    for _ in 0..case.steps {
+    for _ in 0..case.steps() {
         integ.step(&mut sys, &mut d);
         if (sys.cell.tilt - last_tilt).abs() > 0.5 * sys.cell.lx {
             flips += 1;

@@ -32,6 +32,19 @@ pub struct Dynamics {
     pub sort_every: u64,
 }
 
+impl Dynamics {
+    /// How a trajectory frame shows the disks of a state in `cell`: as held (None) when the list
+    /// follows LAMMPS's rebuild rule, as LAMMPS's dumps show its atoms (some outside the cell
+    /// between two builds); else wrapped into the cell of the step's forces (the tilt LAMMPS
+    /// wraps with: see [`TiltSchedule::forces_cell`]).
+    pub fn frame_cell(&self, cell: &crate::boundary::Cell) -> Option<crate::boundary::Cell> {
+        match self.forces.list.rule {
+            crate::neighbor::RebuildRule::Lammps { .. } => None,
+            _ => Some(self.schedule.forces_cell(cell)),
+        }
+    }
+}
+
 /// A time integrator.
 pub trait Integrator: Send {
     /// Prepare for stepping from the current state (computes the initial forces).

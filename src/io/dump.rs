@@ -16,9 +16,24 @@ use std::path::Path;
 /// Columns written for every atom.
 pub const COLUMNS: &str = "id type radius mass x y z vx vy vz ix iy";
 
-/// Write one frame of `sys` at `timestep` to `out`.
+/// Write one frame of `sys` at `timestep` to `out`, every disk wrapped into its own cell.
 /// Particles are written in id order, whatever their order in memory.
 pub fn write_frame(out: &mut impl Write, sys: &System, timestep: u64) -> std::io::Result<()> {
+    write_frame_in(out, sys, Some(&sys.cell), timestep)
+}
+
+/// Write one frame of `sys` at `timestep`, the disks wrapped into `wrap` (the cell's periods with
+/// the tilt of the step's forces), or as held when `wrap` is None; the header shows `sys.cell`.
+/// In LAMMPS's stepping the tilt of step n is set after its forces, so LAMMPS wraps a disk with
+/// the tilt of step n - 1, while its dump header shows the tilt of step n: a disk wrapped in
+/// `sys.cell` instead would sit gdot Ly dt off along x (see
+/// [`crate::integrate::Dynamics::frame_cell`]).
+pub fn write_frame_in(
+    out: &mut impl Write,
+    sys: &System,
+    wrap: Option<&Cell>,
+    timestep: u64,
+) -> std::io::Result<()> {
     let sys = &*sys.by_id();
     let c = &sys.cell;
     writeln!(out, "ITEM: TIMESTEP\n{timestep}")?;
@@ -37,7 +52,13 @@ pub fn write_frame(out: &mut impl Write, sys: &System, timestep: u64) -> std::io
         writeln!(out, "{} {}", g17(-0.5), g17(0.5))?;
     }
     writeln!(out, "ITEM: ATOMS {COLUMNS}")?;
-    for (i, (x, v, image)) in sys.wrapped_states().enumerate() {
+    let as_held =
+        || (sys.pos.iter().zip(&sys.vel).zip(&sys.image)).map(|((x, v), im)| (*x, *v, *im));
+    let states: Box<dyn Iterator<Item = (Vec2, Vec2, [i32; 2])>> = match wrap {
+        Some(cell) => Box::new(sys.wrapped_states_in(cell)),
+        None => Box::new(as_held()),
+    };
+    for (i, (x, v, image)) in states.enumerate() {
         writeln!(
             out,
             "{} {} {} {} {} {} 0 {} {} 0 {} {}",

@@ -12,9 +12,11 @@ use crate::error::{Error, Result};
 use std::path::Path;
 
 /// `printf("%.17g")` for f64: 17 significant digits, trailing zeros removed, exponent form
-/// when the exponent is < -4 or >= 17, as C prints it.
+/// when the exponent is < -4 or >= 17, as C prints it. A subnormal number (below 2.2e-308 in
+/// magnitude) is written as a zero of its sign: C's `strtod` reports it as out of range, and
+/// chemfiles then refuses the whole file.
 pub fn g17(x: f64) -> String {
-    if x == 0.0 {
+    if x == 0.0 || x.is_subnormal() {
         return if x.is_sign_negative() {
             "-0".into()
         } else {
@@ -88,5 +90,14 @@ mod tests {
             assert_eq!(g17(x), s, "{x}");
             assert_eq!(g17(x).parse::<f64>().unwrap(), x);
         }
+    }
+
+    /// Subnormals become zeros of their sign; the smallest normal numbers are kept.
+    #[test]
+    fn subnormals_are_written_as_signed_zeros() {
+        assert_eq!(g17(-7.4e-323), "-0");
+        assert_eq!(g17(f64::from_bits(1)), "0");
+        assert_eq!(g17(f64::MIN_POSITIVE), "2.2250738585072014e-308");
+        assert_eq!(g17(-f64::MIN_POSITIVE), "-2.2250738585072014e-308");
     }
 }

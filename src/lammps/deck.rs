@@ -30,6 +30,9 @@ pub struct DeckOptions {
     pub title: String,
     pub data_file: String,
     pub dump_file: String,
+    /// Write the final state with `write_data FILE nocoeff` after the last run (the engine's
+    /// `final_state.data`).
+    pub final_data: Option<String>,
     pub thermo_every: u64,
     /// `neigh_modify check yes` (fast) or `no` (rebuild and wrap every step, bitwise reference).
     pub check: bool,
@@ -125,13 +128,16 @@ fn fluid_block(sys: &System, config: &Config, seg: &Segment) -> (String, String)
         .enumerate()
         .map(|(k, s)| format!("scale {} {}", k + 1, g17(s.radius)))
         .collect();
-    let mut s = format!(
-        "fix             drag all viscous {} {}\n",
-        g17(drag.six_pi_eta),
-        scales.join(" ")
-    );
-    let mut unfix = String::from("unfix           drag\n");
-    if flow.amplitude() != 0.0 {
+    let (mut s, mut unfix) = (String::new(), String::new());
+    if !drag.is_off() {
+        s.push_str(&format!(
+            "fix             drag all viscous {} {}\n",
+            g17(drag.six_pi_eta),
+            scales.join(" ")
+        ));
+        unfix.push_str("unfix           drag\n");
+    }
+    if flow.amplitude() != 0.0 && !drag.is_off() {
         s.push_str(&format!(
             "variable        fx atom {}\n",
             push_variable(sys, config, &flow)
@@ -179,7 +185,7 @@ pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOpti
         String::new()
     };
     let mut segs = String::new();
-    for seg in segments {
+    for (k, seg) in segments.iter().enumerate() {
         let start_flow = if seg.start_flow {
             let flow = flow_of(config, sys.cell.ly);
             match flow {
@@ -203,13 +209,19 @@ pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOpti
         let dump = if seg.dump_every > 0 {
             unfix.push_str("undump          traj\n");
             format!(
-                "dump            traj all custom {} {} id type radius mass x y z vx vy vz\ndump_modify     traj format float %.17g sort id",
-                seg.dump_every, opts.dump_file
+                "dump            traj all custom {} {} {}\ndump_modify     traj format float %.17g sort id",
+                seg.dump_every,
+                opts.dump_file,
+                crate::io::dump::COLUMNS
             )
         } else {
             String::new()
         };
         unfix.push_str("unfix           twod\n");
+        if let Some(f) = opts.final_data.as_ref().filter(|_| k + 1 == segments.len()) {
+            // Before the fixes go: write_data wraps the atoms with fix deform's velocity remap.
+            unfix.insert_str(0, &format!("write_data      {f} nocoeff\n"));
+        }
         segs.push_str(&fill(
             SEGMENT,
             &[
@@ -234,6 +246,15 @@ pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOpti
             ("DECK", "in.lanes".to_string()),
             ("YBOUNDARY", if walls { "f".into() } else { "p".into() }),
             ("DATA", opts.data_file.clone()),
+            (
+                "RESET_TIMESTEP",
+                // A continued state keeps its step count, so that both codes number frames alike.
+                if sys.step > 0 {
+                    format!("reset_timestep  {}", sys.step)
+                } else {
+                    String::new()
+                },
+            ),
             ("MASSES", masses(sys)),
             ("GROUPS", groups),
             ("SKIN", g17(opts.skin)),

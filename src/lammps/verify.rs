@@ -1,36 +1,100 @@
-//! Cross-verification: the same model and initial state run by LAMMPS (exported deck) and by
-//! the engine's LAMMPS-compatible stepper; every dumped frame compared (positions under the
-//! minimum image of the sheared cell, velocities, kinetic energy), plus time averages.
+//! Cross-verification: one config and one initial state run by LAMMPS (the exported deck) and
+//! by `lanes run` in its LAMMPS-compatible mode (`lammps_verlet`), and the files a user gets
+//! compared with LAMMPS's own: every frame of the trajectory dump column by column (ids, types,
+//! radii, masses and image counts exactly, positions as stored and velocities to the case's
+//! tolerance, the box), `final_state.data` against LAMMPS's `write_data`, and time averages
+//! (delta, kinetic energy, contact stress) with their standard errors.
 
 use super::deck::{self, DeckOptions, Segment};
 use super::runner;
 use crate::analysis;
 use crate::boundary::Vec2;
-use crate::config::{BoundaryKind, Config, FlowKind, IntegratorKind, SpeciesConfig};
+use crate::config::{BoundaryKind, Config, FlowKind, IntegratorKind, RebuildKind, SpeciesConfig};
 use crate::error::{Error, Result};
 use crate::integrate::{self, Integrator};
-use crate::io::dump;
+use crate::io::{data, dump};
 use crate::simulation::{self, Stage};
 use crate::system::System;
 use rand::{RngExt, SeedableRng};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// One verification case.
+/// One verification case: a config (its integrator `lammps_verlet`, its run length, dump and
+/// sample interval), the state both codes start from, and the tolerances.
 #[derive(Debug, Clone)]
 pub struct Case {
-    pub name: &'static str,
-    pub about: &'static str,
+    pub name: String,
+    pub about: String,
     pub config: Config,
     pub state: System,
-    pub fluid: bool,
-    pub steps: u64,
-    pub dump_every: u64,
     /// Absolute tolerance on positions and velocities...
     pub tolerance: f64,
-    /// ...over the frames up to this step.
+    /// ...over the frames of the first this many steps.
     pub tolerance_steps: u64,
     /// Compare time averages (delta, kinetic energy, shear stress) over the whole run.
     pub statistics: bool,
+}
+
+impl Case {
+    /// A case of `config` from `state`, run for `steps` with a frame every `every` steps, in the
+    /// LAMMPS-compatible mode with the neighbour rule `rebuild` (`every_step` as the verification
+    /// decks' `check no`, or `lammps` as the exported deck's `check yes`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        name: &str,
+        about: &str,
+        mut config: Config,
+        state: System,
+        steps: u64,
+        every: u64,
+        rebuild: RebuildKind,
+        tolerance: f64,
+    ) -> Case {
+        config.integrator.kind = IntegratorKind::LammpsVerlet;
+        config.integrator.rebuild = rebuild;
+        config.run.steps = steps;
+        config.output.trajectory_every = every;
+        config.output.sample_every = every;
+        config.output.checkpoint_every = 0;
+        config.output.pictures = false;
+        Case {
+            name: name.into(),
+            about: about.into(),
+            config,
+            state,
+            tolerance,
+            tolerance_steps: steps,
+            statistics: false,
+        }
+    }
+
+    /// Steps of the run.
+    pub fn steps(&self) -> u64 {
+        self.config.run.steps
+    }
+
+    /// Steps between frames.
+    pub fn dump_every(&self) -> u64 {
+        self.config.output.trajectory_every
+    }
+
+    /// The case's initial state with its dynamics and a set-up integrator of `kind`.
+    pub fn stepper(
+        &self,
+        kind: IntegratorKind,
+    ) -> (System, integrate::Dynamics, Box<dyn Integrator>) {
+        let mut cfg = self.config.clone();
+        cfg.integrator.kind = kind;
+        let mut sys = self.state.clone();
+        let stage = Stage {
+            restitution: cfg.contact.restitution,
+            fluid: true,
+            steps: self.steps(),
+        };
+        let mut d = simulation::dynamics(&cfg, &mut sys, stage);
+        let mut integ = integrate::from_kind(kind);
+        integ.setup(&mut sys, &mut d);
+        (sys, d, integ)
+    }
 }
 
 /// Largest deviations of one frame.
@@ -40,6 +104,22 @@ pub struct Deviation {
     pub position: f64,
     pub velocity: f64,
     pub kinetic_energy: f64,
+}
+
+impl Deviation {
+    /// The larger of two deviations, field by field (the step of the larger position deviation).
+    fn max(self, f: Deviation) -> Deviation {
+        Deviation {
+            step: if f.position > self.position {
+                f.step
+            } else {
+                self.step
+            },
+            position: self.position.max(f.position),
+            velocity: self.velocity.max(f.velocity),
+            kinetic_energy: self.kinetic_energy.max(f.kinetic_energy),
+        }
+    }
 }
 
 /// Mean and standard error (10 blocks) of a series.
@@ -84,15 +164,26 @@ impl Statistic {
 /// Outcome of one case.
 #[derive(Debug, Clone)]
 pub struct CaseResult {
-    pub name: &'static str,
+    pub name: String,
     pub frames: Vec<Deviation>,
     pub tolerance: f64,
     pub tolerance_steps: u64,
+    /// Frames within the tolerance window.
+    pub frames_compared: usize,
     /// Largest deviations within the tolerance window.
     pub worst: Deviation,
     /// Exponential growth rate of the position deviation (per unit time), where it is measurable.
     pub growth_rate: Option<f64>,
     pub statistics: Vec<Statistic>,
+    /// What else the files disagree on (frame steps, ids, types, radii, masses, image counts,
+    /// box), one line each.
+    pub mismatches: Vec<String>,
+    /// `final_state.data` against LAMMPS's `write_data` (None when the run ends past the
+    /// tolerance window).
+    pub final_state: Option<Deviation>,
+    /// Frames in which some disk of the engine's dump lies outside the cell in y: it crossed a
+    /// boundary since the last wrap (the window in which a dump shows how a code wraps).
+    pub frames_with_disks_outside: usize,
     pub pass: bool,
 }
 
@@ -100,15 +191,28 @@ impl CaseResult {
     /// One line for the report.
     pub fn line(&self) -> String {
         let mut s = format!(
-            "{:<14} {} dx {:.2e} dv {:.2e} dKE {:.2e} over steps 0..{} (tolerance {:.0e})",
+            "{:<14} {} dx {:.2e} dv {:.2e} dKE {:.2e} over {} frames, {} steps (tolerance {:.0e})",
             self.name,
             if self.pass { "PASS" } else { "FAIL" },
             self.worst.position,
             self.worst.velocity,
             self.worst.kinetic_energy,
+            self.frames_compared,
             self.tolerance_steps,
             self.tolerance
         );
+        if let Some(f) = self.final_state {
+            s.push_str(&format!(
+                "; final_state.data dx {:.2e} dv {:.2e}",
+                f.position, f.velocity
+            ));
+        }
+        if self.frames_with_disks_outside > 0 {
+            s.push_str(&format!(
+                "; {} frames with disks outside the cell",
+                self.frames_with_disks_outside
+            ));
+        }
         if let Some(g) = self.growth_rate {
             s.push_str(&format!("; deviation grows as exp({g:.3} t)"));
         }
@@ -123,95 +227,54 @@ impl CaseResult {
                 if st.agrees() { "" } else { " (DISAGREE)" }
             ));
         }
+        for m in self.mismatches.iter().take(3) {
+            s.push_str(&format!("; {m}"));
+        }
+        if self.mismatches.len() > 3 {
+            s.push_str(&format!("; {} more mismatches", self.mismatches.len() - 3));
+        }
         s
     }
 }
 
-/// A frame of the engine's run.
-#[derive(Debug, Clone)]
-pub struct EngineFrame {
-    pub step: u64,
-    pub pos: Vec<Vec2>,
-    pub vel: Vec<Vec2>,
-    pub kinetic_energy: f64,
-    pub delta: f64,
-    pub pressure_xy: f64,
-}
+/// The files both codes write into their folders.
+pub const TRAJECTORY: &str = "trajectory.lammpstrj";
+/// See [`TRAJECTORY`].
+pub const FINAL_STATE: &str = "final_state.data";
 
-impl Case {
-    /// The case's initial state with its dynamics and a set-up integrator of `kind`.
-    pub fn stepper(
-        &self,
-        kind: IntegratorKind,
-    ) -> (System, integrate::Dynamics, Box<dyn Integrator>) {
-        let mut cfg = self.config.clone();
-        cfg.integrator.kind = kind;
-        let mut sys = self.state.clone();
-        let stage = Stage {
-            restitution: cfg.contact.restitution,
-            fluid: self.fluid,
-            steps: self.steps,
-        };
-        let mut d = simulation::dynamics(&cfg, &mut sys, stage);
-        let mut integ = integrate::from_kind(kind);
-        integ.setup(&mut sys, &mut d);
-        (sys, d, integ)
-    }
-}
-
-/// The engine's run of a case (LAMMPS-compatible stepping), frames every `dump_every` steps.
-pub fn engine_frames(case: &Case) -> Vec<EngineFrame> {
-    let (mut sys, mut d, mut integ) = case.stepper(IntegratorKind::LammpsVerlet);
-    // The engine wraps at its list builds, LAMMPS (`check no`) at every step, in the cell of
-    // that step's forces: the frames are compared wrapped in that cell.
-    let frame = |sys: &System, d: &integrate::Dynamics| {
-        let cell = d.schedule.forces_cell(&sys.cell);
-        let (pos, vel) = sys.wrapped_states_in(&cell).map(|(x, v, _)| (x, v)).unzip();
-        EngineFrame {
-            step: sys.step,
-            pos,
-            vel,
-            // The velocity of a disk's image in the cell does not depend on the tilt.
-            kinetic_energy: analysis::kinetic_energy(sys),
-            delta: analysis::delta(sys),
-            pressure_xy: d.forces.stats.virial[1] / sys.cell.area(),
-        }
+/// Run the case as `lanes run` does into `dir` (its trajectory, time series, final state).
+pub fn run_engine(case: &Case, dir: &Path) -> Result<()> {
+    let opts = crate::run::RunOptions {
+        out_dir: dir.to_path_buf(),
+        progress: false,
     };
-    let mut frames = vec![frame(&sys, &d)];
-    for k in 1..=case.steps {
-        integ.step(&mut sys, &mut d);
-        if k % case.dump_every == 0 {
-            frames.push(frame(&sys, &d));
-        }
-    }
-    frames
+    let start = crate::run::Start::State(Box::new(case.state.clone()));
+    crate::run::execute(&case.config, start, &opts).map(|_| ())
 }
 
-/// Write the case's data file and deck into `dir` and run LAMMPS. Returns (dump path, log path).
-pub fn lammps_run(
-    case: &Case,
-    dir: &Path,
-    ranks: usize,
-) -> Result<(std::path::PathBuf, std::path::PathBuf)> {
+/// Write the case's data file and deck into `dir` and run LAMMPS on `ranks` MPI ranks (its
+/// trajectory, log and final state in `dir`). Returns the log path.
+pub fn run_lammps(case: &Case, dir: &Path, ranks: usize) -> Result<PathBuf> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let opts = DeckOptions {
         title: format!("verification case {}: {}", case.name, case.about),
         data_file: "state.data".into(),
-        dump_file: "lammps.lammpstrj".into(),
-        thermo_every: case.dump_every,
-        check: false,
+        dump_file: TRAJECTORY.into(),
+        final_data: Some(FINAL_STATE.into()),
+        thermo_every: case.dump_every(),
+        check: case.config.integrator.rebuild_rule() != RebuildKind::EveryStep,
         skin: case.config.integrator.skin,
     };
     let seg = Segment {
-        name: case.name.into(),
+        name: case.name.clone(),
         stage: Stage {
             restitution: case.config.contact.restitution,
-            fluid: case.fluid,
-            steps: case.steps,
+            fluid: true,
+            steps: case.steps(),
         },
         dt: case.config.integrator.dt,
         start_flow: false,
-        dump_every: case.dump_every,
+        dump_every: case.dump_every(),
     };
     let text = deck::deck(&case.config, &case.state, &[seg], &opts);
     crate::io::write_atomic(
@@ -219,94 +282,224 @@ pub fn lammps_run(
         deck::data_file(&case.state).as_bytes(),
     )?;
     crate::io::write_atomic(&dir.join("in.lanes"), text.as_bytes())?;
-    let log = runner::run_deck(dir, "in.lanes", ranks)?;
-    Ok((dir.join("lammps.lammpstrj"), log))
+    runner::run_deck(dir, "in.lanes", ranks)
 }
 
-/// Compare LAMMPS's dump (read through chemfiles) and thermo log with the engine's frames.
-pub fn compare(
-    case: &Case,
-    dump_path: &Path,
-    log: &Path,
-    engine: &[EngineFrame],
-) -> Result<CaseResult> {
-    let n = dump::frame_count_chemfiles(dump_path)?;
-    if n != engine.len() {
-        return Err(Error::Verification(format!(
-            "{}: LAMMPS wrote {n} frames, the engine {}",
-            case.name,
-            engine.len()
-        )));
-    }
-    let thermo = runner::thermo_rows(log)?;
-    let mut frames = vec![];
-    let mut lammps_delta = vec![];
-    let masses = &case.state.mass;
-    for (k, ef) in engine.iter().enumerate() {
-        let lf = dump::read_frame_chemfiles(dump_path, k)?;
-        let mut dev = Deviation {
-            step: ef.step,
-            ..Default::default()
-        };
-        let vel = lf
-            .vel
-            .as_ref()
-            .ok_or_else(|| Error::parse(dump_path, 0, "LAMMPS dump has no velocities"))?;
-        let mut cell = lf.cell.clone();
-        cell.y_periodic = case.state.cell.y_periodic;
-        let mut ke = 0.0;
-        for i in 0..ef.pos.len() {
-            let (d, _) = cell.min_image(lf.pos[i] - ef.pos[i]);
-            dev.position = dev.position.max(d.amax());
-            dev.velocity = dev.velocity.max((vel[i] - ef.vel[i]).amax());
-            ke += 0.5 * masses[i] * vel[i].norm_squared();
+/// A frame read from a dump as a system with the case's species (for delta).
+fn frame_system(case: &Case, f: &dump::Frame) -> System {
+    let mut sys = case.state.clone();
+    sys.cell = f.cell.clone();
+    sys.cell.y_periodic = case.state.cell.y_periodic;
+    sys.pos = f.pos.clone();
+    sys
+}
+
+/// Kinetic energy sum m v^2 / 2 of a frame.
+fn frame_kinetic_energy(f: &dump::Frame) -> f64 {
+    let (vel, mass) = (
+        f.vel.as_deref().unwrap_or(&[]),
+        f.mass.as_deref().unwrap_or(&[]),
+    );
+    vel.iter()
+        .zip(mass)
+        .map(|(v, m)| 0.5 * m * v.norm_squared())
+        .sum()
+}
+
+/// Compare one pair of frames (or data files) of the same step: largest position and
+/// velocity deviations, and what else differs (pushed to `mismatches` when `strict`).
+#[allow(clippy::too_many_arguments)]
+fn compare_atoms(
+    what: &str,
+    step: u64,
+    engine: (&dump::Frame, &[[i32; 2]]),
+    lammps: (&dump::Frame, &[[i32; 2]]),
+    strict: bool,
+    tolerance: f64,
+    mismatches: &mut Vec<String>,
+) -> Deviation {
+    let ((e, e_img), (l, l_img)) = (engine, lammps);
+    let mut dev = Deviation {
+        step,
+        ..Default::default()
+    };
+    let mut bad = |m: String| {
+        if strict {
+            mismatches.push(format!("{what} step {step}: {m}"));
         }
-        dev.kinetic_energy = (ke - ef.kinetic_energy).abs();
-        frames.push(dev);
-        if case.statistics {
-            let mut sys = case.state.clone();
-            sys.cell = cell;
-            sys.pos = lf.pos.clone();
-            lammps_delta.push(analysis::delta(&sys));
+    };
+    if e.id != l.id {
+        bad(format!(
+            "atom ids differ ({} and {} atoms)",
+            e.id.len(),
+            l.id.len()
+        ));
+        return dev;
+    }
+    if e.kind != l.kind {
+        bad("atom types differ".into());
+    }
+    if e.radius != l.radius {
+        bad("radii differ".into());
+    }
+    let masses = (e.mass.as_deref(), l.mass.as_deref());
+    if let (Some(a), Some(b)) = masses {
+        if let Some(i) = (0..a.len()).find(|&i| (a[i] - b[i]).abs() > 1e-15 * a[i].abs()) {
+            bad(format!(
+                "masses differ (atom {}: {} and {})",
+                e.id[i], a[i], b[i]
+            ));
         }
     }
-    let window: Vec<&Deviation> = frames
-        .iter()
-        .filter(|f| f.step <= case.tolerance_steps)
-        .collect();
-    let worst = window.iter().fold(Deviation::default(), |a, f| Deviation {
-        step: if f.position > a.position {
-            f.step
-        } else {
-            a.step
+    if e_img != l_img {
+        bad("image counts differ".into());
+    }
+    if (e.cell.tilt - l.cell.tilt).abs() > tolerance
+        || e.cell.lx != l.cell.lx
+        || e.cell.ly != l.cell.ly
+    {
+        bad(format!(
+            "boxes differ (tilt {} and {}, {} x {} and {} x {})",
+            e.cell.tilt, l.cell.tilt, e.cell.lx, e.cell.ly, l.cell.lx, l.cell.ly
+        ));
+    }
+    for i in 0..e.pos.len() {
+        dev.position = dev.position.max((e.pos[i] - l.pos[i]).amax());
+    }
+    if let (Some(a), Some(b)) = (&e.vel, &l.vel) {
+        for i in 0..a.len() {
+            dev.velocity = dev.velocity.max((a[i] - b[i]).amax());
+        }
+    }
+    dev.kinetic_energy = (frame_kinetic_energy(e) - frame_kinetic_energy(l)).abs();
+    dev
+}
+
+/// A data file as a frame (for [`compare_atoms`]) and its image counts.
+fn data_frame(path: &Path) -> Result<(dump::Frame, Vec<[i32; 2]>)> {
+    let d = data::read_data(path)?;
+    let n = d.kind.len();
+    Ok((
+        dump::Frame {
+            timestep: 0,
+            cell: d.cell,
+            id: (1..=n as u64).collect(),
+            kind: d.kind,
+            pos: d.pos,
+            vel: Some(d.vel),
+            radius: Some(d.radius),
+            mass: Some(d.mass),
+            image: None,
         },
-        position: a.position.max(f.position),
-        velocity: a.velocity.max(f.velocity),
-        kinetic_energy: a.kinetic_energy.max(f.kinetic_energy),
-    });
+        d.image,
+    ))
+}
+
+/// The column `name` of a CSV file with a header row.
+fn csv_column(path: &Path, name: &str) -> Result<Vec<f64>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    let k = header
+        .split(',')
+        .position(|c| c == name)
+        .ok_or_else(|| Error::parse(path, 1, format!("no column `{name}`")))?;
+    lines
+        .enumerate()
+        .map(|(n, l)| {
+            let v = l.split(',').nth(k).unwrap_or_default();
+            v.parse()
+                .map_err(|_| Error::parse(path, n + 2, format!("bad number `{v}` in `{name}`")))
+        })
+        .collect()
+}
+
+/// Compare the files of the engine's run in `engine_dir` with LAMMPS's in `lammps_dir` (its
+/// trajectory, `final_state.data` when the run stops within the tolerance window, and its
+/// log's thermo rows for the statistics).
+pub fn compare(case: &Case, engine_dir: &Path, lammps_dir: &Path) -> Result<CaseResult> {
+    let engine = dump::read_frames(&engine_dir.join(TRAJECTORY))?;
+    let lammps = dump::read_frames(&lammps_dir.join(TRAJECTORY))?;
+    let mut mismatches = vec![];
+    let steps = |f: &[dump::Frame]| f.iter().map(|f| f.timestep).collect::<Vec<_>>();
+    if steps(&engine) != steps(&lammps) {
+        mismatches.push(format!(
+            "the dumps hold different steps ({} and {} frames)",
+            engine.len(),
+            lammps.len()
+        ));
+    }
+    let start = case.state.step;
+    let in_window = |step: u64| step.saturating_sub(start) <= case.tolerance_steps;
+    let no_images = |f: &dump::Frame| f.image.clone().unwrap_or_default();
+    let mut frames = vec![];
+    let mut outside = 0;
+    for (e, l) in engine.iter().zip(&lammps) {
+        let (ei, li) = (no_images(e), no_images(l));
+        let strict = in_window(e.timestep);
+        let dev = compare_atoms(
+            "dump",
+            e.timestep,
+            (e, &ei),
+            (l, &li),
+            strict,
+            case.tolerance,
+            &mut mismatches,
+        );
+        frames.push(dev);
+        let ly = e.cell.ly;
+        if e.pos.iter().any(|p| p.y < 0.0 || p.y >= ly) && case.state.cell.y_periodic {
+            outside += 1;
+        }
+    }
+    let window: Vec<Deviation> = frames
+        .iter()
+        .filter(|f| in_window(f.step))
+        .copied()
+        .collect();
+    let worst = window.iter().fold(Deviation::default(), |a, f| a.max(*f));
+    let final_state = if in_window(start + case.steps()) {
+        let (e, ei) = data_frame(&engine_dir.join(FINAL_STATE))?;
+        let (l, li) = data_frame(&lammps_dir.join(FINAL_STATE))?;
+        Some(compare_atoms(
+            FINAL_STATE,
+            start + case.steps(),
+            (&e, &ei),
+            (&l, &li),
+            true,
+            case.tolerance,
+            &mut mismatches,
+        ))
+    } else {
+        None
+    };
     let dt = case.config.integrator.dt;
     let growth: Vec<(f64, f64)> = frames
         .iter()
         .filter(|f| f.position > 1e-14 && f.position < 1e-3)
-        .map(|f| (f.step as f64 * dt, f.position.ln()))
+        .map(|f| ((f.step - start) as f64 * dt, f.position.ln()))
         .collect();
     let growth_rate = (growth.len() >= 5).then(|| slope(&growth));
     let mut statistics = vec![];
     if case.statistics {
-        let ke_l: Vec<f64> = thermo.iter().map(|r| r.1).collect();
+        let thermo = runner::thermo_rows(&lammps_dir.join("log.lammps"))?;
+        let delta = |f: &[dump::Frame]| -> Vec<f64> {
+            f.iter()
+                .map(|f| analysis::delta(&frame_system(case, f)))
+                .collect()
+        };
+        let ke = |f: &[dump::Frame]| -> Vec<f64> { f.iter().map(frame_kinetic_energy).collect() };
         let p_l: Vec<f64> = thermo.iter().map(|r| r.2).collect();
-        let ke_e: Vec<f64> = engine.iter().map(|f| f.kinetic_energy).collect();
-        let p_e: Vec<f64> = engine.iter().map(|f| f.pressure_xy).collect();
-        let de: Vec<f64> = engine.iter().map(|f| f.delta).collect();
+        let p_e = csv_column(&engine_dir.join("timeseries.csv"), "pressure_xy_contact")?;
         statistics.push(Statistic {
             name: "delta",
-            lammps: mean_error(&lammps_delta),
-            engine: mean_error(&de),
+            lammps: mean_error(&delta(&lammps)),
+            engine: mean_error(&delta(&engine)),
         });
         statistics.push(Statistic {
             name: "kinetic energy",
-            lammps: mean_error(&ke_l),
-            engine: mean_error(&ke_e),
+            lammps: mean_error(&ke(&lammps)),
+            engine: mean_error(&ke(&engine)),
         });
         statistics.push(Statistic {
             name: "contact P_xy",
@@ -314,17 +507,25 @@ pub fn compare(
             engine: mean_error(&p_e),
         });
     }
+    let final_ok =
+        final_state.is_none_or(|f| f.position <= case.tolerance && f.velocity <= case.tolerance);
     let pass = worst.position <= case.tolerance
         && worst.velocity <= case.tolerance
+        && final_ok
+        && mismatches.is_empty()
         && statistics.iter().all(|s| s.agrees());
     Ok(CaseResult {
-        name: case.name,
+        name: case.name.clone(),
         frames,
         tolerance: case.tolerance,
         tolerance_steps: case.tolerance_steps,
+        frames_compared: window.len(),
         worst,
         growth_rate,
         statistics,
+        mismatches,
+        final_state,
+        frames_with_disks_outside: outside,
         pass,
     })
 }
@@ -339,20 +540,18 @@ pub fn slope(p: &[(f64, f64)]) -> f64 {
     num / den
 }
 
-/// Run one case end to end into `dir` (LAMMPS on one rank).
+/// Run one case end to end into `dir` (LAMMPS on one rank in `dir/lammps`, the engine in
+/// `dir/engine`).
 pub fn run_case(case: &Case, dir: &Path) -> Result<CaseResult> {
-    Ok(run_case_on(case, dir, 1)?.0)
+    run_case_on(case, dir, 1)
 }
 
-/// Run one case end to end with LAMMPS on `ranks` MPI ranks; also returns LAMMPS's dump.
-pub fn run_case_on(
-    case: &Case,
-    dir: &Path,
-    ranks: usize,
-) -> Result<(CaseResult, std::path::PathBuf)> {
-    let (dump_path, log) = lammps_run(case, dir, ranks)?;
-    let engine = engine_frames(case);
-    Ok((compare(case, &dump_path, &log, &engine)?, dump_path))
+/// Run one case end to end with LAMMPS on `ranks` MPI ranks.
+pub fn run_case_on(case: &Case, dir: &Path, ranks: usize) -> Result<CaseResult> {
+    let (ldir, edir) = (dir.join("lammps"), dir.join("engine"));
+    run_lammps(case, &ldir, ranks)?;
+    run_engine(case, &edir)?;
+    compare(case, &edir, &ldir)
 }
 
 // ----------------------------------------------------------------------------- the cases
@@ -398,6 +597,7 @@ pub fn case_collisions() -> Case {
     let mut cfg = base_config();
     cfg.system.boundary = BoundaryKind::Periodic;
     cfg.fluid.flow = FlowKind::Rest;
+    cfg.fluid.viscosity = 0.0;
     cfg.system.box_size = [90.0, 90.0];
     let mut sys = System::new(System::cell_of(&cfg), System::species_of(&cfg));
     let mut slot = 0;
@@ -417,18 +617,17 @@ pub fn case_collisions() -> Case {
             slot += 1;
         }
     }
-    Case {
-        name: "collisions",
-        about: "binary collisions, every species pair, head-on and oblique",
-        config: cfg,
-        state: sys,
-        fluid: false,
-        steps: 2000,
-        dump_every: 50,
-        tolerance: 1e-10,
-        tolerance_steps: 2000,
-        statistics: false,
-    }
+    let about = "binary collisions, every species pair, head-on and oblique";
+    Case::new(
+        "collisions",
+        about,
+        cfg,
+        sys,
+        2000,
+        50,
+        RebuildKind::EveryStep,
+        1e-10,
+    )
 }
 
 /// Case 2: one disk relaxing to the shear flow, crossing the sheared boundary.
@@ -437,18 +636,17 @@ pub fn case_relaxation() -> Case {
     cfg.system.box_size = [30.0, 30.0];
     let mut sys = System::new(System::cell_of(&cfg), System::species_of(&cfg));
     sys.push(0, Vec2::new(10.0, 28.5), Vec2::new(-0.3, 0.4));
-    Case {
-        name: "relaxation",
-        about: "one disk relaxing to the flow across the Lees-Edwards boundary",
-        config: cfg,
-        state: sys,
-        fluid: true,
-        steps: 2000,
-        dump_every: 50,
-        tolerance: 1e-10,
-        tolerance_steps: 2000,
-        statistics: false,
-    }
+    let about = "one disk relaxing to the flow across the Lees-Edwards boundary";
+    Case::new(
+        "relaxation",
+        about,
+        cfg,
+        sys,
+        2000,
+        50,
+        RebuildKind::EveryStep,
+        1e-10,
+    )
 }
 
 /// Case 3: disks in contact across the Lees-Edwards boundary, through several box flips.
@@ -471,37 +669,44 @@ pub fn case_lees_edwards() -> Case {
         sys.push(0, Vec2::new(x, y), Vec2::zeros());
     }
     simulation::start_flow(&cfg, &mut sys);
-    Case {
-        name: "lees_edwards",
-        about: "contacts across the sheared boundary through box flips",
-        config: cfg,
-        state: sys,
-        fluid: true,
-        steps: 2000,
-        dump_every: 50,
-        tolerance: 1e-10,
-        tolerance_steps: 2000,
-        statistics: false,
-    }
+    let about = "contacts across the sheared boundary through box flips";
+    Case::new(
+        "lees_edwards",
+        about,
+        cfg,
+        sys,
+        2000,
+        50,
+        RebuildKind::EveryStep,
+        1e-10,
+    )
 }
 
-/// Case 4: the paper's dense case (c = 0.6, 1455 disks), prepared by the engine.
+/// Case 4: the paper's dense case (c = 0.6, 1455 disks), prepared by the engine; `steps` > 200
+/// compares statistics over the whole run.
 pub fn case_dense(steps: u64) -> Result<Case> {
     let cfg = base_config();
     let state = simulation::prepare(&cfg)?;
     let long = steps > 200;
-    Ok(Case {
-        name: if long { "dense_long" } else { "dense" },
-        about: "the paper's dense case, gdot = 0.01, eta = 0.01",
-        config: cfg,
+    let (name, every) = if long {
+        ("dense_long", 100)
+    } else {
+        ("dense", 10)
+    };
+    let about = "the paper's dense case, gdot = 0.01, eta = 0.01";
+    let mut c = Case::new(
+        name,
+        about,
+        cfg,
         state,
-        fluid: true,
         steps,
-        dump_every: if long { 100 } else { 10 },
-        tolerance: 1e-8,
-        tolerance_steps: 200,
-        statistics: long,
-    })
+        every,
+        RebuildKind::EveryStep,
+        1e-8,
+    );
+    c.tolerance_steps = 200;
+    c.statistics = long;
+    Ok(c)
 }
 
 /// Case 5: three species with e = 0.5, tens of disks.
@@ -545,18 +750,18 @@ pub fn case_three_species() -> Result<Case> {
         }
     });
     simulation::start_flow(&cfg, &mut sys);
-    Ok(Case {
-        name: "three_species",
-        about: "three species, e = 0.5",
-        config: cfg,
-        state: sys,
-        fluid: true,
-        steps: 500,
-        dump_every: 10,
-        tolerance: 1e-10,
-        tolerance_steps: 500,
-        statistics: false,
-    })
+    let about = "three species, e = 0.5";
+    let every = RebuildKind::EveryStep;
+    Ok(Case::new(
+        "three_species",
+        about,
+        cfg,
+        sys,
+        500,
+        10,
+        every,
+        1e-10,
+    ))
 }
 
 /// Case 6: the channel with reflecting walls and Poiseuille flow.
@@ -573,28 +778,45 @@ pub fn case_channel() -> Case {
     for (i, v) in sys.vel.iter_mut().enumerate() {
         v.y = if i % 2 == 0 { 0.3 } else { -0.3 };
     }
-    Case {
-        name: "channel",
-        about: "reflecting walls and Poiseuille flow",
-        config: cfg,
-        state: sys,
-        fluid: true,
-        steps: 2000,
-        dump_every: 50,
-        tolerance: 1e-10,
-        tolerance_steps: 2000,
-        statistics: false,
-    }
+    let about = "reflecting walls and Poiseuille flow";
+    Case::new(
+        "channel",
+        about,
+        cfg,
+        sys,
+        2000,
+        50,
+        RebuildKind::EveryStep,
+        1e-10,
+    )
+}
+
+/// Case 7: a sheared dense box stepped with LAMMPS's own rebuild rule on both sides (`check
+/// yes` in the deck, [`RebuildKind::Lammps`] in the engine), a frame every other step: disks
+/// cross the sheared boundary between builds, and both dumps show them outside the cell until
+/// the next build, at the same place.
+pub fn case_crossing() -> Result<Case> {
+    let mut cfg = base_config();
+    cfg.system.box_size = [40.0, 40.0];
+    cfg.fluid.shear_rate = 0.03;
+    cfg.preparation.damped_until = 10.0;
+    cfg.preparation.elastic_until = 20.0;
+    let state = simulation::prepare(&cfg)?;
+    let about =
+        "dense shear with LAMMPS's check-yes rebuilds: disks outside the cell between builds";
+    let rule = RebuildKind::Lammps;
+    Ok(Case::new("crossing", about, cfg, state, 400, 2, rule, 1e-9))
 }
 
 /// All case names.
-pub const CASES: [&str; 7] = [
+pub const CASES: [&str; 8] = [
     "collisions",
     "relaxation",
     "lees_edwards",
     "dense",
     "three_species",
     "channel",
+    "crossing",
     "dense_long",
 ];
 
@@ -608,6 +830,7 @@ pub fn case(name: &str) -> Result<Case> {
         "dense_long" => case_dense(20000),
         "three_species" => case_three_species(),
         "channel" => Ok(case_channel()),
+        "crossing" => case_crossing(),
         other => Err(Error::config(
             "CASE",
             other,
@@ -629,18 +852,21 @@ pub struct OrderRow {
 /// integrator at each of `dts`; the differences and their convergence order show what the
 /// integrator choice costs.
 pub fn gear_vs_lammps(case: &Case, dts: &[f64], dir: &Path) -> Result<Vec<OrderRow>> {
-    let t_end = case.steps as f64 * case.config.integrator.dt;
+    let t_end = case.steps() as f64 * case.config.integrator.dt;
     let mut rows = vec![];
     for (k, &dt) in dts.iter().enumerate() {
         let mut c = case.clone();
         c.config.integrator.dt = dt;
-        c.steps = (t_end / dt).round() as u64;
-        c.dump_every = c.steps;
-        let (dump_path, _) = lammps_run(&c, &dir.join(format!("dt{k}")), 1)?;
-        let n = dump::frame_count_chemfiles(&dump_path)?;
-        let lf = dump::read_frame_chemfiles(&dump_path, n - 1)?;
+        c.config.run.steps = (t_end / dt).round() as u64;
+        c.config.output.trajectory_every = c.steps();
+        c.config.output.sample_every = c.steps();
+        let ldir = dir.join(format!("dt{k}"));
+        run_lammps(&c, &ldir, 1)?;
+        let lf = dump::read_frames(&ldir.join(TRAJECTORY))?
+            .pop()
+            .ok_or_else(|| Error::parse(&ldir.join(TRAJECTORY), 0, "no frame"))?;
         let (mut sys, mut d, mut g) = c.stepper(IntegratorKind::Gear);
-        for _ in 0..c.steps {
+        for _ in 0..c.steps() {
             g.step(&mut sys, &mut d);
         }
         let vel = lf.vel.unwrap_or_default();
@@ -649,7 +875,7 @@ pub fn gear_vs_lammps(case: &Case, dts: &[f64], dir: &Path) -> Result<Vec<OrderR
             position: 0.0,
             velocity: 0.0,
         };
-        for (i, (x, v, _)) in sys.wrapped_states().enumerate() {
+        for (i, (x, v, _)) in sys.by_id().wrapped_states().enumerate() {
             row.position = row.position.max(sys.cell.min_image(lf.pos[i] - x).0.amax());
             row.velocity = row.velocity.max((vel[i] - v).amax());
         }

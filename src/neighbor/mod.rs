@@ -99,11 +99,41 @@ impl ImageShifts {
     }
 }
 
+/// When the list is rebuilt (and the disks wrapped into the cell).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum RebuildRule {
+    /// The engine's own rule (the module doc): exact, and blind to the affine motion of the flow.
+    #[default]
+    Lanes,
+    /// LAMMPS's `neigh_modify every 1 delay 0 check yes` (src/neighbor.cpp,
+    /// `Neighbor::check_distance`): rebuild once some disk moved more than half the skin since
+    /// the build, the half skin reduced by the motion of the box's corners when the box deforms
+    /// (`box_changes`, LAMMPS's `boxcheck`: a `fix deform` in the run), and on a box flip. With it
+    /// the engine wraps its disks on the steps LAMMPS wraps its atoms, so that their positions
+    /// agree as stored, also for a disk outside the cell between two builds.
+    Lammps { box_changes: bool },
+    /// Every step (LAMMPS's `check no`): every disk wrapped at every step.
+    EveryStep,
+}
+
+/// The x of the 8 corners of a triclinic box with its lower corner at the origin, as LAMMPS's
+/// `Domain::box_corners` computes them (`lamda2x` of the unit cube's corners, xz = 0).
+fn box_corners_x(c: &crate::boundary::Cell) -> [f64; 8] {
+    std::array::from_fn(|k| {
+        let (l0, l1, l2) = ((k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64);
+        c.lx * l0 + c.tilt * l1 + 0.0 * l2 + 0.0
+    })
+}
+
 /// A half Verlet list (each pair once, as [i, j] with i the disk it was found from).
 #[derive(Debug, Clone, Default)]
 pub struct VerletList {
     /// Skin added to r_i + r_j.
     pub skin: f64,
+    /// When the list is rebuilt.
+    pub rule: RebuildRule,
+    /// The x of the box's corners at the build (for [`RebuildRule::Lammps`]).
+    ref_corners: [f64; 8],
     /// The pairs [i, j], each unordered pair once.
     pub pairs: Vec<[u32; 2]>,
     /// Image code of each pair (see [`ImageShifts`]), valid for the current wrapped positions;
@@ -258,8 +288,9 @@ impl VerletList {
         self.built = false;
     }
 
-    /// True when some contact could be missing from the list (see the module doc for the rule),
-    /// or when the box flipped since the build.
+    /// True when the rule asks for a rebuild: for [`RebuildRule::Lanes`], when some contact could
+    /// be missing from the list (see the module doc); for every rule when the box flipped since
+    /// the build.
     fn needs_rebuild(&mut self, sys: &System, flow: &Flow) -> bool {
         if !self.built || self.ref_pos.len() != sys.len() {
             return true;
@@ -267,6 +298,11 @@ impl VerletList {
         let c = &sys.cell;
         if (flips(c) - self.ref_flips).abs() > 0.5 {
             return true;
+        }
+        match self.rule {
+            RebuildRule::Lanes => {}
+            RebuildRule::EveryStep => return true,
+            RebuildRule::Lammps { box_changes } => return self.lammps_check(sys, box_changes),
         }
         let dt = sys.time - self.ref_time;
         let s = (c.tilt_total - self.ref_tilt_total) / c.ly;
@@ -336,6 +372,33 @@ impl VerletList {
                 .fold((0.0, 0.0), top2)
         };
         q1 + q2 + lambda * self.skin >= self.skin
+    }
+
+    /// LAMMPS's distance check: some disk moved more than delta since the build, delta = skin/2,
+    /// or, when the box deforms, (skin - (d1 + d2))/2 (at least 0) with d1, d2 the two largest
+    /// displacements of the box's corners as LAMMPS picks them; in LAMMPS's operation order.
+    fn lammps_check(&self, sys: &System, box_changes: bool) -> bool {
+        let deltasq = if box_changes && sys.cell.triclinic {
+            let now = box_corners_x(&sys.cell);
+            let (mut d1, mut d2) = (0.0f64, 0.0f64);
+            for (x, x0) in now.iter().zip(&self.ref_corners) {
+                let delx = x - x0;
+                let delta = (delx * delx + 0.0 * 0.0 + 0.0 * 0.0).sqrt();
+                if delta > d1 {
+                    d1 = delta;
+                } else if delta > d2 {
+                    d2 = delta;
+                }
+            }
+            let delta = (0.5 * (self.skin - (d1 + d2))).max(0.0);
+            delta * delta
+        } else {
+            0.25 * self.skin * self.skin
+        };
+        (sys.pos.iter().zip(&self.ref_pos)).any(|(x, x0)| {
+            let (dx, dy) = (x.x - x0.x, x.y - x0.y);
+            dx * dx + dy * dy > deltasq
+        })
     }
 
     /// Whether no pair outside the list touches now among the pairs of the `fast` disks (every
@@ -551,6 +614,7 @@ impl VerletList {
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(&sys.pos);
         self.ref_tilt_total = sys.cell.tilt_total;
+        self.ref_corners = box_corners_x(&sys.cell);
         self.ref_time = sys.time;
         if n < 2 {
             return;
