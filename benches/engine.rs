@@ -4,8 +4,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lanes::config::IntegratorKind;
-use lanes::model::forces::listed_contact_forces;
-use lanes::simulation::{self, Stage};
+use lanes::model::ContactModel;
+use lanes::recipe::{self, Stage};
 
 fn engine(c: &mut Criterion) {
     let cfg = lanes::bench::config_for(None);
@@ -13,18 +13,20 @@ fn engine(c: &mut Criterion) {
     let n = state.len() as u64;
     let mut list = lanes::neighbor::VerletList::new(cfg.integrator.skin);
     list.build(&state);
-    let table = lanes::model::PairTable::new(
-        &lanes::model::ConstantRestitution { restitution: 0.8 },
+    let mut contacts = lanes::model::Contacts::new(
+        lanes::model::contact::linear::LinearDamped::paper(0.8),
         &state.species,
     );
+    let tuning = lanes::params::Tuning::default();
+    let mut spills = [vec![], vec![]];
 
     let mut g = c.benchmark_group("standard_case");
     g.throughput(Throughput::Elements(n));
     g.bench_function("contact_forces", |b| {
         let mut sys = state.clone();
         b.iter(|| {
-            sys.clear_forces();
-            listed_contact_forces(&table, &list, &mut sys)
+            sys.clear_forces(&tuning);
+            contacts.add_forces(true, &list, &mut spills, false, &tuning, &mut sys)
         })
     });
     g.bench_function("neighbor_build", |b| {
@@ -36,7 +38,7 @@ fn engine(c: &mut Criterion) {
             let mut c2 = cfg.clone();
             c2.integrator.kind = kind;
             let mut sys = state.clone();
-            let mut d = simulation::dynamics(
+            let mut d = recipe::dynamics(
                 &c2,
                 &mut sys,
                 Stage {

@@ -4,7 +4,7 @@ fn main() {
     let n = std::env::args().nth(1).and_then(|a| a.parse().ok());
     let cfg = lanes::bench::config_for(n);
     let mut state = lanes::bench::bench_state(&cfg).unwrap();
-    state.wrap_all();
+    state.wrap_all(&lanes::params::Tuning::default());
     let mut l = lanes::neighbor::VerletList::new(1.0);
     for threads in [1, 2] {
         let reps = (2_000_000 / state.len()).clamp(3, 200);
@@ -25,15 +25,18 @@ fn main() {
         );
     }
     let mut sys = state.clone();
-    let table = lanes::model::PairTable::new(
-        &lanes::model::ConstantRestitution { restitution: 0.8 },
+    let mut contacts = lanes::model::Contacts::new(
+        lanes::model::contact::linear::LinearDamped::paper(0.8),
         &sys.species,
     );
+    let tuning = lanes::params::Tuning::default();
+    let mut spills = [vec![], vec![]];
     let reps = (3_000_000 / state.len()).clamp(3, 2000);
     let t = std::time::Instant::now();
     for _ in 0..reps {
-        sys.clear_forces();
-        lanes::model::forces::listed_contact_forces(&table, &l, &mut sys);
+        sys.clear_forces(&tuning);
+        use lanes::model::ContactModel;
+        contacts.add_forces(true, &l, &mut spills, false, &tuning, &mut sys);
     }
     let per = t.elapsed().as_secs_f64() / reps as f64;
     println!(

@@ -18,7 +18,7 @@ fn main() {
         lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500).unwrap();
     lanes::bench::with_threads(1, || {
         let mut sys = state.clone();
-        let stage = lanes::simulation::Stage {
+        let stage = lanes::recipe::Stage {
             restitution: 0.8,
             fluid: true,
             steps: total,
@@ -28,7 +28,7 @@ fn main() {
         if let Some(k) = std::env::args().nth(3).and_then(|a| a.parse().ok()) {
             c.integrator.sort_every = k;
         }
-        let mut d = lanes::simulation::dynamics(&c, &mut sys, stage);
+        let mut d = lanes::recipe::dynamics(&c, &mut sys, stage);
         let mut integ = lanes::integrate::from_kind(c.integrator.kind);
         integ.setup(&mut sys, &mut d);
         d.forces.full_stats = false;

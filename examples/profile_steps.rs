@@ -20,17 +20,20 @@ fn main() {
     let cache = (args.iter()).find_map(|a| a.strip_prefix("state=").map(std::path::PathBuf::from));
     let make = || lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500);
     let mut state = match &cache {
-        Some(p) if p.exists() => lanes::io::initial::read_checkpoint(p, &cfg).unwrap(),
+        Some(p) if p.exists() => {
+            lanes::io::initial::read_checkpoint(p, cfg.system.boundary).unwrap()
+        }
         Some(p) => {
             let s = make().unwrap();
-            lanes::run::write_state(&s, p).unwrap();
+            lanes::io::write_state(&s, p).unwrap();
             s
         }
         None => make().unwrap(),
     };
     // Files list the disks in id order; the engine keeps them along a space-filling curve.
-    let order = state.spatial_order();
-    state.reorder(&order);
+    let tuning = lanes::params::Tuning::default();
+    let order = state.spatial_order(&tuning);
+    state.reorder(&order, &tuning);
     let (r, b) = lanes::bench::with_threads(threads, || {
         lanes::bench::time_engine(&cfg, &state, kind, steps)
     });

@@ -3,9 +3,8 @@
 
 use crate::config::{Config, IntegratorKind};
 use crate::error::{Error, Result};
-use crate::integrate;
 use crate::lammps::{deck, runner};
-use crate::simulation::{self, Stage};
+use crate::recipe::{self, Stage};
 use crate::system::System;
 use serde::Serialize;
 use std::time::Instant;
@@ -90,7 +89,7 @@ pub fn bench_state(cfg: &Config) -> Result<System> {
     let mut c = cfg.clone();
     c.preparation.damped_until = 5.0;
     c.preparation.elastic_until = 5.0;
-    simulation::prepare(&c)
+    recipe::prepare(&c)
 }
 
 /// `state` after `steps` untimed steps of the sheared flow (Verlet, all threads): the fresh
@@ -107,7 +106,7 @@ pub fn warm_up(cfg: &Config, state: &System, steps: u64) -> Result<System> {
         fluid: true,
         steps,
     };
-    simulation::run_stage(&c, &mut sys, stage)?;
+    recipe::run_stage(&c, &mut sys, stage)?;
     Ok(sys)
 }
 
@@ -124,7 +123,7 @@ pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -
     });
     let mut state = match &file {
         Some(f) if f.exists() => {
-            let s = crate::io::initial::read_checkpoint(f, cfg)?;
+            let s = crate::io::initial::read_checkpoint(f, cfg.system.boundary)?;
             if s.len() != disks {
                 return Err(Error::parse(
                     f,
@@ -138,13 +137,14 @@ pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -
             let s = warm_up(cfg, &bench_state(cfg)?, warmup)?;
             if let (Some(f), Some(dir)) = (&file, keep) {
                 std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-                crate::run::write_state(&s, f)?;
+                crate::io::write_state(&s, f)?;
             }
             s
         }
     };
-    let order = state.spatial_order();
-    state.reorder(&order);
+    let tuning = crate::params::Tuning::default();
+    let order = state.spatial_order(&tuning);
+    state.reorder(&order, &tuning);
     Ok(state)
 }
 
@@ -152,25 +152,22 @@ pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -
 pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u64) -> (f64, f64) {
     let mut c = cfg.clone();
     c.integrator.kind = kind;
-    let mut sys = state.clone();
+    let sys = state.clone();
     let stage = Stage {
         restitution: c.contact.restitution,
         fluid: true,
         steps,
     };
-    let mut d = simulation::dynamics(&c, &mut sys, stage);
-    let mut integ = integrate::from_kind(kind);
-    integ.setup(&mut sys, &mut d);
+    let mut sim = recipe::simulation(&c, sys, stage);
     // Contact count and deepest overlap only (as `lanes run` between its samples); the steps in
     // one `advance_by`, as a caller that observes nothing in between.
-    d.forces.full_stats = false;
-    let b0 = d.forces.list.builds;
+    let b0 = sim.dynamics.forces.list.builds;
     let t = Instant::now();
-    integ.advance_by(&mut sys, &mut d, steps);
+    sim.advance(steps);
     let secs = t.elapsed().as_secs_f64();
     (
-        sys.len() as f64 * steps as f64 / secs,
-        (d.forces.list.builds - b0) as f64 / steps as f64,
+        sim.state.len() as f64 * steps as f64 / secs,
+        (sim.dynamics.forces.list.builds - b0) as f64 / steps as f64,
     )
 }
 
@@ -200,7 +197,7 @@ pub fn time_lammps(cfg: &Config, state: &System, steps: u64, skins: &[f64]) -> R
             start_flow: false,
             dump_every: 0,
         };
-        let text = deck::deck(cfg, state, &[seg], &opts);
+        let text = deck::deck(cfg, state, &[seg], &opts)?;
         std::fs::write(dir.join("state.data"), deck::data_file(state))
             .map_err(|e| Error::io(&dir, e))?;
         std::fs::write(dir.join("in.lanes"), text).map_err(|e| Error::io(&dir, e))?;
@@ -270,14 +267,7 @@ fn release_free_memory() {
     }
 }
 
-/// Run `f` on a pool of `threads` threads.
-pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool")
-        .install(f)
-}
+pub use crate::parallel::with_threads;
 
 /// What to time, and how often.
 #[derive(Debug, Clone, Copy)]
@@ -450,7 +440,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
                 row.builds_per_step = builds;
             }
             row.verlet.push(rate);
-            if state.len() >= crate::model::forces::PARALLEL_MIN_PARTICLES && o.threads > 1 {
+            if state.len() >= crate::params::Tuning::default().parallel_min_disks && o.threads > 1 {
                 release_free_memory();
                 let (p, _) = with_threads(o.threads, || {
                     time_engine(cfg, state, IntegratorKind::Verlet, *steps)

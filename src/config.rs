@@ -5,6 +5,8 @@
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
+pub use crate::boundary::BoundaryKind;
+
 /// The commented default configuration printed by `lanes config` (kept equal to
 /// `Config::default()` by a test).
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
@@ -49,26 +51,6 @@ pub struct SystemConfig {
     pub boundary: BoundaryKind,
 }
 
-/// Boundary condition in y (x is always periodic).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum BoundaryKind {
-    LeesEdwards,
-    Periodic,
-    Walls,
-}
-
-impl BoundaryKind {
-    /// The name used in config files.
-    pub fn name(self) -> &'static str {
-        match self {
-            BoundaryKind::LeesEdwards => "lees_edwards",
-            BoundaryKind::Periodic => "periodic",
-            BoundaryKind::Walls => "walls",
-        }
-    }
-}
-
 /// One species of disks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -84,24 +66,18 @@ pub struct SpeciesConfig {
     pub mass: Option<f64>,
 }
 
-/// Normal contact: f_n = -mu_ij xi - 2 kappa mu_ij v_n, kappa = 1/sqrt(1 + (pi/ln e)^2).
+/// The normal contact law (see `crate::model::contact`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContactConfig {
+    /// `linear` (default: the paper's f_n = -k xi - 2 kappa mu_ij v_n, k = s mu_ij) or `hertz`
+    /// (f_n = K sqrt(R xi) xi with Tsuji's damping, K = s mu_ij).
+    pub law: String,
     /// Restitution coefficient e in (0, 1]. Default 0.8.
     pub restitution: f64,
-}
-
-/// Shape of the background flow u(y) e_x.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum FlowKind {
-    /// u = gdot (y - y_c): needs Lees-Edwards boundaries.
-    Shear,
-    /// u = u_max (1 - (2 (y - y_c)/L)^2): needs walls.
-    Poiseuille,
-    /// Fluid at rest (u = 0).
-    Rest,
+    /// The stiffness scale s > 0. Default 1 (the paper's units: an elastic linear contact lasts
+    /// pi).
+    pub stiffness: f64,
 }
 
 /// Stokes drag f = -6 pi r eta (v - u(y)) toward a background flow.
@@ -110,8 +86,9 @@ pub enum FlowKind {
 pub struct FluidConfig {
     /// Viscosity eta >= 0 (0: no fluid, no drag). Default 0.01 (bands); 0.001 gives no bands.
     pub viscosity: f64,
-    /// Flow profile: `shear` (default), `poiseuille` or `rest`.
-    pub flow: FlowKind,
+    /// The flow, a name of `crate::flow::REGISTRY`: `shear` (default), `poiseuille`, `couette`
+    /// or `rest`.
+    pub flow: String,
     /// Shear rate gdot (for `poiseuille`: the rate at y = L/4 from the centre, |du/dy| = 2 u_max/L).
     /// Default 0.01.
     pub shear_rate: f64,
@@ -261,7 +238,11 @@ impl Default for SystemConfig {
 
 impl Default for ContactConfig {
     fn default() -> Self {
-        ContactConfig { restitution: 0.8 }
+        ContactConfig {
+            law: "linear".into(),
+            restitution: 0.8,
+            stiffness: 1.0,
+        }
     }
 }
 
@@ -269,7 +250,7 @@ impl Default for FluidConfig {
     fn default() -> Self {
         FluidConfig {
             viscosity: 0.01,
-            flow: FlowKind::Shear,
+            flow: "shear".into(),
             shear_rate: 0.01,
             max_velocity: None,
         }
@@ -367,7 +348,7 @@ impl Config {
             ));
         }
         if let Some(u) = cfg.fluid.max_velocity {
-            if cfg.fluid.flow != FlowKind::Poiseuille {
+            if cfg.fluid.flow != "poiseuille" {
                 return Err(Error::config(
                     "fluid.max_velocity",
                     u,
@@ -488,25 +469,38 @@ impl Config {
                 "must be a finite number >= 0",
             ));
         }
-        match (self.fluid.flow, self.system.boundary) {
-            (FlowKind::Shear, BoundaryKind::LeesEdwards)
-            | (FlowKind::Poiseuille, BoundaryKind::Walls)
-            | (FlowKind::Rest, _) => {}
-            (FlowKind::Shear, b) => {
-                return Err(Error::config(
-                    "system.boundary",
-                    b.name(),
-                    "fluid.flow = \"shear\" needs system.boundary = \"lees_edwards\"",
-                ));
-            }
-            (FlowKind::Poiseuille, b) => {
-                return Err(Error::config(
-                    "system.boundary",
-                    b.name(),
-                    "fluid.flow = \"poiseuille\" needs system.boundary = \"walls\"",
-                ));
-            }
+        let Some(flow) = crate::flow::lookup(&self.fluid.flow) else {
+            return Err(Error::config(
+                "fluid.flow",
+                format!("\"{}\"", self.fluid.flow),
+                format!("must be one of {}", crate::flow::names()),
+            ));
+        };
+        let b = self.system.boundary;
+        if !flow.boundaries.contains(&b) {
+            let needs: Vec<String> = (flow.boundaries.iter())
+                .map(|b| format!("\"{}\"", b.name()))
+                .collect();
+            return Err(Error::config(
+                "system.boundary",
+                b.name(),
+                format!(
+                    "fluid.flow = \"{}\" needs system.boundary = {}",
+                    flow.name,
+                    needs.join(" or ")
+                ),
+            ));
         }
+        let laws = crate::model::contact::law_names();
+        if !laws.contains(&self.contact.law.as_str()) {
+            let names: Vec<String> = laws.iter().map(|l| format!("\"{l}\"")).collect();
+            return Err(Error::config(
+                "contact.law",
+                format!("\"{}\"", self.contact.law),
+                format!("must be one of {}", names.join(", ")),
+            ));
+        }
+        positive("contact.stiffness", self.contact.stiffness)?;
         let p = &self.preparation;
         if !(p.damped_restitution > 0.0 && p.damped_restitution <= 1.0) {
             return Err(Error::config(

@@ -2,9 +2,11 @@
 //! ("Fluid induced particle size segregation in sheared granular assemblies"), verified
 //! against LAMMPS.
 //!
-//! A simulation is a recipe: a [`system::System`] (state), a [`model::forces::ForceField`]
-//! (contacts, drag, flow, neighbour list), one [`integrate::Integrator`], and observers
-//! ([`analysis`], [`io`], [`plot`]) driven by [`run`].
+//! A simulation is a recipe ([`simulation::Simulation`]): a [`system::System`] (the state),
+//! the dynamics (a [`model::ForceField`] of force terms, a contact law, a [`flow::Flow`] and
+//! the neighbour list, with the clock of the boundary), one [`integrate::Integrator`], and
+//! [`observe`]rs with their triggers. [`recipe`] builds one from a [`config::Config`]; [`run`]
+//! is `lanes run`. The layout and one step's data flow are in docs/architecture.md.
 
 pub mod analysis;
 pub mod bench;
@@ -17,7 +19,11 @@ pub mod io;
 pub mod lammps;
 pub mod model;
 pub mod neighbor;
+pub mod observe;
+pub mod parallel;
+pub mod params;
 pub mod plot;
+pub mod recipe;
 pub mod reproduce;
 pub mod run;
 pub mod simulation;

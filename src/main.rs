@@ -162,7 +162,10 @@ fn dispatch(cmd: Command) -> Result<()> {
             let cfg = Config::load(config.as_deref(), &set)?;
             let start = match initial {
                 None => lanes::run::Start::Prepare,
-                Some(p) => lanes::run::Start::State(Box::new(lanes::io::initial_state(&p, &cfg)?)),
+                Some(p) => {
+                    let fit = lanes::recipe::fit(&cfg);
+                    lanes::run::Start::State(Box::new(lanes::io::initial_state(&p, &fit)?))
+                }
             };
             let opts = lanes::run::RunOptions {
                 out_dir: out.clone(),
@@ -268,7 +271,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 r.engine_verlet_parallel,
                 r.threads,
                 r.parallel_speedup,
-                lanes::model::forces::PARALLEL_MIN_PARTICLES
+                lanes::params::Tuning::default().parallel_min_disks
             );
             match (r.lammps, r.lammps_skin) {
                 (Some(l), Some(s)) => println!(
@@ -388,8 +391,11 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
         } => {
             let cfg = Config::load(config.as_deref(), &set)?;
             let (sys, prep) = match initial {
-                Some(p) => (lanes::io::initial_state(&p, &cfg)?, false),
-                None => (lanes::system::System::random(&cfg), true),
+                Some(p) => (
+                    lanes::io::initial_state(&p, &lanes::recipe::fit(&cfg))?,
+                    false,
+                ),
+                None => (lanes::recipe::random_state(&cfg), true),
             };
             std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
             let opts = deck::DeckOptions {
@@ -407,7 +413,7 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
                 check: cfg.integrator.rebuild_rule() != lanes::config::RebuildKind::EveryStep,
                 skin: cfg.integrator.skin,
             };
-            let text = deck::deck(&cfg, &sys, &deck::export_segments(&cfg, prep), &opts);
+            let text = deck::deck(&cfg, &sys, &deck::export_segments(&cfg, prep), &opts)?;
             lanes::io::write_atomic(&out.join("state.data"), deck::data_file(&sys).as_bytes())?;
             lanes::io::write_atomic(&out.join("in.lanes"), text.as_bytes())?;
             println!(

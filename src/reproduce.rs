@@ -3,7 +3,7 @@
 //! and shear rates (Fig. 6), the Poiseuille channel at c = 0.4 and 0.6 (Fig. 7), with pictures,
 //! CSV tables and a short report.
 
-use crate::config::{BoundaryKind, Config, FlowKind};
+use crate::config::{BoundaryKind, Config};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use crate::plot::{self, Series};
@@ -63,7 +63,7 @@ fn jobs(o: &ReproduceOptions) -> Vec<Job> {
     for c in [0.4, 0.6] {
         let mut cfg = shear(0.01, 0.01, o);
         cfg.system.boundary = BoundaryKind::Walls;
-        cfg.fluid.flow = FlowKind::Poiseuille;
+        cfg.fluid.flow = "poiseuille".into();
         cfg.system.area_fraction = c;
         cfg.run.strain = 100.0 * o.strain_scale;
         v.push(Job {

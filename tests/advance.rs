@@ -4,36 +4,33 @@
 //! renumberings inside the runs, for each boundary, flow and integrator, on one thread and on
 //! the multi-threaded path.
 
-use lanes::config::{BoundaryKind, Config, FlowKind, IntegratorKind};
-use lanes::simulation::{self, Stage};
+mod common;
+use lanes::config::{BoundaryKind, Config, IntegratorKind};
+use lanes::recipe::{self, Stage};
 use lanes::system::System;
 
 const STEPS: u64 = 60;
 
 fn config(disks: usize, boundary: BoundaryKind, kind: IntegratorKind) -> Config {
-    let mut c = lanes::bench::config_for(Some(disks));
+    let mut c = common::standard(disks);
     c.integrator.kind = kind;
     c.integrator.sort_every = 25;
     c.preparation.damped_until = 1.0;
     c.preparation.elastic_until = 1.0;
     c.system.boundary = boundary;
-    c.fluid.flow = match boundary {
-        BoundaryKind::LeesEdwards => FlowKind::Shear,
-        BoundaryKind::Walls => FlowKind::Poiseuille,
-        BoundaryKind::Periodic => FlowKind::Rest,
-    };
+    c.fluid.flow = common::flow_for(boundary);
     c
 }
 
 /// The state after `STEPS` steps taken in `runs` (their sum is `STEPS`).
 fn stepped(c: &Config, runs: &[u64]) -> System {
-    let mut sys = simulation::prepare(c).unwrap();
+    let mut sys = recipe::prepare(c).unwrap();
     let stage = Stage {
         restitution: 0.8,
         fluid: true,
         steps: STEPS,
     };
-    let mut d = simulation::dynamics(c, &mut sys, stage);
+    let mut d = recipe::dynamics(c, &mut sys, stage);
     let mut integ = lanes::integrate::from_kind(c.integrator.kind);
     integ.setup(&mut sys, &mut d);
     for &n in runs {
@@ -46,7 +43,7 @@ fn stepped(c: &Config, runs: &[u64]) -> System {
 
 #[test]
 fn advance_by_equals_single_steps() {
-    let big = lanes::model::forces::PARALLEL_MIN_PARTICLES + 5000;
+    let big = common::large();
     let cases = [
         (800, BoundaryKind::LeesEdwards, IntegratorKind::Verlet),
         (800, BoundaryKind::LeesEdwards, IntegratorKind::LammpsVerlet),

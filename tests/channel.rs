@@ -4,17 +4,17 @@
 
 mod common;
 use lanes::analysis::Strips;
+use lanes::boundary::Vec2 as V;
 use lanes::boundary::{Cell, Vec2};
-use lanes::config::{BoundaryKind, Config, FlowKind, IntegratorKind};
-use lanes::flow::Flow;
-use lanes::simulation::{self, Stage, flow_of};
+use lanes::config::{BoundaryKind, Config, IntegratorKind};
+use lanes::recipe::{self, Stage};
 use lanes::system::System;
 
 fn channel_config(kind: IntegratorKind) -> Config {
     let mut c = Config::default();
     c.integrator.kind = kind;
     c.system.boundary = BoundaryKind::Walls;
-    c.fluid.flow = FlowKind::Poiseuille;
+    c.fluid.flow = "poiseuille".into();
     c
 }
 
@@ -26,7 +26,7 @@ fn elastic_disk_bouncing_between_walls_keeps_its_energy() {
         IntegratorKind::LammpsVerlet,
     ] {
         let cfg = channel_config(kind);
-        let mut sys = System::new(Cell::walls(30.0, 30.0), System::species_of(&cfg));
+        let mut sys = System::new(Cell::walls(30.0, 30.0), lanes::recipe::species(&cfg));
         sys.push(1, Vec2::new(10.0, 15.0), Vec2::new(0.13, 0.71));
         let r = sys.radius[0];
         let e0 = lanes::analysis::kinetic_energy(&sys);
@@ -70,7 +70,7 @@ fn no_disk_ever_crosses_a_wall_in_a_dense_channel() {
         cfg.fluid.shear_rate = 0.05;
         cfg.preparation.damped_until = 5.0;
         cfg.preparation.elastic_until = 10.0;
-        let mut sys = simulation::prepare(&cfg).unwrap();
+        let mut sys = recipe::prepare(&cfg).unwrap();
         let (mut d, mut integ) = common::stepper(
             &cfg,
             &mut sys,
@@ -96,20 +96,19 @@ fn no_disk_ever_crosses_a_wall_in_a_dense_channel() {
 #[test]
 fn poiseuille_profile_and_shear_rate_follow_the_formulas() {
     let cfg = channel_config(IntegratorKind::Gear);
-    let flow = flow_of(&cfg, 100.0);
-    let Flow::Poiseuille { max_velocity, .. } = flow else {
-        panic!("not Poiseuille")
-    };
+    let flow = recipe::flow(&cfg, &Cell::walls(100.0, 100.0)).unwrap();
+    let u = |y: f64| flow.velocity(V::new(0.0, y), 0.0).x;
+    assert_eq!(flow.profile().unwrap().amplitude, 0.5);
     assert_eq!(
-        max_velocity, 0.5,
+        u(0.0),
+        0.0,
         "gdot(L/4) = 0.01 gives u_max = 0.5 for L = 100"
     );
-    assert_eq!(flow.velocity(0.0), 0.0);
-    assert_eq!(flow.velocity(100.0), 0.0);
-    assert_eq!(flow.velocity(50.0), 0.5);
+    assert_eq!(u(100.0), 0.0);
+    assert_eq!(u(50.0), 0.5);
     for y in [3.0, 25.0, 50.0, 61.0, 75.0, 97.0] {
         let h = 1e-5;
-        let numeric = (flow.velocity(y + h) - flow.velocity(y - h)) / (2.0 * h);
+        let numeric = (u(y + h) - u(y - h)) / (2.0 * h);
         assert!((flow.shear_rate(y) - numeric).abs() < 1e-9, "y {y}");
         assert!((flow.shear_rate(y) + 8.0 * 0.5 * (y - 50.0) / 1e4).abs() < 1e-15);
     }
@@ -144,7 +143,7 @@ fn uniform_state_has_a_flat_concentration_profile() {
     let mut per_strip: Vec<Vec<f64>> = vec![];
     for seed in 0..samples {
         cfg.seed = seed;
-        let sys = System::random(&cfg);
+        let sys = lanes::recipe::random_state(&cfg);
         let s = Strips::measure(&sys, 1.0);
         let total: Vec<f64> = (0..s.count.len())
             .map(|k| s.area_fraction.iter().map(|a| a[k]).sum())
@@ -156,7 +155,7 @@ fn uniform_state_has_a_flat_concentration_profile() {
     let mean_of = |k: usize| per_strip.iter().map(|p| p[k]).sum::<f64>() / samples as f64;
     let overall = interior.iter().map(|&k| mean_of(k)).sum::<f64>() / interior.len() as f64;
     // Centres of species k are uniform in [r_k, L - r_k]: the interior holds N_k pi r_k^2 / (Lx (L - 2 r_k)).
-    let sys = System::random(&cfg);
+    let sys = lanes::recipe::random_state(&cfg);
     let counts = cfg.species_counts();
     let expected: f64 = sys
         .species

@@ -3,8 +3,8 @@
 
 mod common;
 use lanes::config::IntegratorKind;
-use lanes::model::contact_time;
-use lanes::simulation::Stage;
+use lanes::model::contact::linear::contact_time;
+use lanes::recipe::Stage;
 
 /// Run a head-on collision; returns (measured restitution, contact duration).
 fn collide(kind: IntegratorKind, dt: f64, a: usize, b: usize, e: f64) -> (f64, f64) {

@@ -109,7 +109,7 @@ fn paper_counts() {
 fn fig5_zeta_values_from_the_default_species() {
     // The paper's Fig. 5 caption: zeta = 2.5, 0.63, 0.25, 0.08 for eta = 0.001, 0.004, 0.01, 0.03
     // at gdot = 0.01, with mu in units of the small disk's mass (16/17 for disks of ratio 4).
-    let sys = lanes::system::System::random(&Config::default());
+    let sys = lanes::recipe::random_state(&Config::default());
     for (eta, paper) in [(0.001, 2.5), (0.004, 0.63), (0.01, 0.25), (0.03, 0.08)] {
         let (engine, zeta_paper) = lanes::analysis::zeta_both(&sys, 0.01, eta);
         let printed_digits = if paper >= 1.0 { 0.05 } else { 0.006 };

@@ -4,8 +4,8 @@
 mod common;
 use lanes::analysis::kicked_displacement;
 use lanes::boundary::{Cell, Vec2};
-use lanes::config::{BoundaryKind, FlowKind, IntegratorKind};
-use lanes::simulation::Stage;
+use lanes::config::{BoundaryKind, IntegratorKind};
+use lanes::recipe::Stage;
 use lanes::system::System;
 
 #[test]
@@ -14,7 +14,7 @@ fn single_disk_relaxes_exponentially() {
         for k in [0usize, 1] {
             let mut cfg = common::config(kind, 0.01);
             cfg.fluid.viscosity = 0.01;
-            let mut sys = System::new(Cell::periodic(40.0, 40.0), System::species_of(&cfg));
+            let mut sys = System::new(Cell::periodic(40.0, 40.0), lanes::recipe::species(&cfg));
             sys.push(k, Vec2::new(20.0, 20.0), Vec2::new(0.3, -0.2));
             let (m, r) = (sys.mass[0], sys.radius[0]);
             let tau = m / (6.0 * std::f64::consts::PI * r * 0.01);
@@ -55,13 +55,13 @@ fn kicked_disk_displacement_matches_appendix_a() {
     for kind in [IntegratorKind::Gear, IntegratorKind::Verlet] {
         let mut cfg = common::config(kind, 0.02);
         cfg.system.boundary = BoundaryKind::LeesEdwards;
-        cfg.fluid.flow = FlowKind::Shear;
+        cfg.fluid.flow = "shear".into();
         cfg.fluid.shear_rate = 0.01;
         cfg.fluid.viscosity = 0.01;
         let (vx0, vy0) = (0.05, 0.08);
         let mut sys = System::new(
             Cell::lees_edwards(200.0, 200.0, 0.0),
-            System::species_of(&cfg),
+            lanes::recipe::species(&cfg),
         );
         // At the centre line u = 0, so the kick is the velocity relative to the fluid.
         sys.push(0, Vec2::new(100.0, 100.0), Vec2::new(vx0, vy0));
@@ -77,11 +77,11 @@ fn kicked_disk_displacement_matches_appendix_a() {
                 steps,
             },
         );
-        let flow = d.forces.flow;
+        let flow = d.forces.flow.clone();
         let mut integral = Vec2::zeros();
         let rel = |s: &System| {
             let mut v = s.vel[0];
-            v.x -= flow.velocity(s.pos[0].y);
+            v.x -= lanes::flow::velocity_x(flow.as_ref(), s.pos[0].y);
             v
         };
         let mut prev = rel(&sys);

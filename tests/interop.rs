@@ -14,7 +14,7 @@ fn sheared_state() -> lanes::system::System {
     for (i, v) in sys.vel.iter_mut().enumerate() {
         *v = Vec2::new(0.1 * (i as f64).sin(), 1.0 / 3.0 * (i as f64).cos());
     }
-    sys.wrap_all();
+    sys.wrap_all(&lanes::params::Tuning::default());
     sys
 }
 
@@ -101,7 +101,7 @@ fn disks_outside_the_cell_are_written_wrapped() {
     std::fs::write(&data_path, data::to_data_string(&sys)).unwrap();
     let data = data::read_data(&data_path).unwrap();
     let mut wrapped = sys.clone();
-    wrapped.wrap_all();
+    wrapped.wrap_all(&lanes::params::Tuning::default());
     for (i, b) in before.iter().enumerate() {
         let lamda = sys.cell.to_lamda(own.pos[i]);
         assert!(
@@ -380,7 +380,7 @@ fn initial_states_from_data_files_and_dumps() {
     // assigns them (density * 4 pi/3 r^3), here equal to the engine's to rounding.
     let data_path = dir.path().join("s.data");
     std::fs::write(&data_path, data::to_data_string(&sys)).unwrap();
-    let back = lanes::io::initial_state(&data_path, &cfg).unwrap();
+    let back = lanes::io::initial_state(&data_path, &lanes::recipe::fit(&cfg)).unwrap();
     assert_eq!(back.pos, sys.pos);
     assert_eq!(back.vel, sys.vel);
     assert_eq!(back.image, sys.image);
@@ -394,7 +394,7 @@ fn initial_states_from_data_files_and_dumps() {
     // With masses in the config, those win.
     let mut cfg_m = cfg.clone();
     cfg_m.species[1].mass = Some(20.0);
-    let back = lanes::io::initial_state(&data_path, &cfg_m).unwrap();
+    let back = lanes::io::initial_state(&data_path, &lanes::recipe::fit(&cfg_m)).unwrap();
     assert!(
         back.kind
             .iter()
@@ -406,7 +406,7 @@ fn initial_states_from_data_files_and_dumps() {
     let mut f = std::fs::File::create(&dump_path).unwrap();
     dump::write_frame(&mut f, &sys, 0).unwrap();
     drop(f);
-    let back = lanes::io::initial_state(&dump_path, &cfg).unwrap();
+    let back = lanes::io::initial_state(&dump_path, &lanes::recipe::fit(&cfg)).unwrap();
     assert_eq!(back.cell.lx, 24.0);
     assert_eq!(back.cell.tilt, -4.8);
     // chemfiles' parser leaves values a few ulps off (see above).
@@ -419,7 +419,7 @@ fn initial_states_from_data_files_and_dumps() {
     // A file with more types than the config has species is refused with its name.
     let mut one = Config::default();
     one.species.truncate(1);
-    let e = lanes::io::initial_state(&data_path, &one)
+    let e = lanes::io::initial_state(&data_path, &lanes::recipe::fit(&one))
         .unwrap_err()
         .to_string();
     assert!(e.contains("s.data") && e.contains("2 atom types"), "{e}");
@@ -434,9 +434,9 @@ fn a_checkpoint_reads_back_bit_for_bit() {
     small_run(a.path(), &["integrator.kind=\"verlet\""]).unwrap();
     let cfg = Config::load(None, &["system.box=[30.0,30.0]".into()]).unwrap();
     let first = a.path().join("final_state.json");
-    let state = lanes::io::initial::read_checkpoint(&first, &cfg).unwrap();
+    let state = lanes::io::initial::read_checkpoint(&first, cfg.system.boundary).unwrap();
     let again = a.path().join("again.json");
-    lanes::run::write_state(&state, &again).unwrap();
+    lanes::io::write_state(&state, &again).unwrap();
     let (x, y) = (
         std::fs::read(&first).unwrap(),
         std::fs::read(&again).unwrap(),
@@ -459,7 +459,11 @@ fn a_run_continues_from_its_checkpoint() {
     )
     .unwrap();
     cfg.output.trajectory_every = 0;
-    let state = lanes::io::initial_state(&a.path().join("final_state.json"), &cfg).unwrap();
+    let state = lanes::io::initial_state(
+        &a.path().join("final_state.json"),
+        &lanes::recipe::fit(&cfg),
+    )
+    .unwrap();
     assert_eq!(state.step, 300);
     let b = tempfile::tempdir().unwrap();
     let opts = lanes::run::RunOptions {
@@ -472,7 +476,11 @@ fn a_run_continues_from_its_checkpoint() {
         &opts,
     )
     .unwrap();
-    let end = lanes::io::initial_state(&b.path().join("final_state.json"), &cfg).unwrap();
+    let end = lanes::io::initial_state(
+        &b.path().join("final_state.json"),
+        &lanes::recipe::fit(&cfg),
+    )
+    .unwrap();
     assert_eq!(end.step, 500);
     assert!((end.time - 500.0 * 0.15).abs() < 1e-9);
     // The Lees-Edwards offset goes on from where it was: gdot * Ly * t, reduced to the cell.
@@ -486,10 +494,13 @@ fn a_run_continues_from_its_checkpoint() {
     // A checkpoint with other boundaries is refused.
     let mut walls = cfg.clone();
     walls.system.boundary = BoundaryKind::Walls;
-    walls.fluid.flow = lanes::config::FlowKind::Poiseuille;
-    let e = lanes::io::initial_state(&a.path().join("final_state.json"), &walls)
-        .unwrap_err()
-        .to_string();
+    walls.fluid.flow = "poiseuille".into();
+    let e = lanes::io::initial_state(
+        &a.path().join("final_state.json"),
+        &lanes::recipe::fit(&walls),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("system.boundary") && e.contains("final_state.json"),
         "{e}"

@@ -2,6 +2,7 @@
 //! reference/lammps (made by `lanes lammps verify CASE -o reference/lammps`). Live, when `lmp`
 //! is found (with CI set, a missing `lmp` fails): every case run by LAMMPS and the engine.
 
+use lanes::config::BoundaryKind;
 use lanes::lammps::{runner, verify};
 use std::path::Path;
 
@@ -135,9 +136,11 @@ fn live_final_state_continued_by_lammps_continues_the_engine() {
     verify::run_engine(&first, &tmp.join("first")).unwrap();
     let mut next = first.clone();
     next.name = "continued".into();
-    next.state =
-        lanes::io::initial::read_checkpoint(&tmp.join("first/final_state.json"), &first.config)
-            .unwrap();
+    next.state = lanes::io::initial::read_checkpoint(
+        &tmp.join("first/final_state.json"),
+        BoundaryKind::LeesEdwards,
+    )
+    .unwrap();
     let r = verify::run_case(&next, &tmp.join("next")).unwrap();
     let read_by_lammps = std::fs::read(tmp.join("next/lammps/state.data")).unwrap();
     let written = std::fs::read(tmp.join("first").join(verify::FINAL_STATE)).unwrap();
@@ -190,7 +193,7 @@ fn live_exported_deck_runs_with_preparation_serial_and_mpi() {
         ],
     )
     .unwrap();
-    let sys = lanes::system::System::random(&cfg);
+    let sys = lanes::recipe::random_state(&cfg);
     for ranks in [1, 2] {
         let tmp = tempfile::tempdir().unwrap();
         let opts = lanes::lammps::deck::DeckOptions {
@@ -207,7 +210,8 @@ fn live_exported_deck_runs_with_preparation_serial_and_mpi() {
             &sys,
             &lanes::lammps::deck::export_segments(&cfg, true),
             &opts,
-        );
+        )
+        .unwrap();
         assert!(
             text.contains("preparation, damped") && text.contains("velocity        all set v_ux")
         );

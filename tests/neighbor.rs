@@ -4,10 +4,9 @@
 
 mod common;
 use lanes::boundary::Vec2;
-use lanes::config::{BoundaryKind, IntegratorKind};
+use lanes::config::{BoundaryKind, IntegratorKind, RebuildKind};
 use lanes::integrate::Dynamics;
-use lanes::model::forces::contact_forces;
-use lanes::simulation::{Stage, dynamics};
+use lanes::recipe::{Stage, dynamics};
 use rand::{RngExt, SeedableRng};
 
 fn brute_pairs(n: usize) -> Vec<[u32; 2]> {
@@ -46,14 +45,17 @@ fn list_forces_equal_all_pairs_with_lees_edwards_offsets() {
                 *m *= 0.5 + rng.random::<f64>();
             }
         }
-        sys.wrap_all();
+        sys.wrap_all(&lanes::params::Tuning::default());
         let mut d = dry_forces(&cfg, &mut sys);
         d.forces.compute(&mut sys);
         let list_forces = sys.force.clone();
         let stats = d.forces.stats;
         let mut brute = sys.clone();
-        brute.clear_forces();
-        let bstats = contact_forces(&d.forces.pairs, &brute_pairs(brute.len()), &mut brute);
+        brute.clear_forces(&lanes::params::Tuning::default());
+        let bstats = d
+            .forces
+            .contacts
+            .pair_forces(&brute_pairs(brute.len()), &mut brute);
         assert_eq!(
             stats.contacts, bstats.contacts,
             "seed {seed}: contact count"
@@ -94,13 +96,15 @@ fn list_forces_equal_all_pairs_with_lees_edwards_offsets() {
 /// Step a dense state and check at every step that the list holds every contact.
 fn check_no_contact_missed(
     boundary: BoundaryKind,
-    flow: lanes::config::FlowKind,
+    flow: &str,
     kind: IntegratorKind,
     check_budget: Option<usize>,
+    rebuild: RebuildKind,
 ) {
     let (mut cfg, mut sys) = common::dense(36.0, 36.0, 0.6, 3, boundary);
     cfg.integrator.kind = kind;
-    cfg.fluid.flow = flow;
+    cfg.integrator.rebuild = rebuild;
+    cfg.fluid.flow = flow.into();
     cfg.fluid.shear_rate = 0.05;
     cfg.integrator.skin = 0.4;
     let steps = 600;
@@ -114,7 +118,7 @@ fn check_no_contact_missed(
         },
     );
     if let Some(b) = check_budget {
-        d.forces.list.check_budget = b;
+        d.forces.list.tuning.check_budget = b;
     }
     let mut integ = lanes::integrate::from_kind(cfg.integrator.kind);
     integ.setup(&mut sys, &mut d);
@@ -124,8 +128,8 @@ fn check_no_contact_missed(
     for step in 0..steps {
         integ.step(&mut sys, &mut d);
         let mut probe = sys.clone();
-        d.forces.drag.start(&mut probe, &d.forces.flow);
-        let b = contact_forces(&d.forces.pairs, &all, &mut probe);
+        d.forces.apply_terms(&mut probe);
+        let b = d.forces.contacts.pair_forces(&all, &mut probe);
         // The force field's own path (image codes of the build, disks moved on continuously).
         let mut listed = sys.clone();
         let mut field = d.forces.clone();
@@ -155,50 +159,44 @@ fn check_no_contact_missed(
         list.builds, list.kept
     );
     assert!(list.builds > 10, "the test must exercise rebuilds");
-    assert!(
-        list.kept > 50,
-        "the test must exercise kept lists ({})",
-        list.kept
-    );
+    if rebuild == RebuildKind::Lanes {
+        assert!(
+            list.kept > 50,
+            "the test must exercise kept lists ({})",
+            list.kept
+        );
+    }
 }
 
 #[test]
 fn no_contact_missed_under_shear() {
-    use lanes::config::FlowKind;
     let cases = [
+        (BoundaryKind::LeesEdwards, "shear", IntegratorKind::Verlet),
+        (BoundaryKind::LeesEdwards, "shear", IntegratorKind::Gear),
         (
             BoundaryKind::LeesEdwards,
-            FlowKind::Shear,
-            IntegratorKind::Verlet,
-        ),
-        (
-            BoundaryKind::LeesEdwards,
-            FlowKind::Shear,
-            IntegratorKind::Gear,
-        ),
-        (
-            BoundaryKind::LeesEdwards,
-            FlowKind::Shear,
+            "shear",
             IntegratorKind::LammpsVerlet,
         ),
-        (
-            BoundaryKind::Walls,
-            FlowKind::Poiseuille,
-            IntegratorKind::Verlet,
-        ),
-        (
-            BoundaryKind::Periodic,
-            FlowKind::Rest,
-            IntegratorKind::Verlet,
-        ),
+        (BoundaryKind::Walls, "poiseuille", IntegratorKind::Verlet),
+        (BoundaryKind::Periodic, "rest", IntegratorKind::Verlet),
     ];
     // The default budget of the fast-disk checks, and none: lists then live until the check
     // finds a pair outside the list touching (or a box flip), so the check alone keeps every
     // contact.
     for (boundary, flow, kind) in cases {
         for budget in [None, Some(usize::MAX)] {
-            check_no_contact_missed(boundary, flow, kind, budget);
+            check_no_contact_missed(boundary, flow, kind, budget, RebuildKind::Lanes);
         }
+    }
+    // LAMMPS's own rule (check yes, reduced by the motion of the box's corners), as the
+    // LAMMPS-compatible mode runs it, on the sheared and the walled boxes.
+    for (boundary, flow) in [
+        (BoundaryKind::LeesEdwards, "shear"),
+        (BoundaryKind::Walls, "poiseuille"),
+    ] {
+        let kind = IntegratorKind::LammpsVerlet;
+        check_no_contact_missed(boundary, flow, kind, None, RebuildKind::Lammps);
     }
 }
 
@@ -240,7 +238,7 @@ fn walls_and_small_boxes_fall_back_to_all_pairs_contacts_first() {
 fn far_images_fall_back_to_the_minimum_image() {
     let (cfg, mut sys) = common::dense(40.0, 36.0, 0.6, 11, BoundaryKind::LeesEdwards);
     sys.set_tilt(3.0);
-    sys.wrap_all();
+    sys.wrap_all(&lanes::params::Tuning::default());
     let lx = sys.cell.lx;
     for (k, p) in sys.pos.iter_mut().enumerate() {
         p.x += (k % 7) as f64 * 4.0 * lx;
@@ -252,12 +250,23 @@ fn far_images_fall_back_to_the_minimum_image() {
         "images up to 24 periods away cannot all be coded"
     );
     let mut listed = sys.clone();
-    listed.clear_forces();
-    let l =
-        lanes::model::forces::listed_contact_forces(&d.forces.pairs, &d.forces.list, &mut listed);
+    listed.clear_forces(&lanes::params::Tuning::default());
+    let tuning = d.forces.tuning;
+    let mut spills = [vec![], vec![]];
+    let l = (d.forces.contacts).add_forces(
+        true,
+        &d.forces.list,
+        &mut spills,
+        false,
+        &tuning,
+        &mut listed,
+    );
     let mut brute = sys.clone();
-    brute.clear_forces();
-    let b = contact_forces(&d.forces.pairs, &brute_pairs(brute.len()), &mut brute);
+    brute.clear_forces(&lanes::params::Tuning::default());
+    let b = d
+        .forces
+        .contacts
+        .pair_forces(&brute_pairs(brute.len()), &mut brute);
     assert!(b.contacts > 100);
     assert_eq!(l.contacts, b.contacts);
     for i in 0..sys.len() {
@@ -272,14 +281,13 @@ fn far_images_fall_back_to_the_minimum_image() {
 #[test]
 fn shear_alone_never_hides_a_contact() {
     use lanes::boundary::Cell;
-    use lanes::config::FlowKind;
     use lanes::system::{Species, System};
     let (rows, per_row, h, w) = (8, 12, 1.7, 3.0);
     let (lx, ly, gdot) = (per_row as f64 * w, rows as f64 * h, 0.05);
     let mut cfg = lanes::config::Config::default();
     cfg.system.boundary = BoundaryKind::LeesEdwards;
     cfg.system.box_size = [lx, ly];
-    cfg.fluid.flow = FlowKind::Shear;
+    cfg.fluid.flow = "shear".into();
     cfg.fluid.shear_rate = gdot;
     cfg.integrator.skin = 0.2;
     let disk = Species {
@@ -309,8 +317,8 @@ fn shear_alone_never_hides_a_contact() {
     for step in 0..steps {
         integ.step(&mut sys, &mut d);
         let mut probe = sys.clone();
-        probe.clear_forces();
-        let b = contact_forces(&d.forces.pairs, &all, &mut probe);
+        probe.clear_forces(&lanes::params::Tuning::default());
+        let b = d.forces.contacts.pair_forces(&all, &mut probe);
         assert_eq!(
             d.forces.stats.contacts, b.contacts,
             "step {step}: the list misses contacts brought by the shear"

@@ -3,7 +3,7 @@
 //! order whatever their order in memory.
 
 use lanes::config::IntegratorKind;
-use lanes::simulation::{self, Stage};
+use lanes::recipe::{self, Stage};
 use lanes::system::System;
 
 /// A prepared sheared state of about 3 000 disks, then `steps` steps of flow, renumbering every
@@ -14,13 +14,13 @@ fn sheared(kind: IntegratorKind, sort_every: u64, steps: u64) -> System {
     c.integrator.sort_every = sort_every;
     c.preparation.damped_until = 2.0;
     c.preparation.elastic_until = 2.0;
-    let mut sys = simulation::prepare(&c).unwrap();
+    let mut sys = recipe::prepare(&c).unwrap();
     let stage = Stage {
         restitution: 0.8,
         fluid: true,
         steps,
     };
-    simulation::run_stage(&c, &mut sys, stage).unwrap();
+    recipe::run_stage(&c, &mut sys, stage).unwrap();
     sys
 }
 
@@ -53,14 +53,14 @@ fn renumbered_runs_follow_the_same_trajectories() {
 #[test]
 fn spatial_order_is_a_permutation_and_by_id_undoes_it() {
     let sys = sheared(IntegratorKind::Verlet, 0, 20);
-    let order = sys.spatial_order();
+    let order = sys.spatial_order(&lanes::params::Tuning::default());
     let mut seen = vec![false; sys.len()];
     for &k in &order {
         assert!(!seen[k as usize]);
         seen[k as usize] = true;
     }
     let mut moved = sys.clone();
-    moved.reorder(&order);
+    moved.reorder(&order, &lanes::params::Tuning::default());
     assert!(!moved.in_id_order());
     assert_eq!(*moved.by_id(), sys);
     // Neighbours in memory are neighbours in space: the mean distance of consecutive disks
@@ -79,7 +79,7 @@ fn outputs_list_the_disks_in_id_order() {
     let sys = sheared(IntegratorKind::Verlet, 0, 20);
     let mut moved = sys.clone();
     let reversed: Vec<u32> = (0..sys.len() as u32).rev().collect();
-    moved.reorder(&reversed);
+    moved.reorder(&reversed, &lanes::params::Tuning::default());
     let dump = |s: &System| {
         let mut out = Vec::new();
         lanes::io::dump::write_frame(&mut out, s, 7).unwrap();
@@ -94,8 +94,8 @@ fn outputs_list_the_disks_in_id_order() {
     let cfg = lanes::bench::config_for(Some(3000));
     let saved = |s: &System, name: &str| {
         let json = dir.path().join(name);
-        lanes::run::write_state(s, &json).unwrap();
-        lanes::io::initial::read_checkpoint(&json, &cfg).unwrap()
+        lanes::io::write_state(s, &json).unwrap();
+        lanes::io::initial::read_checkpoint(&json, cfg.system.boundary).unwrap()
     };
     let back = saved(&moved, "moved.json");
     assert!(back.in_id_order());

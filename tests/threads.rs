@@ -1,21 +1,22 @@
 //! Results do not depend on the thread count: the same state stepped on 1 and 2 threads (a
 //! system large enough for the multi-threaded paths) ends bit for bit identical.
 
+mod common;
 use lanes::config::IntegratorKind;
-use lanes::simulation::{self, Stage};
+use lanes::recipe::{self, Stage};
 
 /// The state after 60 steps on `threads` threads, with the list's builds and kept steps.
 fn run(threads: usize, kind: IntegratorKind) -> (lanes::system::System, u64, u64) {
-    let cfg = lanes::bench::config_for(Some(lanes::model::forces::PARALLEL_MIN_PARTICLES + 5000));
+    let cfg = common::standard(common::large());
     let mut c = cfg.clone();
     c.integrator.kind = kind;
     c.preparation.damped_until = 1.0;
     c.preparation.elastic_until = 1.0;
     // Renumbered in memory along the way (the parallel gathers of the re-sort).
     c.integrator.sort_every = 25;
-    lanes::bench::with_threads(threads, || {
-        let mut sys = simulation::prepare(&c).unwrap();
-        let mut d = simulation::dynamics(
+    common::with_threads(threads, || {
+        let mut sys = recipe::prepare(&c).unwrap();
+        let mut d = recipe::dynamics(
             &c,
             &mut sys,
             Stage {
@@ -40,7 +41,7 @@ fn one_and_two_threads_give_identical_trajectories() {
     for kind in [IntegratorKind::Verlet, IntegratorKind::Gear] {
         let (a, builds_a, kept_a) = run(1, kind);
         let (b, builds_b, kept_b) = run(2, kind);
-        assert!(a.len() > lanes::model::forces::PARALLEL_MIN_PARTICLES);
+        assert!(a.len() > lanes::params::Tuning::default().parallel_min_disks);
         // The fast-disk check of the kept list ran (on all threads with two) and decided alike.
         assert!(kept_a > 0, "{kind:?}: the check never kept the list");
         assert_eq!((builds_a, kept_a), (builds_b, kept_b), "{kind:?}");
@@ -55,21 +56,24 @@ fn one_and_two_threads_give_identical_trajectories() {
 /// setting aside its forces on the other's: the sum equals one scatter of the same pairs.
 #[test]
 fn two_halves_give_the_forces_of_one_scatter() {
-    let cfg = lanes::bench::config_for(Some(lanes::model::forces::PARALLEL_MIN_PARTICLES + 5000));
+    let cfg = common::standard(common::large());
     let mut c = cfg.clone();
     c.preparation.damped_until = 1.0;
     c.preparation.elastic_until = 1.0;
-    let mut sys = simulation::prepare(&c).unwrap();
+    let mut sys = recipe::prepare(&c).unwrap();
     let stage = Stage {
         restitution: 0.8,
         fluid: true,
         steps: 1,
     };
-    let mut d = simulation::dynamics(&c, &mut sys, stage);
+    let mut d = recipe::dynamics(&c, &mut sys, stage);
     d.forces.compute(&mut sys);
     let mut one = sys.clone();
-    d.forces.drag.start(&mut one, &d.forces.flow);
-    let b = lanes::model::forces::contact_forces(&d.forces.pairs, &d.forces.list.pairs, &mut one);
+    d.forces.apply_terms(&mut one);
+    let b = d
+        .forces
+        .contacts
+        .pair_forces(&d.forces.list.pairs, &mut one);
     assert_eq!(d.forces.stats.contacts, b.contacts);
     assert!(b.contacts > 10_000, "{} contacts", b.contacts);
     let worst = (sys.force.iter().zip(&one.force))
@@ -83,25 +87,30 @@ fn two_halves_give_the_forces_of_one_scatter() {
 /// hanging: a poller that lands on the thread of the work returns at once.
 #[test]
 fn keep_awake_runs_its_work_wherever_it_is_called() {
-    use lanes::system::keep_awake;
+    use lanes::parallel::keep_awake;
     use rayon::prelude::*;
-    let big = lanes::model::forces::PARALLEL_MIN_PARTICLES;
+    let tuning = lanes::params::Tuning::default();
+    let big = tuning.parallel_min_disks;
     let sum = |k: u64| (0..10_000u64).into_par_iter().map(|i| i * k).sum::<u64>();
     let want = |k: u64| k * 10_000 * 9_999 / 2;
-    assert_eq!(keep_awake(big, || sum(1)), want(1));
-    assert_eq!(keep_awake(10, || sum(2)), want(2));
+    assert_eq!(keep_awake(big, &tuning, || sum(1)), want(1));
+    assert_eq!(keep_awake(10, &tuning, || sum(2)), want(2));
     for threads in [1, 2, 3] {
-        lanes::bench::with_threads(threads, || {
-            assert_eq!(keep_awake(big, || keep_awake(big, || sum(3))), want(3));
+        common::with_threads(threads, || {
+            assert_eq!(
+                keep_awake(big, &tuning, || keep_awake(big, &tuning, || sum(3))),
+                want(3)
+            );
             let jobs: Vec<u64> = (0..8u64)
                 .into_par_iter()
-                .map(|k| keep_awake(big, || sum(k)))
+                .map(|k| keep_awake(big, &tuning, || sum(k)))
                 .collect();
             assert_eq!(jobs, (0..8).map(want).collect::<Vec<_>>());
             // A panic in the work reaches the caller (the pollers stop).
-            let caught = std::panic::catch_unwind(|| keep_awake(big, || -> u64 { panic!("work") }));
+            let caught =
+                std::panic::catch_unwind(|| keep_awake(big, &tuning, || -> u64 { panic!("work") }));
             assert!(caught.is_err());
-            assert_eq!(keep_awake(big, || sum(4)), want(4));
+            assert_eq!(keep_awake(big, &tuning, || sum(4)), want(4));
         });
     }
 }

@@ -104,11 +104,12 @@ pub fn delta(sys: &System) -> f64 {
 }
 
 /// Kinetic energy of the velocity fluctuations about the flow: sum m |v - u(y)|^2 / 2.
-pub fn fluctuation_kinetic_energy(sys: &System, flow: &Flow) -> f64 {
+pub fn fluctuation_kinetic_energy(sys: &System, flow: &dyn Flow) -> f64 {
+    let u = crate::flow::u_of_y(flow);
     (0..sys.len())
         .map(|i| {
             let mut dv = sys.vel[i];
-            dv.x -= flow.velocity(sys.pos[i].y);
+            dv.x -= u(sys.pos[i].y);
             0.5 * sys.mass[i] * dv.norm_squared()
         })
         .sum()
@@ -122,10 +123,11 @@ pub fn kinetic_energy(sys: &System) -> f64 {
 }
 
 /// Kinetic part of the pressure tensor's xy component, sum m dv_x dv_y / A, dv = v - u(y).
-pub fn kinetic_pressure_xy(sys: &System, flow: &Flow) -> f64 {
+pub fn kinetic_pressure_xy(sys: &System, flow: &dyn Flow) -> f64 {
+    let u = crate::flow::u_of_y(flow);
     (0..sys.len())
         .map(|i| {
-            let dvx = sys.vel[i].x - flow.velocity(sys.pos[i].y);
+            let dvx = sys.vel[i].x - u(sys.pos[i].y);
             sys.mass[i] * dvx * sys.vel[i].y
         })
         .sum::<f64>()
@@ -143,7 +145,7 @@ pub fn viscous_length(mu: f64, radius_ratio: f64, gdot: f64, eta: f64) -> f64 {
 pub fn zeta_both(sys: &System, gdot: f64, eta: f64) -> (f64, f64) {
     let (big, small) = sys.big_and_small();
     let (b, s) = (&sys.species[big], &sys.species[small]);
-    let mu = crate::model::reduced_mass(b.mass, s.mass);
+    let mu = crate::model::contact::reduced_mass(b.mass, s.mass);
     let ratio = b.radius / s.radius;
     (
         viscous_length(mu, ratio, gdot, eta),

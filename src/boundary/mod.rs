@@ -9,6 +9,29 @@ use serde::{Deserialize, Serialize};
 /// 2D vector of f64.
 pub type Vec2 = Vector2<f64>;
 
+/// The boundary condition in y (x is always periodic).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryKind {
+    /// Sheared periodic (Lees-Edwards).
+    LeesEdwards,
+    /// Periodic.
+    Periodic,
+    /// Reflecting walls at y = 0 and y = ly.
+    Walls,
+}
+
+impl BoundaryKind {
+    /// The name used in config files.
+    pub fn name(self) -> &'static str {
+        match self {
+            BoundaryKind::LeesEdwards => "lees_edwards",
+            BoundaryKind::Periodic => "periodic",
+            BoundaryKind::Walls => "walls",
+        }
+    }
+}
+
 /// A 2D cell with lower corner at the origin: edge vectors a = (lx, 0), b = (tilt, ly).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
@@ -163,6 +186,24 @@ impl Wrapper {
 }
 
 impl Cell {
+    /// A cell of `kind`, tilt 0 and at rest.
+    pub fn new(kind: BoundaryKind, lx: f64, ly: f64) -> Cell {
+        match kind {
+            BoundaryKind::LeesEdwards => Cell::lees_edwards(lx, ly, 0.0),
+            BoundaryKind::Periodic => Cell::periodic(lx, ly),
+            BoundaryKind::Walls => Cell::walls(lx, ly),
+        }
+    }
+
+    /// The boundary kind of this cell.
+    pub fn kind(&self) -> BoundaryKind {
+        match (self.y_periodic, self.triclinic) {
+            (false, _) => BoundaryKind::Walls,
+            (true, true) => BoundaryKind::LeesEdwards,
+            (true, false) => BoundaryKind::Periodic,
+        }
+    }
+
     /// A periodic orthogonal cell.
     pub fn periodic(lx: f64, ly: f64) -> Cell {
         Cell {

@@ -1,34 +1,30 @@
-//! Background flows u(y) e_x: simple shear, Poiseuille, rest. A flow is an amplitude times a
-//! shape, u(y) = amplitude * shape(y), so the drag can be written exactly as LAMMPS's
-//! `fix addforce` evaluates it.
+//! Background flows u(x, t) as components, each in its own file with its formula, what the
+//! neighbour list needs to bound the affine motion, its LAMMPS mapping (or a refusal) and its
+//! tests. [`REGISTRY`] names them for configs (`fluid.flow`): adding a flow is its file and a
+//! line there.
+//!
+//! A flow that is a profile in y, u = amplitude * shape(y) e_x with a [`Shape`] of the closed
+//! set in [`form`], hands the drag its compiled passes (one loop per form) and LAMMPS its
+//! `fix addforce` variable; any other flow (a solved fluid) gives u(x, t) point by point.
 
-/// The background velocity field.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Flow {
-    /// Fluid at rest.
-    Rest,
-    /// u = gdot (y - y_c).
-    Shear { rate: f64, y_center: f64 },
-    /// u = u_max (1 - (2 (y - y_c)/L)^2), zero at y = y_c +- L/2.
-    Poiseuille {
-        max_velocity: f64,
-        y_center: f64,
-        height: f64,
-    },
-}
+pub mod couette;
+pub mod poiseuille;
+pub mod rest;
+pub mod shear;
 
-/// The forms of a flow's shape, for loops specialised on one at compile time.
+use crate::boundary::{BoundaryKind, Vec2};
+
+/// The forms of a profile's shape, for loops specialised on one at compile time.
 pub mod form {
     /// Zero (fluid at rest).
     pub const FLAT: u8 = 0;
-    /// y - y_c (simple shear).
+    /// y - y_c (simple shear, Couette).
     pub const LINEAR: u8 = 1;
     /// 1 - q^2, q = (y - y_c)(2/L) (Poiseuille).
     pub const PARABOLIC: u8 = 2;
 }
 
-/// A flow's shape as plain numbers: [`at`](Self::at) with the flow's own form is
-/// [`Flow::shape`].
+/// A profile's shape as plain numbers: [`at`](Self::at) with its own form.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shape {
     /// One of [`form`].
@@ -38,7 +34,32 @@ pub struct Shape {
 }
 
 impl Shape {
-    /// The shape at height y for the form `FORM`.
+    /// Zero everywhere.
+    pub const FLAT: Shape = Shape {
+        form: form::FLAT,
+        y_center: 0.0,
+        two_over_height: 2.0,
+    };
+
+    /// y - y_c.
+    pub fn linear(y_center: f64) -> Shape {
+        Shape {
+            form: form::LINEAR,
+            y_center,
+            two_over_height: 2.0,
+        }
+    }
+
+    /// 1 - ((y - y_c) (2 / height))^2: 1 at y_c, 0 at y_c +- height/2.
+    pub fn parabolic(y_center: f64, height: f64) -> Shape {
+        Shape {
+            form: form::PARABOLIC,
+            y_center,
+            two_over_height: 2.0 / height,
+        }
+    }
+
+    /// The shape at height y for the form `FORM` (which must be `self.form`).
     #[inline(always)]
     pub fn at<const FORM: u8>(&self, y: f64) -> f64 {
         match FORM {
@@ -50,75 +71,215 @@ impl Shape {
             _ => 0.0,
         }
     }
-}
 
-impl Flow {
-    /// The amplitude: gdot for shear, u_max for Poiseuille, 0 at rest.
+    /// The shape at height y.
     #[inline]
-    pub fn amplitude(&self) -> f64 {
-        match *self {
-            Flow::Rest => 0.0,
-            Flow::Shear { rate, .. } => rate,
-            Flow::Poiseuille { max_velocity, .. } => max_velocity,
-        }
-    }
-
-    /// The dimensional shape: (y - y_c) for shear, 1 - q^2 with q = (y - y_c)*(2/L) for Poiseuille.
-    #[inline]
-    pub fn shape(&self, y: f64) -> f64 {
-        let s = self.shape_fn();
-        match s.form {
-            form::LINEAR => s.at::<{ form::LINEAR }>(y),
-            form::PARABOLIC => s.at::<{ form::PARABOLIC }>(y),
+    pub fn eval(&self, y: f64) -> f64 {
+        match self.form {
+            form::LINEAR => self.at::<{ form::LINEAR }>(y),
+            form::PARABOLIC => self.at::<{ form::PARABOLIC }>(y),
             _ => 0.0,
         }
     }
 
-    /// The shape as plain numbers, for the passes over all disks.
-    pub fn shape_fn(&self) -> Shape {
-        let (form, y_center, height) = match *self {
-            Flow::Rest => (form::FLAT, 0.0, 1.0),
-            Flow::Shear { y_center, .. } => (form::LINEAR, y_center, 1.0),
-            Flow::Poiseuille {
-                y_center, height, ..
-            } => (form::PARABOLIC, y_center, height),
-        };
-        Shape {
-            form,
-            y_center,
-            two_over_height: 2.0 / height,
+    /// d shape / dy at height y.
+    pub fn slope(&self, y: f64) -> f64 {
+        match self.form {
+            form::LINEAR => 1.0,
+            form::PARABOLIC => {
+                -2.0 * (y - self.y_center) * self.two_over_height * self.two_over_height
+            }
+            _ => 0.0,
         }
     }
 
-    /// u_x(y).
+    /// The largest |d shape / dy| between y_c -+ height/2.
+    pub fn max_slope(&self) -> f64 {
+        match self.form {
+            form::LINEAR => 1.0,
+            form::PARABOLIC => 2.0 * self.two_over_height,
+            _ => 0.0,
+        }
+    }
+
+    /// The shape as a LAMMPS atom-style expression of `y`, with the engine's numbers (`%.17g`)
+    /// and operation order, so that LAMMPS evaluates the same bits.
+    pub fn lammps(&self) -> String {
+        use crate::io::g17;
+        match self.form {
+            form::LINEAR => format!("(y-{})", g17(self.y_center)),
+            form::PARABOLIC => format!(
+                "(1-((y-{})*{})^2)",
+                g17(self.y_center),
+                g17(self.two_over_height)
+            ),
+            _ => "0".into(),
+        }
+    }
+}
+
+/// A flow u = amplitude * shape(y) e_x.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Profile {
+    pub amplitude: f64,
+    pub shape: Shape,
+}
+
+impl Profile {
+    /// u_x(y) = amplitude * shape(y).
     #[inline]
     pub fn velocity(&self, y: f64) -> f64 {
-        self.amplitude() * self.shape(y)
+        self.amplitude * self.shape.eval(y)
+    }
+}
+
+/// A background flow.
+pub trait Flow: Send + Sync + std::fmt::Debug {
+    /// The name in configs (`fluid.flow`).
+    fn name(&self) -> &'static str;
+
+    /// The fluid velocity u at point `x` and time `t`.
+    fn velocity(&self, x: Vec2, t: f64) -> Vec2;
+
+    /// The flow as a profile in y, when it is one: the drag's compiled passes, the neighbour
+    /// list's affine reference and the LAMMPS mapping use it. None for a field.
+    fn profile(&self) -> Option<Profile>;
+
+    /// du_x/dy at height y (averaged along x for a field).
+    fn shear_rate(&self, y: f64) -> f64;
+
+    /// The largest |du_x/dy| in the cell: over a time tau the flow displaces two points a
+    /// distance d apart in y by at most this * tau * d relative to each other along x, which the
+    /// neighbour list allows for (the affine motion).
+    fn max_shear_rate(&self) -> f64;
+
+    /// The shear rate the flow imposes on a Lees-Edwards boundary (its image one period above
+    /// moves with rate * L_y), if it shears the cell.
+    fn boundary_shear_rate(&self) -> Option<f64> {
+        None
     }
 
-    /// Largest |du_x/dy| between the walls (the Poiseuille rate at the walls, 4 u_max / L).
-    pub fn max_shear_rate(&self) -> f64 {
-        match *self {
-            Flow::Rest => 0.0,
-            Flow::Shear { rate, .. } => rate.abs(),
-            Flow::Poiseuille {
-                max_velocity,
-                height,
-                ..
-            } => (4.0 * max_velocity / height).abs(),
+    /// The velocities of the walls at y = 0 and y = L_y along x (a channel's walls).
+    fn wall_velocity(&self) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+
+    /// Whether LAMMPS can express the flow: Ok when the deck's `fix addforce`, `velocity set`
+    /// and `fix deform` (from [`profile`](Self::profile) and
+    /// [`boundary_shear_rate`](Self::boundary_shear_rate)) and `fix wall/reflect` give it
+    /// exactly; otherwise the reason, for a refusal that names `fluid.flow`.
+    fn lammps(&self) -> Result<(), String>;
+
+    /// A boxed copy.
+    fn clone_box(&self) -> Box<dyn Flow>;
+}
+
+impl Clone for Box<dyn Flow> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// What a config gives a flow: `fluid.shear_rate` (gdot; for Poiseuille the rate at L/4 from the
+/// centre) and the cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowParams {
+    pub shear_rate: f64,
+    pub lx: f64,
+    pub ly: f64,
+}
+
+/// One flow of the registry.
+pub struct FlowEntry {
+    /// The name in configs.
+    pub name: &'static str,
+    /// One line: the formula.
+    pub about: &'static str,
+    /// The boundaries the flow runs with.
+    pub boundaries: &'static [BoundaryKind],
+    /// Build the flow for a config's parameters.
+    pub build: fn(&FlowParams) -> Box<dyn Flow>,
+}
+
+/// Every flow, by its config name.
+pub const REGISTRY: &[FlowEntry] = &[rest::ENTRY, shear::ENTRY, poiseuille::ENTRY, couette::ENTRY];
+
+/// The registry's flow of this name.
+pub fn lookup(name: &str) -> Option<&'static FlowEntry> {
+    REGISTRY.iter().find(|e| e.name == name)
+}
+
+/// The registry's names, for messages.
+pub fn names() -> String {
+    let names: Vec<String> = REGISTRY.iter().map(|e| format!("\"{}\"", e.name)).collect();
+    names.join(", ")
+}
+
+/// u_x of `flow` at height y: its profile's, or for a field u_x at x = 0, t = 0.
+pub fn velocity_x(flow: &dyn Flow, y: f64) -> f64 {
+    u_of_y(flow)(y)
+}
+
+/// u_x(y) of `flow` as a function (the profile looked up once): see [`velocity_x`].
+pub fn u_of_y(flow: &dyn Flow) -> impl Fn(f64) -> f64 + '_ {
+    let profile = flow.profile();
+    move |y| match profile {
+        Some(p) => p.velocity(y),
+        None => flow.velocity(Vec2::new(0.0, y), 0.0).x,
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// The checks every flow passes: u(x, t) is its profile where it has one, the shear rate is
+    /// the profile's slope (by central differences) and bounded by the maximum.
+    pub fn check_flow(flow: &dyn Flow, ly: f64) {
+        let h = 1e-5 * ly;
+        for k in 1..20 {
+            let y = ly * k as f64 / 20.0;
+            let u = flow.velocity(Vec2::new(3.0, y), 7.0);
+            if let Some(p) = flow.profile() {
+                assert_eq!(u.x, p.velocity(y), "{}: u(y) is its profile", flow.name());
+                assert_eq!(u.y, 0.0);
+            }
+            let fd = (flow.velocity(Vec2::new(0.0, y + h), 0.0).x
+                - flow.velocity(Vec2::new(0.0, y - h), 0.0).x)
+                / (2.0 * h);
+            let rate = flow.shear_rate(y);
+            assert!(
+                (fd - rate).abs() <= 1e-7 * (1.0 + rate.abs()),
+                "{}: du/dy {rate} against {fd} at y = {y}",
+                flow.name()
+            );
+            assert!(rate.abs() <= flow.max_shear_rate() * (1.0 + 1e-12));
         }
     }
 
-    /// Local shear rate du_x/dy.
-    pub fn shear_rate(&self, y: f64) -> f64 {
-        match *self {
-            Flow::Rest => 0.0,
-            Flow::Shear { rate, .. } => rate,
-            Flow::Poiseuille {
-                max_velocity,
-                y_center,
-                height,
-            } => -8.0 * max_velocity * (y - y_center) / (height * height),
+    #[test]
+    fn every_registry_flow_builds_and_passes_the_common_checks() {
+        let params = FlowParams {
+            shear_rate: 0.01,
+            lx: 80.0,
+            ly: 40.0,
+        };
+        for e in REGISTRY {
+            let flow = (e.build)(&params);
+            assert_eq!(flow.name(), e.name);
+            check_flow(flow.as_ref(), params.ly);
+            assert!(lookup(e.name).is_some());
         }
+        assert!(lookup("vortex").is_none());
+    }
+
+    #[test]
+    fn shapes_print_as_lammps_evaluates_them() {
+        assert_eq!(Shape::linear(50.0).lammps(), "(y-50)");
+        assert_eq!(
+            Shape::parabolic(50.0, 100.0).lammps(),
+            "(1-((y-50)*0.02)^2)"
+        );
+        assert_eq!(Shape::FLAT.lammps(), "0");
     }
 }

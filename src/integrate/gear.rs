@@ -9,8 +9,9 @@
 
 use super::{Dynamics, Integrator, reflect_walls};
 use crate::boundary::Vec2;
-use crate::system::{BLOCK, System};
-use rayon::prelude::*;
+use crate::parallel;
+use crate::params::Tuning;
+use crate::system::System;
 
 /// Corrector coefficients c_0..c_4 for velocity-dependent forces.
 pub const GEAR_COEFFS: [f64; 5] = [19.0 / 90.0, 3.0 / 4.0, 1.0, 1.0 / 2.0, 1.0 / 12.0];
@@ -35,27 +36,14 @@ impl Integrator for Gear {
     fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
         let dt = d.dt;
         let (dt2, dt3, dt4) = (dt * dt / 2.0, dt * dt * dt / 6.0, dt * dt * dt * dt / 24.0);
-        let par = crate::system::parallel(sys.len());
+        let tuning = d.forces.tuning;
         // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
-        let predict =
-            |x: &mut [Vec2], v: &mut [Vec2], a: &mut [Vec2], b: &mut [Vec2], c: &[Vec2]| {
-                let state = x.iter_mut().zip(v.iter_mut());
-                let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c);
-                for ((x, v), ((a, b), c)) in state.zip(derivatives) {
-                    *x += *v * dt + *a * dt2 + *b * dt3 + *c * dt4;
-                    *v += *a * dt + *b * dt2 + *c * dt3;
-                    *a += *b * dt + *c * dt2;
-                    *b += *c * dt;
-                }
-            };
-        let (acc, jerk, snap) = (&mut self.acc, &mut self.jerk, &mut self.snap);
-        if par {
-            state_blocks(&mut sys.pos, &mut sys.vel, acc, jerk)
-                .zip(snap.par_chunks(BLOCK))
-                .for_each(|(((x, v), (a, b)), c)| predict(x, v, a, b, c));
-        } else {
-            predict(&mut sys.pos, &mut sys.vel, acc, jerk, snap);
-        }
+        let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &self.snap[..]);
+        let data = (&mut sys.pos[..], &mut sys.vel[..], acc, jerk, snap);
+        let steps = [dt, dt2, dt3, dt4];
+        parallel::blocks(&tuning, data, |_, (x, v, a, b, c)| {
+            predict(x, v, a, b, c, steps)
+        });
         self.reflect(sys);
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, dt);
@@ -67,42 +55,19 @@ impl Integrator for Gear {
             c3 * 3.0 / dt,
             c4 * 12.0 / (dt * dt),
         );
-        // The corrector of one run of disks, from the forces f and masses m.
-        let correct = |x: &mut [Vec2],
-                       v: &mut [Vec2],
-                       a: &mut [Vec2],
-                       b: &mut [Vec2],
-                       c: &mut [Vec2],
-                       f: &[Vec2],
-                       m: &[f64]| {
-            let state = x.iter_mut().zip(v.iter_mut());
-            let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut());
-            for (((x, v), ((a, b), c)), (f, m)) in state.zip(derivatives).zip(f.iter().zip(m)) {
-                let da = *f / *m - *a;
-                *x += da * k0;
-                *v += da * k1;
-                *a += da * c2;
-                *b += da * k3;
-                *c += da * k4;
-            }
-        };
-        let (acc, jerk, snap) = (&mut self.acc, &mut self.jerk, &mut self.snap);
-        if par {
-            state_blocks(&mut sys.pos, &mut sys.vel, acc, jerk)
-                .zip(snap.par_chunks_mut(BLOCK))
-                .zip(sys.force.par_chunks(BLOCK).zip(sys.mass.par_chunks(BLOCK)))
-                .for_each(|((((x, v), (a, b)), c), (f, m))| correct(x, v, a, b, c, f, m));
-        } else {
-            correct(
-                &mut sys.pos,
-                &mut sys.vel,
-                acc,
-                jerk,
-                snap,
-                &sys.force,
-                &sys.mass,
-            );
-        }
+        // The corrector of each run of disks, from the forces f and masses m.
+        let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &mut self.snap[..]);
+        let (x, v, f, m) = (
+            &mut sys.pos[..],
+            &mut sys.vel[..],
+            &sys.force[..],
+            &sys.mass[..],
+        );
+        let k = [k0, k1, c2, k3, k4];
+        let data = (x, v, acc, jerk, snap, f, m);
+        parallel::blocks(&tuning, data, |_, (x, v, a, b, c, f, m)| {
+            correct(x, v, a, b, c, f, m, k)
+        });
         self.reflect(sys);
         sys.step = n;
         sys.time += dt;
@@ -113,30 +78,61 @@ impl Integrator for Gear {
         "gear"
     }
 
-    fn reorder(&mut self, order: &[u32]) {
+    fn reorder(&mut self, order: &[u32], tuning: &Tuning) {
         for d in [&mut self.acc, &mut self.jerk, &mut self.snap] {
             if d.len() == order.len() {
-                crate::system::permute(d, order);
+                crate::system::permute(d, order, tuning);
             }
         }
     }
 }
 
-/// Blocks of BLOCK disks of the four arrays that both Gear passes change, ((x, v), (a, b)),
-/// to be handed to threads (each pass zips its other arrays on).
-type StateBlocks<'a> = (
-    (&'a mut [Vec2], &'a mut [Vec2]),
-    (&'a mut [Vec2], &'a mut [Vec2]),
-);
+/// The predictor over a run of disks: the Taylor series of x, v, a, b over dt, with
+/// `steps` = [dt, dt^2/2, dt^3/6, dt^4/24]. (Plain slice arguments, which the compiler knows do
+/// not overlap, so that the loop needs no overlap checks.)
+#[inline(always)]
+fn predict(
+    x: &mut [Vec2],
+    v: &mut [Vec2],
+    a: &mut [Vec2],
+    b: &mut [Vec2],
+    c: &[Vec2],
+    [dt, dt2, dt3, dt4]: [f64; 4],
+) {
+    let state = x.iter_mut().zip(v.iter_mut());
+    let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c);
+    for ((x, v), ((a, b), c)) in state.zip(derivatives) {
+        *x += *v * dt + *a * dt2 + *b * dt3 + *c * dt4;
+        *v += *a * dt + *b * dt2 + *c * dt3;
+        *a += *b * dt + *c * dt2;
+        *b += *c * dt;
+    }
+}
 
-fn state_blocks<'a>(
-    x: &'a mut [Vec2],
-    v: &'a mut [Vec2],
-    a: &'a mut [Vec2],
-    b: &'a mut [Vec2],
-) -> impl IndexedParallelIterator<Item = StateBlocks<'a>> {
-    (x.par_chunks_mut(BLOCK).zip(v.par_chunks_mut(BLOCK)))
-        .zip(a.par_chunks_mut(BLOCK).zip(b.par_chunks_mut(BLOCK)))
+/// The corrector over a run of disks, from the forces f and masses m, with the scaled
+/// coefficients `k` (see [`Gear::step`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn correct(
+    x: &mut [Vec2],
+    v: &mut [Vec2],
+    a: &mut [Vec2],
+    b: &mut [Vec2],
+    c: &mut [Vec2],
+    f: &[Vec2],
+    m: &[f64],
+    [k0, k1, c2, k3, k4]: [f64; 5],
+) {
+    let state = x.iter_mut().zip(v.iter_mut());
+    let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut());
+    for (((x, v), ((a, b), c)), (f, m)) in state.zip(derivatives).zip(f.iter().zip(m)) {
+        let da = *f / *m - *a;
+        *x += da * k0;
+        *v += da * k1;
+        *a += da * c2;
+        *b += da * k3;
+        *c += da * k4;
+    }
 }
 
 impl Gear {

@@ -1,23 +1,27 @@
 //! Time integrators and the Lees-Edwards tilt schedule they drive.
 //!
 //! An integrator has `setup` (forces of the initial state) and `step`; the system and the force
-//! field are passed in, never owned. Three steppers share one force field:
-//! - [`Gear`]: the paper's fourth-order (five-value) Gear predictor-corrector;
-//! - [`VelocityVerlet`] with [`TiltSchedule::Exact`]: the Lees-Edwards offset gdot*L*t at the
-//!   time of each force evaluation;
-//! - [`VelocityVerlet`] with [`TiltSchedule::LammpsDeform`]: LAMMPS's `fix deform` schedule
-//!   (tilt set at the end of a step, so forces of step n see the tilt of step n-1; flips on the
-//!   next step), which with `fix nve` ordering reproduces LAMMPS's trajectories to rounding.
+//! field are passed in, never owned, with the clock that moves the Lees-Edwards boundary, which
+//! the integrator chooses ([`Integrator::tilt_schedule`]). Three integrators:
+//! - [`Gear`]: the paper's fourth-order (five-value) Gear predictor-corrector, with the exact
+//!   Lees-Edwards offset gdot L t at the time of each force evaluation;
+//! - [`VelocityVerlet`]: velocity Verlet in LAMMPS's `fix nve` order, with the exact offset;
+//! - [`LammpsVerlet`]: the same steps with LAMMPS's `fix deform` schedule (tilt set at the end
+//!   of a step, so forces of step n see the tilt of step n-1; flips on the next step), which
+//!   reproduces LAMMPS's trajectories to rounding.
 
 mod gear;
+mod lammps_verlet;
 mod schedule;
 mod verlet;
 
 pub use gear::Gear;
+pub use lammps_verlet::LammpsVerlet;
 pub use schedule::TiltSchedule;
 pub use verlet::VelocityVerlet;
 
-use crate::model::forces::ForceField;
+use crate::model::ForceField;
+use crate::params::Tuning;
 use crate::system::System;
 
 /// The forces and the clock that moves the boundary, handed to every step.
@@ -60,7 +64,15 @@ pub trait Integrator: Send {
     /// Name for reports.
     fn name(&self) -> &'static str;
     /// Move the integrator's per-particle state as [`System::reorder`] moves the particles.
-    fn reorder(&mut self, order: &[u32]);
+    fn reorder(&mut self, order: &[u32], tuning: &Tuning);
+
+    /// The clock of a Lees-Edwards boundary sheared at rate `gdot` over a run of `steps` steps
+    /// of `dt` from the current state (sets `sys.cell.tilt_rate`): the exact offset unless the
+    /// integrator steps as LAMMPS does.
+    fn tilt_schedule(&self, sys: &mut System, gdot: f64, dt: f64, steps: u64) -> TiltSchedule {
+        let _ = (dt, steps);
+        TiltSchedule::exact(sys, gdot)
+    }
 
     /// One step, then, every `sort_every` steps, renumber the particles along a space-filling
     /// curve ([`System::spatial_order`]): the system, this integrator's per-particle state and
@@ -74,13 +86,14 @@ pub trait Integrator: Send {
     /// `steps` times [`advance`](Self::advance), the state whole (velocities at the step) only
     /// at the end: what a caller that observes nothing in between should call.
     fn advance_by(&mut self, sys: &mut System, d: &mut Dynamics, steps: u64) {
-        crate::system::keep_awake(sys.len(), || {
+        let tuning = d.forces.tuning;
+        crate::parallel::keep_awake(sys.len(), &tuning, || {
             for k in 1..=steps {
                 self.step_then(sys, d, k == steps);
                 if d.sort_every > 0 && sys.step.is_multiple_of(d.sort_every) {
-                    let order = sys.spatial_order();
-                    sys.reorder(&order);
-                    self.reorder(&order);
+                    let order = sys.spatial_order(&tuning);
+                    sys.reorder(&order, &tuning);
+                    self.reorder(&order, &tuning);
                     d.forces.reorder(&order);
                 }
             }
@@ -117,8 +130,10 @@ pub fn reflect_walls(sys: &mut System, mut mirror: impl FnMut(usize)) {
 
 /// Build the integrator named in a config.
 pub fn from_kind(kind: crate::config::IntegratorKind) -> Box<dyn Integrator> {
+    use crate::config::IntegratorKind;
     match kind {
-        crate::config::IntegratorKind::Gear => Box::new(Gear::default()),
-        _ => Box::new(VelocityVerlet::default()),
+        IntegratorKind::Gear => Box::new(Gear::default()),
+        IntegratorKind::Verlet => Box::new(VelocityVerlet::default()),
+        IntegratorKind::LammpsVerlet => Box::new(LammpsVerlet::default()),
     }
 }

@@ -9,8 +9,9 @@
 
 use super::{Dynamics, Integrator, reflect_walls};
 use crate::boundary::Vec2;
-use crate::system::{BLOCK, System};
-use rayon::prelude::*;
+use crate::parallel;
+use crate::params::Tuning;
+use crate::system::System;
 
 /// Velocity Verlet; the tilt schedule of [`Dynamics`] decides exact or LAMMPS-lagged shear.
 #[derive(Debug, Clone, Default)]
@@ -33,17 +34,12 @@ impl VelocityVerlet {
     }
 }
 
-/// The form in [`KickDrift::go`] that leaves the forces alone (walls: the drag follows the
-/// reflections).
-const KEEP_FORCE: u8 = u8::MAX;
-
 /// The opening of a step over a run of disks: v += dt/2 f/m (twice when the last step's closing
-/// kick was left to it), x += dt v, and, with `set_drag`, f = the drag at the new state.
+/// kick was left to it), x += dt v, and, with a `drag`, f = the drag at the new state.
 struct KickDrift<'a> {
     dt: f64,
     twice: bool,
-    set_drag: bool,
-    drag: crate::model::DragKernel<'a>,
+    drag: Option<crate::model::DragKernel<'a>>,
 }
 
 /// The arrays of a run of disks that [`KickDrift`] reads and writes.
@@ -59,18 +55,18 @@ impl KickDrift<'_> {
     /// One plain loop per case, so that each stays tight.
     #[inline(always)]
     fn run(&self, r: Run) {
-        match (self.set_drag, self.twice) {
-            (false, true) => self.go::<true, KEEP_FORCE>(r),
-            (false, false) => self.go::<false, KEEP_FORCE>(r),
-            (true, true) => crate::with_drag_form!(self.drag.form, F => self.go::<true, F>(r)),
-            (true, false) => crate::with_drag_form!(self.drag.form, F => self.go::<false, F>(r)),
+        match (self.drag, self.twice) {
+            (None, true) => self.go_keep::<true>(r),
+            (None, false) => self.go_keep::<false>(r),
+            (Some(d), true) => crate::with_drag_form!(d.form, F => self.go::<true, F>(r, d)),
+            (Some(d), false) => crate::with_drag_form!(d.form, F => self.go::<false, F>(r, d)),
         }
     }
 
-    /// The loop for one case: `DRAG` is the drag's form, or [`KEEP_FORCE`].
+    /// The loop that sets the forces to the drag, of form `DRAG`.
     #[inline(always)]
-    fn go<const TWICE: bool, const DRAG: u8>(&self, r: Run) {
-        let (dt, drag) = (self.dt, self.drag);
+    fn go<const TWICE: bool, const DRAG: u8>(&self, r: Run, drag: crate::model::DragKernel) {
+        let dt = self.dt;
         let disks = (r.x.iter_mut().zip(r.v)).zip(r.f.iter_mut().zip(r.dtfm).zip(r.kind));
         // Each disk's values are loaded once and stored once, whole (a vector load of a
         // value just stored as two halves would stall on store forwarding).
@@ -85,29 +81,44 @@ impl KickDrift<'_> {
             pos.x += dt * vel.x;
             pos.y += dt * vel.y;
             (*x, *v) = (pos, vel);
-            if DRAG != KEEP_FORCE {
-                *f = drag.at::<DRAG>(k, vel, pos.y);
+            *f = drag.at::<DRAG>(k, vel, pos.y);
+        }
+    }
+
+    /// The loop that leaves the forces alone.
+    #[inline(always)]
+    fn go_keep<const TWICE: bool>(&self, r: Run) {
+        let dt = self.dt;
+        for ((x, v), (f, &dtfm)) in (r.x.iter_mut().zip(r.v)).zip(r.f.iter().zip(r.dtfm)) {
+            let (mut pos, mut vel, force) = (*x, *v, *f);
+            if TWICE {
+                vel.x += dtfm * force.x;
+                vel.y += dtfm * force.y;
             }
+            vel.x += dtfm * force.x;
+            vel.y += dtfm * force.y;
+            pos.x += dt * vel.x;
+            pos.y += dt * vel.y;
+            (*x, *v) = (pos, vel);
         }
     }
 }
 
 impl VelocityVerlet {
     /// v += dt/2 f/m: the velocities at the step from the forces of the step.
-    fn closing_kick(&self, sys: &mut System, par: bool) {
-        let kick = |v: &mut [Vec2], f: &[Vec2], dtfm: &[f64]| {
-            for (v, (f, dtfm)) in v.iter_mut().zip(f.iter().zip(dtfm)) {
-                v.x += dtfm * f.x;
-                v.y += dtfm * f.y;
-            }
-        };
-        if par {
-            (sys.vel.par_chunks_mut(BLOCK))
-                .zip(sys.force.par_chunks(BLOCK).zip(self.dtfm.par_chunks(BLOCK)))
-                .for_each(|(v, (f, m))| kick(v, f, m));
-        } else {
-            kick(&mut sys.vel, &sys.force, &self.dtfm);
-        }
+    fn closing_kick(&self, sys: &mut System, tuning: &Tuning) {
+        let data = (&mut sys.vel[..], &sys.force[..], &self.dtfm[..]);
+        parallel::blocks(tuning, data, |_, (v, f, dtfm)| kick(v, f, dtfm));
+    }
+}
+
+/// v += dtfm f over a run of disks. (Plain slice arguments, which the compiler knows do not
+/// overlap.)
+#[inline(always)]
+fn kick(v: &mut [Vec2], f: &[Vec2], dtfm: &[f64]) {
+    for (v, (f, dtfm)) in v.iter_mut().zip(f.iter().zip(dtfm)) {
+        v.x += dtfm * f.x;
+        v.y += dtfm * f.y;
     }
 }
 
@@ -131,56 +142,42 @@ impl Integrator for VelocityVerlet {
             self.make_dtfm(sys, d.dt);
         }
         let twice = std::mem::take(&mut self.kick_pending);
-        let par = crate::system::parallel(sys.len());
+        let tuning = d.forces.tuning;
         // Without walls the same pass starts the next forces from the drag at the new state
         // (walls reflect some disks after it: there the force evaluation sets the drag).
-        let drag_here = sys.cell.y_periodic;
+        let drag = d.forces.fused().filter(|_| sys.cell.y_periodic);
+        let fused = drag.is_some();
         let pass = KickDrift {
             dt: d.dt,
             twice,
-            set_drag: drag_here,
-            drag: d.forces.drag_on(),
+            drag,
         };
-        let (x, v, f, dtfm, kind) = (
-            &mut sys.pos,
-            &mut sys.vel,
-            &mut sys.force,
-            &self.dtfm,
-            &sys.kind,
+        let data = (
+            &mut sys.pos[..],
+            &mut sys.vel[..],
+            &mut sys.force[..],
+            &self.dtfm[..],
+            &sys.kind[..],
         );
-        // The parallel path hands each thread blocks of disks.
-        if par {
-            (x.par_chunks_mut(BLOCK).zip(v.par_chunks_mut(BLOCK)))
-                .zip(f.par_chunks_mut(BLOCK).zip(dtfm.par_chunks(BLOCK)))
-                .zip(kind.par_chunks(BLOCK))
-                .for_each(|(((x, v), (f, dtfm)), kind)| {
-                    pass.run(Run {
-                        x,
-                        v,
-                        f,
-                        dtfm,
-                        kind,
-                    })
-                });
-        } else {
+        parallel::blocks(&tuning, data, |_, (x, v, f, dtfm, kind)| {
             pass.run(Run {
                 x,
                 v,
                 f,
                 dtfm,
                 kind,
-            });
-        }
+            })
+        });
         reflect_walls(sys, |_| {});
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, d.dt);
-        if drag_here {
-            d.forces.compute_from_drag(sys);
+        if fused {
+            d.forces.compute_fused(sys);
         } else {
             d.forces.compute(sys);
         }
         if sync {
-            self.closing_kick(sys, par);
+            self.closing_kick(sys, &tuning);
         } else {
             self.kick_pending = true;
         }
@@ -193,9 +190,9 @@ impl Integrator for VelocityVerlet {
         "verlet"
     }
 
-    fn reorder(&mut self, order: &[u32]) {
+    fn reorder(&mut self, order: &[u32], tuning: &Tuning) {
         if self.dtfm.len() == order.len() {
-            crate::system::permute(&mut self.dtfm, order);
+            crate::system::permute(&mut self.dtfm, order, tuning);
         }
     }
 }

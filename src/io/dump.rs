@@ -29,7 +29,7 @@ pub fn write_frame(out: &mut impl Write, sys: &System, timestep: u64) -> std::io
 /// `sys.cell` instead would sit gdot Ly dt off along x (see
 /// [`crate::integrate::Dynamics::frame_cell`]).
 pub fn write_frame_in(
-    out: &mut impl Write,
+    out: &mut (impl Write + ?Sized),
     sys: &System,
     wrap: Option<&Cell>,
     timestep: u64,

@@ -1,13 +1,23 @@
 //! Initial states from files: a LAMMPS data file (atom_style sphere, read here) or one frame
-//! of a LAMMPS dump (read through chemfiles, cell corrected), turned into a [`System`] with the
-//! config's species table and boundaries.
+//! of a LAMMPS dump (read through chemfiles, cell corrected), turned into a [`System`] fitted
+//! to a run's species table and boundaries ([`Fit`]).
 
 use super::{data, dump};
-use crate::boundary::Cell;
-use crate::config::{BoundaryKind, Config};
+use crate::boundary::{BoundaryKind, Cell};
 use crate::error::{Error, Result};
+use crate::params::Tuning;
 use crate::system::{Species, System};
 use std::path::Path;
+
+/// What a state read from a file is fitted to: the run's species table (type k + 1 is species
+/// k), the masses the run fixes per species (else the file's, or r^mass_exponent), its boundary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    pub species: Vec<Species>,
+    pub fixed_mass: Vec<Option<f64>>,
+    pub mass_exponent: f64,
+    pub boundary: BoundaryKind,
+}
 
 /// True when `path` looks like a LAMMPS data file rather than a dump.
 pub fn is_data_file(path: &Path) -> Result<bool> {
@@ -20,7 +30,7 @@ pub fn is_data_file(path: &Path) -> Result<bool> {
 
 /// A checkpoint written by `lanes run` (checkpoint.json, final_state.json, last_good_state.json):
 /// the exact state, with its own species table, time, step and Lees-Edwards offset.
-pub fn read_checkpoint(path: &Path, config: &Config) -> Result<System> {
+pub fn read_checkpoint(path: &Path, boundary: BoundaryKind) -> Result<System> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let mut sys: System =
         serde_json::from_str(&text).map_err(|e| Error::parse(path, e.line(), e.to_string()))?;
@@ -67,15 +77,14 @@ pub fn read_checkpoint(path: &Path, config: &Config) -> Result<System> {
             ),
         ));
     }
-    let expected = System::cell_of(config);
-    if expected.y_periodic != sys.cell.y_periodic || expected.triclinic != sys.cell.triclinic {
+    if sys.cell.kind() != boundary {
         return Err(Error::config(
             "system.boundary",
-            config.system.boundary.name(),
+            boundary.name(),
             format!("{} holds a state with other boundaries", path.display()),
         ));
     }
-    sys.clear_forces();
+    sys.clear_forces(&Tuning::default());
     Ok(sys)
 }
 
@@ -84,9 +93,9 @@ pub fn read_checkpoint(path: &Path, config: &Config) -> Result<System> {
 /// is LAMMPS type k+1; its radius comes from the file, its mass from `species.k.mass` when
 /// the config sets it, else from the file (a data file's density*4*pi/3*r^3, a dump's `mass`
 /// column) or r^mass_exponent.
-pub fn initial_state(path: &Path, config: &Config) -> Result<System> {
+pub fn initial_state(path: &Path, fit: &Fit) -> Result<System> {
     if path.extension().is_some_and(|e| e == "json") {
-        return read_checkpoint(path, config);
+        return read_checkpoint(path, fit.boundary);
     }
     let (cell, kind, radius, mass, pos, vel, image) = if is_data_file(path)? {
         let d = data::read_data(path)?;
@@ -114,10 +123,10 @@ pub fn initial_state(path: &Path, config: &Config) -> Result<System> {
         (f.cell, f.kind, radius, mass, f.pos, vel, vec![[0, 0]; k])
     };
     let ntypes = kind.iter().max().map(|k| k + 1).unwrap_or(0);
-    if ntypes > config.species.len() {
+    if ntypes > fit.species.len() {
         return Err(Error::config(
             "species",
-            config.species.len(),
+            fit.species.len(),
             format!(
                 "{} has {} atom types; the config must list at least that many species",
                 path.display(),
@@ -125,15 +134,15 @@ pub fn initial_state(path: &Path, config: &Config) -> Result<System> {
             ),
         ));
     }
-    let mut species: Vec<Species> = System::species_of(config);
+    let mut species: Vec<Species> = fit.species.clone();
     for (k, sp) in species.iter_mut().enumerate().take(ntypes) {
         let Some(first) = kind.iter().position(|&t| t == k) else {
             continue;
         };
         sp.radius = radius[first];
-        sp.mass = match config.species[k].mass {
+        sp.mass = match fit.fixed_mass[k] {
             Some(m) => m,
-            None => mass[first].unwrap_or_else(|| radius[first].powf(config.system.mass_exponent)),
+            None => mass[first].unwrap_or_else(|| radius[first].powf(fit.mass_exponent)),
         };
         if let Some(bad) = (0..kind.len()).find(|&i| kind[i] == k && radius[i] != sp.radius) {
             return Err(Error::parse(
@@ -148,18 +157,14 @@ pub fn initial_state(path: &Path, config: &Config) -> Result<System> {
             ));
         }
     }
-    let mut c = match config.system.boundary {
-        BoundaryKind::LeesEdwards => Cell::lees_edwards(cell.lx, cell.ly, 0.0),
-        BoundaryKind::Periodic => Cell::periodic(cell.lx, cell.ly),
-        BoundaryKind::Walls => Cell::walls(cell.lx, cell.ly),
-    };
+    let mut c = Cell::new(fit.boundary, cell.lx, cell.ly);
     if c.triclinic {
         c.tilt = cell.tilt;
     }
     let mut sys = System::new(c, species);
     for i in 0..kind.len() {
         sys.push(kind[i], pos[i], vel[i]);
-        if config.species[kind[i]].mass.is_none() {
+        if fit.fixed_mass[kind[i]].is_none() {
             if let Some(m) = mass[i] {
                 sys.mass[i] = m;
             }

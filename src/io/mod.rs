@@ -53,6 +53,66 @@ fn strip_zeros(s: &str) -> &str {
     }
 }
 
+/// A file written under a temporary name in its folder ([`temp_name`]) and renamed to its own
+/// when complete, so that an interrupted or failed run never leaves a half-written file under a
+/// final name.
+pub struct AtomicFile {
+    path: std::path::PathBuf,
+    tmp: std::path::PathBuf,
+    out: Option<std::io::BufWriter<std::fs::File>>,
+    sink: std::io::Sink,
+}
+
+impl AtomicFile {
+    /// Start writing `path`.
+    pub fn create(path: impl Into<std::path::PathBuf>) -> Result<AtomicFile> {
+        let path = path.into();
+        let tmp = temp_name(&path);
+        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        Ok(AtomicFile {
+            path,
+            tmp,
+            out: Some(std::io::BufWriter::new(f)),
+            sink: std::io::sink(),
+        })
+    }
+
+    /// The writer (until [`finish`](Self::finish); after it, a sink that discards).
+    pub fn writer(&mut self) -> &mut dyn std::io::Write {
+        match self.out.as_mut() {
+            Some(w) => w,
+            None => &mut self.sink,
+        }
+    }
+
+    /// An error writing the file, naming its temporary path.
+    pub fn err(&self, e: std::io::Error) -> Error {
+        Error::io(&self.tmp, e)
+    }
+
+    /// Flush and give the file its name (once; later calls do nothing).
+    pub fn finish(&mut self) -> Result<()> {
+        use std::io::Write;
+        let Some(mut out) = self.out.take() else {
+            return Ok(());
+        };
+        out.flush().map_err(|e| Error::io(&self.tmp, e))?;
+        drop(out);
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+/// Save a state as a JSON checkpoint (exact) and a LAMMPS data file beside it (`.data`).
+pub fn write_state(sys: &crate::system::System, json: &Path) -> Result<()> {
+    let sys = &*sys.by_id();
+    let text = serde_json::to_string(sys).map_err(|e| Error::io(json, e))?;
+    write_atomic(json, text.as_bytes())?;
+    write_atomic(
+        &json.with_extension("data"),
+        data::to_data_string(sys).as_bytes(),
+    )
+}
+
 /// Write `contents` to `path` atomically: a temporary file in the same folder, then a rename.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     let tmp = temp_name(path);

@@ -2,11 +2,11 @@
 //! `lammps_inputs/`. Every coefficient is printed with `%.17g` from the engine's own doubles,
 //! so LAMMPS reads exactly the numbers the engine uses.
 
-use crate::config::{BoundaryKind, Config};
-use crate::flow::Flow;
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::integrate::TiltSchedule;
 use crate::io::{data, g17};
-use crate::model::{ConstantRestitution, ContactLaw};
-use crate::simulation::{Stage, flow_of};
+use crate::recipe::{self, Stage};
 use crate::system::System;
 
 const DECK: &str = include_str!("../../lammps_inputs/deck.in");
@@ -52,25 +52,6 @@ fn fill(template: &str, pairs: &[(&str, String)]) -> String {
         + "\n"
 }
 
-/// `pair_coeff` lines for every species pair (I <= J), K = mu_IJ, damping ratio 2*kappa.
-pub fn pair_coeffs(sys: &System, restitution: f64) -> String {
-    let law = ConstantRestitution { restitution };
-    let mut s = String::new();
-    for a in 0..sys.species.len() {
-        for b in a..sys.species.len() {
-            let c = law.pair(&sys.species[a], &sys.species[b]);
-            s.push_str(&format!(
-                "pair_coeff      {} {} hooke {} {} damping mass_velocity tangential linear_nohistory 0 0\n",
-                a + 1,
-                b + 1,
-                g17(c.stiffness),
-                g17(c.damping_ratio)
-            ));
-        }
-    }
-    s.trim_end().to_string()
-}
-
 /// Per-type (or, where masses differ within a type, per-atom) mass assignments.
 fn masses(sys: &System) -> String {
     let mut s = String::new();
@@ -97,66 +78,72 @@ fn masses(sys: &System) -> String {
     s.trim_end().to_string()
 }
 
-/// The atom-style variable of `fix addforce`: gamma_T * amplitude * shape(y), exactly as the
-/// engine's `Drag::start` evaluates it.
-fn push_variable(sys: &System, config: &Config, flow: &Flow) -> String {
-    let drag = crate::model::Drag::new(config.fluid.viscosity, &sys.species, flow);
-    let coef: Vec<String> = (0..sys.species.len())
-        .map(|k| format!("{}*(type=={})", g17(drag.push(k)), k + 1))
-        .collect();
-    let shape = match *flow {
-        Flow::Shear { y_center, .. } => format!("(y-{})", g17(y_center)),
-        Flow::Poiseuille {
-            y_center, height, ..
-        } => {
-            format!("(1-((y-{})*{})^2)", g17(y_center), g17(2.0 / height))
-        }
-        Flow::Rest => "0".into(),
+/// The physics of one segment as LAMMPS commands, from the components the engine runs it with:
+/// the contact law's `pair_coeff` lines, each force term's fixes (the drag: `fix viscous`,
+/// `fix addforce`), the boundary's `fix deform`; and their `unfix` lines. A component LAMMPS
+/// cannot express is refused naming its key.
+fn physics(config: &Config, sys: &System, seg: &Segment) -> Result<(String, String, String)> {
+    let mut sys = sys.clone();
+    let d = recipe::dynamics(config, &mut sys, seg.stage);
+    let f = &d.forces;
+    let refused = |key: &str, value: &str, why: String| {
+        Error::config(key, value, format!("LAMMPS cannot run it: {why}"))
     };
-    format!("({})*{}", coef.join("+"), shape)
-}
-
-fn fluid_block(sys: &System, config: &Config, seg: &Segment) -> (String, String) {
-    if !seg.stage.fluid {
-        return (String::new(), String::new());
+    let pair = f
+        .contacts
+        .lammps_pair_coeffs()
+        .map_err(|why| refused("contact.law", &config.contact.law, why))?;
+    f.flow
+        .lammps()
+        .map_err(|why| refused("fluid.flow", &config.fluid.flow, why))?;
+    let (mut fixes, mut unfixes) = (String::new(), String::new());
+    for t in &f.terms {
+        let fix = t
+            .lammps(&sys, f.flow.as_ref())
+            .map_err(|why| refused("fluid.flow", &config.fluid.flow, why))?;
+        fixes.push_str(&fix.fixes);
+        unfixes.push_str(&fix.unfixes);
     }
-    let flow = flow_of(config, sys.cell.ly);
-    let drag = crate::model::Drag::new(config.fluid.viscosity, &sys.species, &flow);
-    let scales: Vec<String> = sys
-        .species
-        .iter()
-        .enumerate()
-        .map(|(k, s)| format!("scale {} {}", k + 1, g17(s.radius)))
-        .collect();
-    let (mut s, mut unfix) = (String::new(), String::new());
-    if !drag.is_off() {
-        s.push_str(&format!(
-            "fix             drag all viscous {} {}\n",
-            g17(drag.six_pi_eta),
-            scales.join(" ")
-        ));
-        unfix.push_str("unfix           drag\n");
-    }
-    if flow.amplitude() != 0.0 && !drag.is_off() {
-        s.push_str(&format!(
-            "variable        fx atom {}\n",
-            push_variable(sys, config, &flow)
-        ));
-        s.push_str("fix             push all addforce v_fx 0.0 0.0\n");
-        unfix.push_str("unfix           push\n");
-    }
-    if config.system.boundary == BoundaryKind::LeesEdwards && config.fluid.shear_rate > 0.0 {
-        s.push_str(&format!(
+    if let TiltSchedule::LammpsDeform(_) | TiltSchedule::Exact { .. } = d.schedule {
+        let gdot = f.flow.boundary_shear_rate().unwrap_or(0.0);
+        fixes.push_str(&format!(
             "fix             shear all deform 1 xy erate {} remap v flip yes\n",
-            g17(config.fluid.shear_rate)
+            g17(gdot)
         ));
-        unfix.push_str("unfix           shear\n");
+        unfixes.push_str("unfix           shear\n");
     }
-    (s.trim_end().to_string(), unfix)
+    Ok((pair, fixes.trim_end().to_string(), unfixes))
 }
 
-/// The complete deck text for `segments` run from the data file of `sys`.
-pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOptions) -> String {
+/// `velocity set` to the flow u(y) (the start of the flow).
+fn start_flow(config: &Config, sys: &System) -> Result<String> {
+    let flow = recipe::flow(config, &sys.cell)?;
+    let Some(p) = flow.profile() else {
+        return Err(Error::config(
+            "fluid.flow",
+            &config.fluid.flow,
+            "LAMMPS cannot set the velocities of a flow that is not a profile u(y)",
+        ));
+    };
+    Ok(if p.amplitude == 0.0 {
+        "velocity        all set 0.0 0.0 0.0 units box".to_string()
+    } else {
+        format!(
+            "variable        ux atom {}*{}\nvelocity        all set v_ux 0.0 0.0 units box",
+            g17(p.amplitude),
+            p.shape.lammps()
+        )
+    })
+}
+
+/// The complete deck text for `segments` run from the data file of `sys`; a config LAMMPS
+/// cannot express is refused naming the key.
+pub fn deck(
+    config: &Config,
+    sys: &System,
+    segments: &[Segment],
+    opts: &DeckOptions,
+) -> Result<String> {
     let walls = !sys.cell.y_periodic;
     let groups = if walls {
         (0..sys.species.len())
@@ -187,25 +174,11 @@ pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOpti
     let mut segs = String::new();
     for (k, seg) in segments.iter().enumerate() {
         let start_flow = if seg.start_flow {
-            let flow = flow_of(config, sys.cell.ly);
-            match flow {
-                Flow::Rest => "velocity        all set 0.0 0.0 0.0 units box".to_string(),
-                _ => format!(
-                    "variable        ux atom {}*{}\nvelocity        all set v_ux 0.0 0.0 units box",
-                    g17(flow.amplitude()),
-                    match flow {
-                        Flow::Shear { y_center, .. } => format!("(y-{})", g17(y_center)),
-                        Flow::Poiseuille {
-                            y_center, height, ..
-                        } => format!("(1-((y-{})*{})^2)", g17(y_center), g17(2.0 / height)),
-                        Flow::Rest => unreachable!(),
-                    }
-                ),
-            }
+            start_flow(config, sys)?
         } else {
             String::new()
         };
-        let (fluid, mut unfix) = fluid_block(sys, config, seg);
+        let (pair_coeffs, fluid, mut unfix) = physics(config, sys, seg)?;
         let dump = if seg.dump_every > 0 {
             unfix.push_str("undump          traj\n");
             format!(
@@ -229,7 +202,7 @@ pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOpti
                 ("STEPS", seg.stage.steps.to_string()),
                 ("DT", g17(seg.dt)),
                 ("RESTITUTION", g17(seg.stage.restitution)),
-                ("PAIR_COEFFS", pair_coeffs(sys, seg.stage.restitution)),
+                ("PAIR_COEFFS", pair_coeffs),
                 ("START_FLOW", start_flow),
                 ("FLUID", fluid),
                 ("DUMP", dump),
@@ -238,7 +211,7 @@ pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOpti
             ],
         ));
     }
-    fill(
+    Ok(fill(
         DECK,
         &[
             ("VERSION", env!("CARGO_PKG_VERSION").to_string()),
@@ -269,7 +242,7 @@ pub fn deck(config: &Config, sys: &System, segments: &[Segment], opts: &DeckOpti
             ("WALLS", wall_fixes),
             ("SEGMENTS", segs),
         ],
-    )
+    ))
 }
 
 /// The data file text for a state (re-exported for the harness).

@@ -9,11 +9,11 @@ use super::deck::{self, DeckOptions, Segment};
 use super::runner;
 use crate::analysis;
 use crate::boundary::Vec2;
-use crate::config::{BoundaryKind, Config, FlowKind, IntegratorKind, RebuildKind, SpeciesConfig};
+use crate::config::{BoundaryKind, Config, IntegratorKind, RebuildKind, SpeciesConfig};
 use crate::error::{Error, Result};
 use crate::integrate::{self, Integrator};
 use crate::io::{data, dump};
-use crate::simulation::{self, Stage};
+use crate::recipe::{self, Stage};
 use crate::system::System;
 use rand::{RngExt, SeedableRng};
 use std::path::{Path, PathBuf};
@@ -90,7 +90,7 @@ impl Case {
             fluid: true,
             steps: self.steps(),
         };
-        let mut d = simulation::dynamics(&cfg, &mut sys, stage);
+        let mut d = recipe::dynamics(&cfg, &mut sys, stage);
         let mut integ = integrate::from_kind(kind);
         integ.setup(&mut sys, &mut d);
         (sys, d, integ)
@@ -276,7 +276,7 @@ pub fn run_lammps(case: &Case, dir: &Path, ranks: usize) -> Result<PathBuf> {
         start_flow: false,
         dump_every: case.dump_every(),
     };
-    let text = deck::deck(&case.config, &case.state, &[seg], &opts);
+    let text = deck::deck(&case.config, &case.state, &[seg], &opts)?;
     crate::io::write_atomic(
         &dir.join("state.data"),
         deck::data_file(&case.state).as_bytes(),
@@ -596,10 +596,10 @@ fn scatter(sys: &mut System, n: usize, seed: u64, kind_of: impl Fn(usize) -> usi
 pub fn case_collisions() -> Case {
     let mut cfg = base_config();
     cfg.system.boundary = BoundaryKind::Periodic;
-    cfg.fluid.flow = FlowKind::Rest;
+    cfg.fluid.flow = "rest".into();
     cfg.fluid.viscosity = 0.0;
     cfg.system.box_size = [90.0, 90.0];
-    let mut sys = System::new(System::cell_of(&cfg), System::species_of(&cfg));
+    let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
     let mut slot = 0;
     for (a, b) in [(0, 0), (0, 1), (1, 1)] {
         for impact in [0.0, 0.6] {
@@ -634,7 +634,7 @@ pub fn case_collisions() -> Case {
 pub fn case_relaxation() -> Case {
     let mut cfg = base_config();
     cfg.system.box_size = [30.0, 30.0];
-    let mut sys = System::new(System::cell_of(&cfg), System::species_of(&cfg));
+    let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
     sys.push(0, Vec2::new(10.0, 28.5), Vec2::new(-0.3, 0.4));
     let about = "one disk relaxing to the flow across the Lees-Edwards boundary";
     Case::new(
@@ -650,13 +650,13 @@ pub fn case_relaxation() -> Case {
 }
 
 /// Case 3: disks in contact across the Lees-Edwards boundary, through several box flips.
-pub fn case_lees_edwards() -> Case {
+pub fn case_lees_edwards() -> Result<Case> {
     let mut cfg = base_config();
     cfg.species = one_species(1.0);
     cfg.system.box_size = [14.0, 14.0];
     cfg.integrator.skin = 0.5;
     cfg.fluid.shear_rate = 0.02;
-    let mut sys = System::new(System::cell_of(&cfg), System::species_of(&cfg));
+    let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
     // Two stacks that straddle the bottom/top boundary, plus a few disks in between.
     for (x, y) in [
         (3.0, 0.9),
@@ -668,25 +668,26 @@ pub fn case_lees_edwards() -> Case {
     ] {
         sys.push(0, Vec2::new(x, y), Vec2::zeros());
     }
-    simulation::start_flow(&cfg, &mut sys);
+    recipe::start_flow(&cfg, &mut sys)?;
     let about = "contacts across the sheared boundary through box flips";
-    Case::new(
+    let rule = RebuildKind::EveryStep;
+    Ok(Case::new(
         "lees_edwards",
         about,
         cfg,
         sys,
         2000,
         50,
-        RebuildKind::EveryStep,
+        rule,
         1e-10,
-    )
+    ))
 }
 
 /// Case 4: the paper's dense case (c = 0.6, 1455 disks), prepared by the engine; `steps` > 200
 /// compares statistics over the whole run.
 pub fn case_dense(steps: u64) -> Result<Case> {
     let cfg = base_config();
-    let state = simulation::prepare(&cfg)?;
+    let state = recipe::prepare(&cfg)?;
     let long = steps > 200;
     let (name, every) = if long {
         ("dense_long", 100)
@@ -737,7 +738,7 @@ pub fn case_three_species() -> Result<Case> {
     cfg.system.area_fraction = 0.45;
     cfg.integrator.skin = 0.5;
     cfg.fluid.shear_rate = 0.02;
-    let mut sys = System::new(System::cell_of(&cfg), System::species_of(&cfg));
+    let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
     let counts = cfg.species_counts();
     let total: usize = counts.iter().sum();
     scatter(&mut sys, total, 5, |i| {
@@ -749,7 +750,7 @@ pub fn case_three_species() -> Result<Case> {
             0
         }
     });
-    simulation::start_flow(&cfg, &mut sys);
+    recipe::start_flow(&cfg, &mut sys)?;
     let about = "three species, e = 0.5";
     let every = RebuildKind::EveryStep;
     Ok(Case::new(
@@ -765,30 +766,22 @@ pub fn case_three_species() -> Result<Case> {
 }
 
 /// Case 6: the channel with reflecting walls and Poiseuille flow.
-pub fn case_channel() -> Case {
+pub fn case_channel() -> Result<Case> {
     let mut cfg = base_config();
     cfg.system.boundary = BoundaryKind::Walls;
-    cfg.fluid.flow = FlowKind::Poiseuille;
+    cfg.fluid.flow = "poiseuille".into();
     cfg.fluid.shear_rate = 0.02;
     cfg.system.box_size = [30.0, 30.0];
-    let mut sys = System::new(System::cell_of(&cfg), System::species_of(&cfg));
+    let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
     scatter(&mut sys, 16, 6, |i| usize::from(i < 3));
-    simulation::start_flow(&cfg, &mut sys);
+    recipe::start_flow(&cfg, &mut sys)?;
     // Kick some disks toward the walls so that reflections happen.
     for (i, v) in sys.vel.iter_mut().enumerate() {
         v.y = if i % 2 == 0 { 0.3 } else { -0.3 };
     }
     let about = "reflecting walls and Poiseuille flow";
-    Case::new(
-        "channel",
-        about,
-        cfg,
-        sys,
-        2000,
-        50,
-        RebuildKind::EveryStep,
-        1e-10,
-    )
+    let rule = RebuildKind::EveryStep;
+    Ok(Case::new("channel", about, cfg, sys, 2000, 50, rule, 1e-10))
 }
 
 /// Case 7: a sheared dense box stepped with LAMMPS's own rebuild rule on both sides (`check
@@ -801,7 +794,7 @@ pub fn case_crossing() -> Result<Case> {
     cfg.fluid.shear_rate = 0.03;
     cfg.preparation.damped_until = 10.0;
     cfg.preparation.elastic_until = 20.0;
-    let state = simulation::prepare(&cfg)?;
+    let state = recipe::prepare(&cfg)?;
     let about =
         "dense shear with LAMMPS's check-yes rebuilds: disks outside the cell between builds";
     let rule = RebuildKind::Lammps;
@@ -825,11 +818,11 @@ pub fn case(name: &str) -> Result<Case> {
     match name {
         "collisions" => Ok(case_collisions()),
         "relaxation" => Ok(case_relaxation()),
-        "lees_edwards" => Ok(case_lees_edwards()),
+        "lees_edwards" => case_lees_edwards(),
         "dense" => case_dense(200),
         "dense_long" => case_dense(20000),
         "three_species" => case_three_species(),
-        "channel" => Ok(case_channel()),
+        "channel" => case_channel(),
         "crossing" => case_crossing(),
         other => Err(Error::config(
             "CASE",

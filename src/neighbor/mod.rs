@@ -34,7 +34,7 @@
 
 use crate::boundary::{MinImage, Vec2, round_fast};
 use crate::flow::Flow;
-use crate::model::forces::PARALLEL_MIN_PARTICLES;
+use crate::params::Tuning;
 use crate::system::System;
 use rayon::prelude::*;
 
@@ -42,10 +42,6 @@ use rayon::prelude::*;
 const IMAGE_RANGE: i32 = 2;
 /// Number of image codes, (2 IMAGE_RANGE + 1)^2.
 pub const IMAGE_CODES: usize = ((2 * IMAGE_RANGE + 1) * (2 * IMAGE_RANGE + 1)) as usize;
-
-/// Pairs per chunk of the list: each chunk holds its pairs touching at the build first (see
-/// [`VerletList::contacts_first`]); the force loop also sums its statistics per chunk.
-pub const CHUNK: usize = 4096;
 
 /// Marks a pair whose image lies beyond the table.
 const NO_CODE: u8 = u8::MAX;
@@ -140,7 +136,7 @@ pub struct VerletList {
     /// empty when some pair's image lies beyond the table (disks far outside the cell), and
     /// then the force loop takes the minimum image.
     pub codes: Vec<u8>,
-    /// Per chunk of CHUNK pairs, how many of its first pairs touched at the build (empty when
+    /// Per chunk of `tuning.pair_chunk` pairs, how many of its first pairs touched at the build (empty when
     /// the list was not ordered so).
     pub contacts: Vec<u32>,
     /// Number of builds so far.
@@ -156,10 +152,9 @@ pub struct VerletList {
     /// Steps on which some disk was fast, so that the bound alone could not keep the list, and
     /// the check of the fast disks kept it (no pair outside the list touching).
     pub kept: u64,
-    /// Candidates per disk the checks of the fast disks may visit over a list's life before
-    /// the list is rebuilt instead (default 2: a build visits about 9 per disk in the standard
-    /// case and costs several times more per candidate; measured best of 2, 4, 8, 16).
-    pub check_budget: usize,
+    /// The tuning parameters (chunk sizes, the parallel threshold, the check's budget: see
+    /// [`Tuning::check_budget`]).
+    pub tuning: Tuning,
     /// Candidates the checks of the fast disks visited since the build.
     checked: usize,
     built: bool,
@@ -278,7 +273,7 @@ impl VerletList {
     pub fn new(skin: f64) -> VerletList {
         VerletList {
             skin,
-            check_budget: 2,
+            tuning: Tuning::default(),
             ..Default::default()
         }
     }
@@ -291,7 +286,7 @@ impl VerletList {
     /// True when the rule asks for a rebuild: for [`RebuildRule::Lanes`], when some contact could
     /// be missing from the list (see the module doc); for every rule when the box flipped since
     /// the build.
-    fn needs_rebuild(&mut self, sys: &System, flow: &Flow) -> bool {
+    fn needs_rebuild(&mut self, sys: &System, flow: &dyn Flow) -> bool {
         if !self.built || self.ref_pos.len() != sys.len() {
             return true;
         }
@@ -311,7 +306,12 @@ impl VerletList {
         // reference U(y0) = s (y0 - yc) (Lees-Edwards) or u(y0) dt (channel): positions are
         // not wrapped between builds, so x - x0 is the displacement itself.
         let periodic = c.y_periodic;
-        let (u_sheared, u_channel) = (|y0| s * (y0 - yc), |y0| flow.velocity(y0) * dt);
+        // The flow's profile (a solved fluid, which has none, is referred to rest).
+        let profile = flow.profile().unwrap_or(crate::flow::Profile {
+            amplitude: 0.0,
+            shape: crate::flow::Shape::FLAT,
+        });
+        let (u_sheared, u_channel) = (|y0| s * (y0 - yc), |y0| profile.velocity(y0) * dt);
         let strain = if periodic {
             s.abs()
         } else {
@@ -327,11 +327,12 @@ impl VerletList {
             lambda,
             r_max,
         };
-        let parallel = crate::system::parallel(sys.len());
+        let tuning = self.tuning;
+        let parallel = tuning.parallel(sys.len());
         let (max2, fast) = if periodic {
-            scan_displacements(sys, &self.ref_pos, u_sheared, fast, parallel)
+            scan_displacements(sys, &self.ref_pos, u_sheared, fast, &tuning)
         } else {
-            scan_displacements(sys, &self.ref_pos, u_channel, fast, parallel)
+            scan_displacements(sys, &self.ref_pos, u_channel, fast, &tuning)
         };
         if fast.is_empty() || 2.0 * max2.sqrt() + lambda * (2.0 * r_max + self.skin) < self.skin {
             return false;
@@ -478,7 +479,7 @@ impl VerletList {
         };
         // The disks in order, each checked on its own (on all threads for a large system,
         // then all of them; else one by one up to the verdict): the same verdict and count.
-        let budget = self.check_budget.saturating_mul(sys.len());
+        let budget = self.tuning.check_budget.saturating_mul(sys.len());
         let verdict = |checked: &mut usize, r: Option<(usize, bool)>| -> Option<Option<bool>> {
             let (visited, unlisted) = match r {
                 None => return Some(None),
@@ -491,7 +492,7 @@ impl VerletList {
             unlisted.then_some(Some(false))
         };
         let mut checked = self.checked;
-        let found = if crate::system::parallel(sys.len()) {
+        let found = if self.tuning.parallel(sys.len()) {
             let each: Vec<Option<(usize, bool)>> = fast.par_iter().map(check).collect();
             each.into_iter().find_map(|r| verdict(&mut checked, r))
         } else {
@@ -503,11 +504,11 @@ impl VerletList {
 
     /// If some contact could be missing, wrap every disk into the cell and rebuild; returns
     /// true when it rebuilt.
-    pub fn update(&mut self, sys: &mut System, flow: &Flow) -> bool {
+    pub fn update(&mut self, sys: &mut System, flow: &dyn Flow) -> bool {
         if !self.needs_rebuild(sys, flow) {
             return false;
         }
-        sys.wrap_all();
+        sys.wrap_all(&self.tuning);
         self.build(sys);
         true
     }
@@ -523,7 +524,7 @@ impl VerletList {
         trim(&mut self.codes);
     }
 
-    /// Reorder the pairs of every chunk of CHUNK: the touching ones first, then the others,
+    /// Reorder the pairs of every chunk of `tuning.pair_chunk`: the touching ones first, then the others,
     /// each in build order, and note how many touch. Contacts last: over a list's life (some 50
     /// steps in the standard case) fewer than a tenth of the pairs change between touching and
     /// not, so the force loop's touching test is then predictable (measured: 34 -> 27 us a force
@@ -563,21 +564,22 @@ impl VerletList {
             }
             flags.iter().filter(|&&t| t).count() as u32
         };
-        let parallel = crate::system::parallel(sys.len());
+        let parallel = self.tuning.parallel(sys.len());
+        let chunk = self.tuning.pair_chunk;
         let (pairs, codes) = (&mut self.pairs, &mut self.codes);
         self.contacts = match (codes.len() == pairs.len(), parallel) {
-            (true, true) => (pairs.par_chunks_mut(CHUNK).zip(codes.par_chunks_mut(CHUNK)))
+            (true, true) => (pairs.par_chunks_mut(chunk).zip(codes.par_chunks_mut(chunk)))
                 .map(|(p, c)| partition(p, Some(c)))
                 .collect(),
-            (true, false) => (pairs.chunks_mut(CHUNK).zip(codes.chunks_mut(CHUNK)))
+            (true, false) => (pairs.chunks_mut(chunk).zip(codes.chunks_mut(chunk)))
                 .map(|(p, c)| partition(p, Some(c)))
                 .collect(),
             (false, true) => pairs
-                .par_chunks_mut(CHUNK)
+                .par_chunks_mut(chunk)
                 .map(|p| partition(p, None))
                 .collect(),
             (false, false) => pairs
-                .chunks_mut(CHUNK)
+                .chunks_mut(chunk)
                 .map(|p| partition(p, None))
                 .collect(),
         };
@@ -641,7 +643,7 @@ impl VerletList {
         let ncell = nx * ny;
         // Counting sort of particles into cells (the per-disk maps on all threads for large
         // systems; the same result at any thread count).
-        let parallel = crate::system::parallel(n);
+        let parallel = self.tuning.parallel(n);
         let xb = |x: f64| x - floor_i64(x / cell.lx) as f64 * cell.lx;
         let cell_index = |p: &Vec2| {
             let cx = ((xb(p.x) / csx) as usize).min(nx - 1);
@@ -742,19 +744,19 @@ impl VerletList {
                 },
             );
         };
-        const CHUNK: usize = 4096;
-        let chunks = n.div_ceil(CHUNK);
+        let chunk = self.tuning.search_chunk.max(1);
+        let chunks = n.div_ceil(chunk);
         let mut codes = std::mem::take(&mut self.codes);
         codes.clear();
-        if n >= PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1 {
+        if parallel {
             let mut parts = std::mem::take(&mut self.parts);
             parts.resize_with(chunks, || {
-                (Vec::with_capacity(4 * CHUNK), Vec::with_capacity(4 * CHUNK))
+                (Vec::with_capacity(4 * chunk), Vec::with_capacity(4 * chunk))
             });
             (parts.par_iter_mut().enumerate()).for_each(|(c, (out, codes))| {
                 out.clear();
                 codes.clear();
-                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                for i in c * chunk..((c + 1) * chunk).min(n) {
                     search(i, out, codes);
                 }
             });
@@ -816,7 +818,7 @@ fn scan_displacements(
     ref_pos: &[Vec2],
     affine: impl Fn(f64) -> f64 + Sync,
     fast: Fast,
-    parallel: bool,
+    tuning: &Tuning,
 ) -> (f64, Vec<(u32, f64)>) {
     const RUN: usize = 64;
     let fast_a2 = (fast.q - fast.lambda * fast.r_max).max(0.0).powi(2);
@@ -856,14 +858,10 @@ fn scan_displacements(
         (lanes.into_iter().fold(0.0, f64::max), fast)
     };
     let n = sys.len();
-    if !parallel {
-        return block(0, &sys.pos[..n], &ref_pos[..n]);
-    }
-    let parts: Vec<(f64, Vec<(u32, f64)>)> = (sys.pos.par_chunks(crate::system::BLOCK))
-        .zip(ref_pos.par_chunks(crate::system::BLOCK))
-        .enumerate()
-        .map(|(b, (x, x0))| block(b * crate::system::BLOCK, x, x0))
-        .collect();
+    let parts =
+        crate::parallel::blocks(tuning, (&sys.pos[..n], &ref_pos[..n]), |offset, (x, x0)| {
+            block(offset, x, x0)
+        });
     let max2 = parts.iter().map(|p| p.0).fold(0.0, f64::max);
     (max2, parts.into_iter().flat_map(|p| p.1).collect())
 }

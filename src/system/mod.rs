@@ -2,23 +2,12 @@
 //! species, masses, image counts, the cell, time and step; random initial states; snapshots.
 
 use crate::boundary::{Cell, Vec2};
-use crate::config::{BoundaryKind, Config};
+use crate::parallel;
+use crate::params::Tuning;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-
-/// True when per-particle loops over `n` disks run on several threads (results are the same).
-pub fn parallel(n: usize) -> bool {
-    n >= crate::model::forces::PARALLEL_MIN_PARTICLES && rayon::current_num_threads() > 1
-}
-
-/// Disks per block of the per-disk passes on several threads: each thread runs plain loops
-/// over whole blocks (handing out single disks keeps the compiler from tightening the loop).
-pub const BLOCK: usize = 4096;
-
-/// Side of the squares of the Z-order numbering (in mean radii): a few disks each.
-const ORDER_SQUARE: f64 = 4.0;
 
 /// Z-order index of the square (cx, cy): the bits of cx and cy interleaved.
 fn morton(cx: u32, cy: u32) -> u64 {
@@ -33,19 +22,15 @@ fn morton(cx: u32, cy: u32) -> u64 {
     spread(cx) | (spread(cy) << 1)
 }
 
-/// Z-order key of the square of side ORDER_SQUARE holding `x` (x inside the cell).
-fn morton_key(x: Vec2) -> u64 {
-    let square = |c: f64| (c.max(0.0) / ORDER_SQUARE) as u32;
+/// Z-order key of the square of side `side` holding `x` (x inside the cell).
+fn morton_key(x: Vec2, side: f64) -> u64 {
+    let square = |c: f64| (c.max(0.0) / side) as u32;
     morton(square(x.x), square(x.y))
 }
 
 /// `v[k] = old v[order[k]]` for every k (on all threads for large arrays).
-pub fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
-    let gathered: Vec<T> = if parallel(order.len()) {
-        order.par_iter().map(|&k| v[k as usize]).collect()
-    } else {
-        order.iter().map(|&k| v[k as usize]).collect()
-    };
+pub fn permute<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32], tuning: &Tuning) {
+    let gathered: Vec<T> = parallel::map_collect(tuning, order, |&k| v[k as usize]);
     *v = gathered;
 }
 
@@ -112,32 +97,6 @@ impl System {
         }
     }
 
-    /// The species table of a config.
-    pub fn species_of(config: &Config) -> Vec<Species> {
-        let radii = config.scaled_radii();
-        let masses = config.masses();
-        config
-            .species
-            .iter()
-            .zip(radii.iter().zip(&masses))
-            .map(|(s, (&radius, &mass))| Species {
-                name: s.name.clone(),
-                radius,
-                mass,
-            })
-            .collect()
-    }
-
-    /// The cell of a config, with tilt 0.
-    pub fn cell_of(config: &Config) -> Cell {
-        let [lx, ly] = config.system.box_size;
-        match config.system.boundary {
-            BoundaryKind::LeesEdwards => Cell::lees_edwards(lx, ly, 0.0),
-            BoundaryKind::Periodic => Cell::periodic(lx, ly),
-            BoundaryKind::Walls => Cell::walls(lx, ly),
-        }
-    }
-
     /// Add one particle of species `kind` (an index of the species table, below
     /// [`MAX_SPECIES`]) at `x` with velocity `v`.
     pub fn push(&mut self, kind: usize, x: Vec2, v: Vec2) {
@@ -152,13 +111,13 @@ impl System {
         self.image.push([0, 0]);
     }
 
-    /// The paper's initial state: the config's disk counts at uniformly random positions
-    /// (overlaps allowed), at rest. With walls the centres keep a radius from each wall.
-    pub fn random(config: &Config) -> System {
-        let mut sys = System::new(System::cell_of(config), System::species_of(config));
-        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-        let counts = config.species_counts();
-        let [lx, ly] = config.system.box_size;
+    /// The paper's initial state: `counts[k]` disks of species k at uniformly random positions
+    /// in `cell` (overlaps allowed), at rest, from the ChaCha8 stream of `seed`. With walls the
+    /// centres keep a radius from each wall.
+    pub fn random(cell: Cell, species: Vec<Species>, counts: &[usize], seed: u64) -> System {
+        let mut sys = System::new(cell, species);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (lx, ly) = (sys.cell.lx, sys.cell.ly);
         let mut placed = vec![];
         for (k, &n) in counts.iter().enumerate() {
             let r = sys.species[k].radius;
@@ -174,7 +133,8 @@ impl System {
         }
         // Number the disks along a Z-order (Morton) curve over squares of side 4, so that
         // neighbours in space are mostly neighbours in memory at any system size.
-        placed.sort_by_key(|&(_, x, y)| morton_key(Vec2::new(x, y)));
+        let side = Tuning::default().order_square;
+        placed.sort_by_key(|&(_, x, y)| morton_key(Vec2::new(x, y), side));
         for (k, x, y) in placed {
             sys.push(k, Vec2::new(x, y), Vec2::zeros());
         }
@@ -185,18 +145,19 @@ impl System {
     /// side 4 of their wrapped positions (ties kept in the current order): `order[k]` is the
     /// index of the particle to put at k. Sheared flow mixes particles that were neighbours in
     /// memory; renumbering along the curve restores the locality of the force loop.
-    pub fn spatial_order(&self) -> Vec<u32> {
+    pub fn spatial_order(&self, tuning: &Tuning) -> Vec<u32> {
         let w = crate::boundary::Wrapper::new(&self.cell);
-        let key = |((x, v), im): ((&Vec2, &Vec2), &[i32; 2])| morton_key(w.wrapped(*x, *v, *im).0);
-        let keys: Vec<u64> = if parallel(self.len()) {
-            (self.pos.par_iter().zip(&self.vel).zip(&self.image))
-                .map(key)
-                .collect()
-        } else {
-            (self.pos.iter().zip(&self.vel).zip(&self.image))
-                .map(key)
-                .collect()
-        };
+        let side = tuning.order_square;
+        let keys: Vec<u64> = parallel::blocks(
+            tuning,
+            (&self.pos[..], &self.vel[..], &self.image[..]),
+            |_, (x, v, im)| {
+                (x.iter().zip(v).zip(im))
+                    .map(|((x, v), im)| morton_key(w.wrapped(*x, *v, *im).0, side))
+                    .collect::<Vec<u64>>()
+            },
+        )
+        .concat();
         let mut order: Vec<u32> = (0..self.len() as u32).collect();
         order.par_sort_by_key(|&k| keys[k as usize]);
         order
@@ -204,21 +165,21 @@ impl System {
 
     /// Move the particles in memory: the particle at `order[k]` goes to index k, for every
     /// per-particle array (`order` a permutation of 0..n). Nothing physical changes.
-    pub fn reorder(&mut self, order: &[u32]) {
+    pub fn reorder(&mut self, order: &[u32], tuning: &Tuning) {
         assert_eq!(
             order.len(),
             self.len(),
             "a reorder must move every particle"
         );
-        permute(&mut self.id, order);
-        permute(&mut self.kind, order);
-        permute(&mut self.radius, order);
-        permute(&mut self.mass, order);
-        permute(&mut self.pos, order);
-        permute(&mut self.vel, order);
-        permute(&mut self.image, order);
+        permute(&mut self.id, order, tuning);
+        permute(&mut self.kind, order, tuning);
+        permute(&mut self.radius, order, tuning);
+        permute(&mut self.mass, order, tuning);
+        permute(&mut self.pos, order, tuning);
+        permute(&mut self.vel, order, tuning);
+        permute(&mut self.image, order, tuning);
         if self.force.len() == order.len() {
-            permute(&mut self.force, order);
+            permute(&mut self.force, order, tuning);
         }
     }
 
@@ -247,7 +208,7 @@ impl System {
         for (k, &id) in self.id.iter().enumerate() {
             order[id as usize] = k as u32;
         }
-        self.reorder(&order);
+        self.reorder(&order, &Tuning::default());
     }
 
     /// Number of particles.
@@ -293,24 +254,14 @@ impl System {
     }
 
     /// Wrap every particle into the cell (LAMMPS `Domain::pbc` semantics).
-    pub fn wrap_all(&mut self) {
+    pub fn wrap_all(&mut self, tuning: &Tuning) {
         let w = crate::boundary::Wrapper::new(&self.cell);
-        let body = |((x, v), im): ((&mut Vec2, &mut Vec2), &mut [i32; 2])| {
-            w.wrap(x, v, im);
-        };
-        if parallel(self.len()) {
-            self.pos
-                .par_iter_mut()
-                .zip(self.vel.par_iter_mut())
-                .zip(self.image.par_iter_mut())
-                .for_each(body);
-        } else {
-            self.pos
-                .iter_mut()
-                .zip(self.vel.iter_mut())
-                .zip(self.image.iter_mut())
-                .for_each(body);
-        }
+        let data = (&mut self.pos[..], &mut self.vel[..], &mut self.image[..]);
+        parallel::blocks(tuning, data, |_, (x, v, im)| {
+            for ((x, v), im) in x.iter_mut().zip(v.iter_mut()).zip(im.iter_mut()) {
+                w.wrap(x, v, im);
+            }
+        });
     }
 
     /// Set a new Lees-Edwards tilt. A change by a multiple k of lx is a box flip: image counts
@@ -328,13 +279,9 @@ impl System {
     }
 
     /// Reset forces to zero (allocating if needed).
-    pub fn clear_forces(&mut self) {
+    pub fn clear_forces(&mut self, tuning: &Tuning) {
         self.force.resize(self.pos.len(), Vec2::zeros());
-        if parallel(self.len()) {
-            self.force.par_iter_mut().for_each(|f| *f = Vec2::zeros());
-        } else {
-            self.force.iter_mut().for_each(|f| *f = Vec2::zeros());
-        }
+        parallel::blocks(tuning, &mut self.force[..], |_, f| f.fill(Vec2::zeros()));
     }
 
     /// Index of the species with the largest and the smallest radius (big, small).
@@ -379,55 +326,4 @@ mod tests {
             assert_eq!(morton(x, y), z, "({x}, {y})");
         }
     }
-}
-
-thread_local! {
-    /// Whether this thread is inside [`keep_awake`] (nested calls add no pollers).
-    static AWAKE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Run `work` (stepping `n` disks) in the rayon pool with its other threads kept awake while it
-/// runs: each polls the pool for jobs (`rayon::yield_now`) instead of going to sleep between
-/// the short parallel phases of the steps, as OpenMP's active wait policy. On a virtual machine
-/// a sleeping thread halts its virtual CPU, and the host may take long to run it again: on
-/// this project's 2-CPU machine, 10^5 disks on two threads ran at 1.2-1.5e7 particle-steps/s
-/// (once 2.1e7) with 5-9 s of CPU time stolen by the host per run of about 10 s, against
-/// 1.8-2.5e7 and 0.2-2.5 s stolen with the threads awake (one thread: 1.1-1.3e7). Below
-/// [`parallel`]'s size, or nested, just `work()`.
-/// The results do not change (the parallel phases split their work as before).
-pub fn keep_awake<T: Send>(n: usize, work: impl FnOnce() -> T + Send) -> T {
-    use std::sync::atomic::{AtomicBool, Ordering};
-    if !parallel(n) || AWAKE.with(|a| a.get()) {
-        return work();
-    }
-    let done = &AtomicBool::new(false);
-    rayon::scope(|s| {
-        let owner = rayon::current_thread_index();
-        for _ in 1..rayon::current_num_threads() {
-            s.spawn(move |_| {
-                // If the thread of `work` picks a poller up (while it waits for a stolen job),
-                // it must not poll until `work` ends: `work` is below it on its stack.
-                if rayon::current_thread_index() == owner {
-                    return;
-                }
-                while !done.load(Ordering::Acquire) {
-                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                        std::hint::spin_loop();
-                    }
-                }
-            });
-        }
-        // Ends the polling when `work` returns or panics (a panic then reaches the caller
-        // instead of the scope waiting for pollers that never stop).
-        struct Awake<'a>(&'a AtomicBool);
-        impl Drop for Awake<'_> {
-            fn drop(&mut self) {
-                AWAKE.with(|a| a.set(false));
-                self.0.store(true, Ordering::Release);
-            }
-        }
-        AWAKE.with(|a| a.set(true));
-        let _awake = Awake(done);
-        work()
-    })
 }

@@ -1,29 +1,20 @@
-//! The force evaluation: every force starts as the drag, then the pair contacts from the
-//! Verlet list are added (LAMMPS adds the drag last: the same terms, summed in another order);
-//! with the contact statistics (count, deepest overlap, virial) that the analysis and the
-//! blow-up check read.
+//! The contact forces of the listed pairs, for any [`ContactLaw`]: the pair geometry and the
+//! law's normal force written once (generic over [`Real`]) and run one pair at a time or
+//! [`LANES`] pairs at a time in vector lanes, with the contact statistics (count, deepest
+//! overlap, virial, elastic energy) that the analysis and the blow-up check read.
 //!
-//! Deterministic at any thread count: statistics are reduced over fixed blocks of pairs in
+//! Deterministic at any thread count: statistics are reduced over fixed chunks of pairs in
 //! order, and every disk's force is the sum of its pair forces in a fixed order; large systems
 //! split the list into two fixed halves (each owning one range of disks' forces, its forces on
 //! the other range set aside and added after), whatever the thread count.
 
-use super::{Drag, PairCoeffs, PairTable};
+use super::contact::{ContactLaw, LANES, Overlap, PairEntry, PairTable, Real, lanes};
 use crate::boundary::{MinImage, Vec2};
-use crate::flow::Flow;
-use crate::neighbor::{CHUNK, ImageShifts, VerletList};
+use crate::neighbor::{ImageShifts, VerletList};
+use crate::params::Tuning;
 use crate::system::System;
 use std::borrow::Cow;
 use wide::f64x4 as F64s;
-
-/// Pairs per vector step of the loop's head.
-const LANES: usize = 4;
-
-/// Pairs per statistics block (fixed, so reductions do not depend on the thread count): the
-/// list's chunks, each with its pairs touching at the build first.
-const BLOCK: usize = CHUNK;
-/// Smallest system for which the force evaluation runs on several threads.
-pub const PARALLEL_MIN_PARTICLES: usize = 20_000;
 
 /// Statistics of the last force evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -36,7 +27,7 @@ pub struct ContactStats {
     pub max_overlap_pair: [usize; 2],
     /// Contact virial sum d (x) f: [xx, xy, yx, yy] (d = x_i - x_j, f on i).
     pub virial: [f64; 4],
-    /// Elastic energy sum k delta^2 / 2.
+    /// Elastic energy stored in the contacts.
     pub elastic_energy: f64,
 }
 
@@ -55,102 +46,12 @@ impl ContactStats {
     }
 }
 
-/// Everything that produces forces: contact coefficients, drag, flow and the neighbour list.
-#[derive(Debug, Clone)]
-pub struct ForceField {
-    pub pairs: PairTable,
-    pub drag: Drag,
-    pub flow: Flow,
-    pub list: VerletList,
-    /// Statistics of the last evaluation.
-    pub stats: ContactStats,
-    /// Whether the next evaluations gather the whole [`ContactStats`] (true) or only the
-    /// contact count and the deepest overlap (false: virial and elastic energy stay zero),
-    /// for the steps whose statistics nobody reads.
-    pub full_stats: bool,
-    /// Forces each half of a large list gives to disks of the other half's range.
-    spills: [Vec<(u32, Vec2)>; 2],
-    /// Whether some disk's mass differs from its species' (masses do not change within a
-    /// stage, so this is found once, on the first evaluation).
-    per_atom_mass: Option<bool>,
-}
-
-impl ForceField {
-    /// A force field; the list is built on first use.
-    pub fn new(pairs: PairTable, drag: Drag, flow: Flow, list: VerletList) -> ForceField {
-        ForceField {
-            pairs,
-            drag,
-            flow,
-            list,
-            stats: ContactStats::default(),
-            full_stats: true,
-            spills: [vec![], vec![]],
-            per_atom_mass: None,
-        }
-    }
-
-    /// Follow a [`System::reorder`]: the list is rebuilt on the next evaluation and the
-    /// statistics name the particles at their new indices.
-    pub fn reorder(&mut self, order: &[u32]) {
-        self.list.invalidate();
-        let mut new_index = vec![0u32; order.len()];
-        for (k, &old) in order.iter().enumerate() {
-            new_index[old as usize] = k as u32;
-        }
-        for i in &mut self.stats.max_overlap_pair {
-            if let Some(&k) = new_index.get(*i) {
-                *i = k as usize;
-            }
-        }
-    }
-
-    /// Compute all forces on `sys` from its positions and velocities.
-    pub fn compute(&mut self, sys: &mut System) {
-        self.list.update(sys, &self.flow);
-        self.drag.start(sys, &self.flow);
-        self.add_pair_forces(sys);
-    }
-
-    /// [`compute`](Self::compute) when every force already holds [`drag_on`](Self::drag_on)
-    /// its disk at the current state (set by the integrator's pass that moved the disks, which
-    /// saves a pass over memory): the drag is redone only when the list's rebuild wrapped the
-    /// disks into the cell. The same bits as `compute`.
-    pub fn compute_from_drag(&mut self, sys: &mut System) {
-        if self.list.update(sys, &self.flow) {
-            self.drag.start(sys, &self.flow);
-        }
-        self.add_pair_forces(sys);
-    }
-
-    /// The drag on one disk as `compute` starts its force (zero without drag).
-    pub fn drag_on(&self) -> crate::model::DragKernel<'_> {
-        self.drag.kernel(&self.flow)
-    }
-
-    /// Add the listed pairs' contact forces to the forces (the list up to date).
-    fn add_pair_forces(&mut self, sys: &mut System) {
-        let per_atom_mass = *self
-            .per_atom_mass
-            .get_or_insert_with(|| has_per_atom_mass(sys));
-        self.stats = list_forces(
-            self.full_stats,
-            &self.pairs,
-            &self.list,
-            &mut self.spills,
-            per_atom_mass,
-            sys,
-        );
-    }
-}
-
 /// What one overlapping pair contributes.
 struct PairForce {
     f: Vec2,
     d: Vec2,
     delta: f64,
     ratio: f64,
-    stiffness: f64,
 }
 
 /// How the force loop finds the separation d = x_i - x_j' of a pair and the y period ny of the
@@ -301,115 +202,125 @@ impl<'a> Local<'a> {
     }
 }
 
-/// The force on i of pair (i, j) with separation d through the image j' of j (y period ny), in
-/// LAMMPS `pair granular` arithmetic: n = d/r, vn = (v_i - v_j').n, F = k*delta - eta_n*meff*vn,
-/// f = n F, where v_j' = v_j + ny tilt_rate e_x. None when the disks do not touch.
+/// The geometry of a touching pair: the unit normal n = d/|d|, the normal relative velocity
+/// vn = (v_i - v_j').n and the overlap delta = r_i + r_j - |d|, in LAMMPS `pair granular`
+/// arithmetic (r = sqrt(rsq), n = d * (1/r)).
+#[inline(always)]
+fn geometry<R: Real>(dx: R, dy: R, rsq: R, radsum: R, vr: [R; 2]) -> (R, R, R, R) {
+    let r = rsq.sqrt();
+    let rinv = R::splat(1.0) / r;
+    let (nx, ny) = (dx * rinv, dy * rinv);
+    let vnnr = vr[0] * nx + vr[1] * ny;
+    (nx, ny, vnnr, radsum - r)
+}
+
+/// The force on i of pair (i, j) with separation d through the image j' of j (y period ny):
+/// f = n F with the law's normal force F, where v_j' = v_j + ny tilt_rate e_x. None when the
+/// disks do not touch.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn pair_force<const PER_ATOM_MASS: bool>(
-    table: &PairTable,
+fn pair_force<'t, L: ContactLaw, const PER_ATOM_MASS: bool>(
+    table: &'t PairTable<L>,
     tilt_rate: f64,
     sys: &Local,
     i: usize,
     j: usize,
     d: Vec2,
     ny: f64,
-) -> Option<PairForce> {
+    history: &mut L::History,
+) -> Option<(PairForce, &'t PairEntry<L>)> {
     let rsq = d.x * d.x + d.y * d.y;
     let radsum = sys.radius(i) + sys.radius(j);
     if rsq >= radsum * radsum {
         return None;
     }
-    let r = rsq.sqrt();
-    let rinv = 1.0 / r;
-    let n = Vec2::new(d.x * rinv, d.y * rinv);
     let (vi, vj) = (sys.vel(i), sys.vel(j));
     let vj_x = vj.x + ny * tilt_rate;
-    let vr = Vec2::new(vi.x - vj_x, vi.y - vj.y);
-    let vnnr = vr.x * n.x + vr.y * n.y;
+    let vr = [vi.x - vj_x, vi.y - vj.y];
+    let (nx, ny, vn, delta) = geometry(d.x, d.y, rsq, radsum, vr);
     let c = table.get(sys.kind(i), sys.kind(j));
-    let delta = radsum - r;
-    let fne = c.stiffness * delta;
-    let damping = if PER_ATOM_MASS {
+    let meff = if PER_ATOM_MASS {
         let (mi, mj) = (sys.mass(i), sys.mass(j));
-        c.damping_ratio * (mi * mj / (mi + mj))
+        mi * mj / (mi + mj)
     } else {
-        c.damping
+        c.meff
     };
-    let fdamp = -damping * vnnr;
-    let ftot = fne + fdamp;
-    Some(PairForce {
-        f: Vec2::new(n.x * ftot, n.y * ftot),
+    let o = Overlap { delta, vn, meff };
+    let ftot = L::normal_force::<f64, PER_ATOM_MASS>(&c.coeffs, &o, history);
+    let p = PairForce {
+        f: Vec2::new(nx * ftot, ny * ftot),
         d,
         delta,
         ratio: delta * c.inv_min_radius,
-        stiffness: c.stiffness,
-    })
+    };
+    Some((p, c))
 }
 
 /// [`pair_force`] for LANES pairs at once in vector lanes (`wide`'s f64x4: packed square
-/// roots and divisions), with the same arithmetic lane by lane, so each lane gives the bits of
-/// `pair_force`. None for a lane whose disks do not touch.
+/// roots and divisions), the same definitions lane by lane, so each lane gives the bits of
+/// `pair_force`. None for a lane whose disks do not touch. For laws without history.
 #[inline(always)]
-fn pair_forces_lanes<const PER_ATOM_MASS: bool, S: Separation>(
-    table: &PairTable,
+fn pair_forces_lanes<'t, L: ContactLaw, const PER_ATOM_MASS: bool, S: Separation>(
+    table: &'t PairTable<L>,
     tilt_rate: f64,
     sys: &Local,
     sep: &S,
     ij: [(usize, usize); LANES],
     codes: [u8; LANES],
-) -> [Option<PairForce>; LANES] {
+) -> [Option<(PairForce, &'t PairEntry<L>)>; LANES] {
     let s = sys;
     let sepn: [(Vec2, f64); LANES] =
         std::array::from_fn(|l| sep.get(codes[l], s.pos(ij[l].0), s.pos(ij[l].1)));
-    let lanes = |f: &dyn Fn(usize) -> f64| F64s::new(std::array::from_fn(f));
-    let (dx, dy) = (lanes(&|l| sepn[l].0.x), lanes(&|l| sepn[l].0.y));
+    let (dx, dy) = (lanes(|l| sepn[l].0.x), lanes(|l| sepn[l].0.y));
     let rsq = dx * dx + dy * dy;
-    let radsum = lanes(&|l| s.radius(ij[l].0)) + lanes(&|l| s.radius(ij[l].1));
+    let radsum = lanes(|l| s.radius(ij[l].0)) + lanes(|l| s.radius(ij[l].1));
     let touch = {
         let (q, c) = (rsq.to_array(), (radsum * radsum).to_array());
         std::array::from_fn::<bool, LANES, _>(|l| q[l] < c[l])
     };
-    let r = rsq.sqrt();
-    let rinv = F64s::ONE / r;
-    let (nx, ny) = (dx * rinv, dy * rinv);
-    let vj_x = lanes(&|l| s.vel(ij[l].1).x) + lanes(&|l| sepn[l].1) * F64s::splat(tilt_rate);
-    let vr_x = lanes(&|l| s.vel(ij[l].0).x) - vj_x;
-    let vr_y = lanes(&|l| s.vel(ij[l].0).y) - lanes(&|l| s.vel(ij[l].1).y);
-    let vnnr = vr_x * nx + vr_y * ny;
-    let c: [&PairCoeffs; LANES] =
+    let vj_x = lanes(|l| s.vel(ij[l].1).x) + lanes(|l| sepn[l].1) * F64s::splat(tilt_rate);
+    let vr_x = lanes(|l| s.vel(ij[l].0).x) - vj_x;
+    let vr_y = lanes(|l| s.vel(ij[l].0).y) - lanes(|l| s.vel(ij[l].1).y);
+    let (nx, ny, vn, delta) = geometry(dx, dy, rsq, radsum, [vr_x, vr_y]);
+    let c: [&PairEntry<L>; LANES] =
         std::array::from_fn(|l| table.get(s.kind(ij[l].0), s.kind(ij[l].1)));
-    let delta = radsum - r;
-    let stiffness = lanes(&|l| c[l].stiffness);
-    let fne = stiffness * delta;
-    let damping = if PER_ATOM_MASS {
-        let meff = |l: usize| {
+    let meff = if PER_ATOM_MASS {
+        lanes(|l| {
             let (mi, mj) = (s.mass(ij[l].0), s.mass(ij[l].1));
             mi * mj / (mi + mj)
-        };
-        lanes(&|l| c[l].damping_ratio) * lanes(&meff)
+        })
     } else {
-        lanes(&|l| c[l].damping)
+        lanes(|l| c[l].meff)
     };
-    let fdamp = -damping * vnnr;
-    let ftot = fne + fdamp;
+    let coeffs = L::gather(std::array::from_fn(|l| &c[l].coeffs));
+    let o = Overlap { delta, vn, meff };
+    let mut none = L::History::default();
+    let ftot = L::normal_force::<F64s, PER_ATOM_MASS>(&coeffs, &o, &mut none);
     let (fx, fy) = ((nx * ftot).to_array(), (ny * ftot).to_array());
-    let ratio = (delta * lanes(&|l| c[l].inv_min_radius)).to_array();
-    let (delta, stiffness) = (delta.to_array(), stiffness.to_array());
+    let ratio = (delta * lanes(|l| c[l].inv_min_radius)).to_array();
+    let delta = delta.to_array();
     std::array::from_fn(|l| {
-        touch[l].then(|| PairForce {
-            f: Vec2::new(fx[l], fy[l]),
-            d: sepn[l].0,
-            delta: delta[l],
-            ratio: ratio[l],
-            stiffness: stiffness[l],
+        touch[l].then(|| {
+            let p = PairForce {
+                f: Vec2::new(fx[l], fy[l]),
+                d: sepn[l].0,
+                delta: delta[l],
+                ratio: ratio[l],
+            };
+            (p, c[l])
         })
     })
 }
 
 /// Add a contact to the statistics: all of them when FULL, else the count and deepest overlap.
 #[inline(always)]
-fn record<const FULL: bool>(st: &mut ContactStats, p: &PairForce, i: usize, j: usize) {
+fn record<const FULL: bool, L: ContactLaw>(
+    st: &mut ContactStats,
+    p: &PairForce,
+    c: &PairEntry<L>,
+    i: usize,
+    j: usize,
+) {
     st.contacts += 1;
     if p.ratio > st.max_overlap_ratio {
         st.max_overlap_ratio = p.ratio;
@@ -422,53 +333,12 @@ fn record<const FULL: bool>(st: &mut ContactStats, p: &PairForce, i: usize, j: u
     st.virial[1] += p.d.x * p.f.y;
     st.virial[2] += p.d.y * p.f.x;
     st.virial[3] += p.d.y * p.f.y;
-    st.elastic_energy += 0.5 * p.stiffness * p.delta * p.delta;
+    st.elastic_energy += L::elastic_energy(&c.coeffs, p.delta);
 }
 
-fn has_per_atom_mass(sys: &System) -> bool {
+/// Whether some disk's mass differs from its species'.
+pub fn has_per_atom_mass(sys: &System) -> bool {
     (0..sys.len()).any(|i| sys.mass[i] != sys.species[sys.kind[i] as usize].mass)
-}
-
-/// Pair contact forces for the given pairs (minimum image) on one thread: f_i += f, f_j -= f
-/// in pair order.
-pub fn contact_forces(table: &PairTable, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
-    let per_atom_mass = has_per_atom_mass(sys);
-    let sep = ByMinImage(MinImage::new(&sys.cell));
-    scatter(true, table, (pairs, &[]), &sep, None, per_atom_mass, sys)
-}
-
-/// The listed pairs' forces on one thread, by the list's image codes when it has them (the
-/// engine's path; the list must be up to date for `sys`).
-pub fn listed_contact_forces(
-    table: &PairTable,
-    list: &VerletList,
-    sys: &mut System,
-) -> ContactStats {
-    let per_atom_mass = has_per_atom_mass(sys);
-    list_forces(true, table, list, &mut [vec![], vec![]], per_atom_mass, sys)
-}
-
-/// The listed pairs' forces, by the list's image codes when it has them: on one scatter below
-/// PARALLEL_MIN_PARTICLES disks, in two halves above (see [`scatter`]).
-fn list_forces(
-    full: bool,
-    table: &PairTable,
-    list: &VerletList,
-    spills: &mut [Vec<(u32, Vec2)>; 2],
-    per_atom_mass: bool,
-    sys: &mut System,
-) -> ContactStats {
-    let listed = (&list.pairs[..], &list.contacts[..]);
-    if list.codes.len() == list.pairs.len() {
-        let sep = ByCode {
-            codes: &list.codes,
-            shifts: ImageShifts::new(&sys.cell),
-        };
-        scatter(full, table, listed, &sep, Some(spills), per_atom_mass, sys)
-    } else {
-        let sep = ByMinImage(MinImage::new(&sys.cell));
-        scatter(full, table, listed, &sep, Some(spills), per_atom_mass, sys)
-    }
 }
 
 /// The pairs and, per chunk, how many of its first pairs touched at the build.
@@ -533,9 +403,6 @@ impl Sink for RangeForces<'_> {
     }
 }
 
-/// Pairs ahead of the head's current ones whose second disk is prefetched.
-const AHEAD: usize = 16;
-
 /// A hint to load the cache line at `p` (no access: any address is allowed).
 #[inline(always)]
 fn prefetch<T>(p: *const T) {
@@ -547,8 +414,8 @@ fn prefetch<T>(p: *const T) {
 }
 
 /// One scatter of listed pairs (starting at list index `offset`) into a force array.
-struct Scatter<'a, S: Separation> {
-    table: &'a PairTable,
+struct Scatter<'a, L: ContactLaw, S: Separation> {
+    table: &'a PairTable<L>,
     pairs: &'a [[u32; 2]],
     /// Per chunk of the pairs, how many of its first pairs touched at the build (may be empty).
     contacts: &'a [u32],
@@ -556,25 +423,46 @@ struct Scatter<'a, S: Separation> {
     sep: &'a S,
     tilt_rate: f64,
     disks: &'a Disks<'a>,
+    chunk: usize,
+    ahead: usize,
 }
 
-impl<S: Separation> Scatter<'_, S> {
-    /// Run the variant for the statistics and masses chosen at run time.
-    fn run(&self, full: bool, per_atom_mass: bool, force: &mut impl Sink) -> ContactStats {
+impl<L: ContactLaw, S: Separation> Scatter<'_, L, S> {
+    /// Run the variant for the statistics and masses chosen at run time; `history` holds one
+    /// entry per pair for a law that keeps one (else it is empty).
+    fn run(
+        &self,
+        full: bool,
+        per_atom_mass: bool,
+        force: &mut impl Sink,
+        history: &mut [L::History],
+    ) -> ContactStats {
         match (full, per_atom_mass) {
-            (true, true) => scatter_forces::<true, true, S, _>(self, force),
-            (true, false) => scatter_forces::<true, false, S, _>(self, force),
-            (false, true) => scatter_forces::<false, true, S, _>(self, force),
-            (false, false) => scatter_forces::<false, false, S, _>(self, force),
+            (true, true) => scatter_forces::<true, true, L, S, _>(self, force, history),
+            (true, false) => scatter_forces::<true, false, L, S, _>(self, force, history),
+            (false, true) => scatter_forces::<false, true, L, S, _>(self, force, history),
+            (false, false) => scatter_forces::<false, false, L, S, _>(self, force, history),
         }
     }
 }
 
+/// Whether a law keeps a history per contact (then every pair is evaluated one at a time).
+const fn keeps_history<L: ContactLaw>() -> bool {
+    std::mem::size_of::<L::History>() != 0
+}
+
 // The contact test is `!(rsq >= cut)`, as `pair_force` rejects a pair (a NaN goes on).
 #[allow(clippy::neg_cmp_op_on_partial_ord)]
-fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K: Sink>(
-    job: &Scatter<S>,
+fn scatter_forces<
+    const FULL: bool,
+    const PER_ATOM_MASS: bool,
+    L: ContactLaw,
+    S: Separation,
+    K: Sink,
+>(
+    job: &Scatter<L, S>,
     force: &mut K,
+    history: &mut [L::History],
 ) -> ContactStats {
     let Scatter {
         table,
@@ -584,6 +472,8 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K:
         sep,
         tilt_rate,
         disks,
+        chunk,
+        ahead,
     } = *job;
     // The disks' slices and (for all forces) the force slice cut to one length n, so that the
     // clamped indices need no bounds checks.
@@ -594,14 +484,22 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K:
     }
     let disks = Local::new(disks, n);
     let codes = sep.codes(offset, pairs.len());
+    let history_of = keeps_history::<L>();
+    let mut no_history = L::History::default();
     // The pairs of one first disk are consecutive in the list: in each chunk's tail their
     // forces on it are summed in a register and added once.
     let (mut current, mut acc) = (usize::MAX, Vec2::zeros());
-    for (c, (pairs, codes)) in pairs.chunks(BLOCK).zip(codes.chunks(BLOCK)).enumerate() {
+    for (c, (pairs, codes)) in pairs.chunks(chunk).zip(codes.chunks(chunk)).enumerate() {
         let mut st = ContactStats::default();
+        let first = c * chunk;
         // The head (the pairs touching at the build, most still touching) LANES at a time in
-        // vector lanes; the rest of the head and the tail one at a time.
-        let head = contacts.get(c).map_or(0, |&h| h as usize).min(pairs.len()) / LANES * LANES;
+        // vector lanes; the rest of the head and the tail one at a time (all of them for a law
+        // with history).
+        let head = if history_of {
+            0
+        } else {
+            contacts.get(c).map_or(0, |&h| h as usize).min(pairs.len()) / LANES * LANES
+        };
         let (head_pairs, tail_pairs) = pairs.split_at(head);
         let (head_codes, tail_codes) = codes.split_at(head);
         for (q, (pl, cl)) in head_pairs
@@ -609,7 +507,7 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K:
             .zip(head_codes.chunks_exact(LANES))
             .enumerate()
         {
-            let ahead = q * LANES + AHEAD..q * LANES + AHEAD + LANES;
+            let ahead = q * LANES + ahead..q * LANES + ahead + LANES;
             if let Some(ahead) = head_pairs.get(ahead).filter(|_| K::PREFETCH) {
                 for p in ahead {
                     let j = p[1] as usize;
@@ -621,32 +519,45 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K:
             let ij: [(usize, usize); LANES] = std::array::from_fn(|l| disks.index(pl[l]));
             let codes: [u8; LANES] = std::array::from_fn(|l| cl[l]);
             let forces =
-                pair_forces_lanes::<PER_ATOM_MASS, S>(table, tilt_rate, &disks, sep, ij, codes);
+                pair_forces_lanes::<L, PER_ATOM_MASS, S>(table, tilt_rate, &disks, sep, ij, codes);
             for ((i, j), p) in ij.into_iter().zip(&forces) {
-                if let Some(p) = p {
+                if let Some((p, e)) = p {
                     force.add(i, p.f);
                     force.add(j, -p.f);
-                    record::<FULL>(&mut st, p, i, j);
+                    record::<FULL, L>(&mut st, p, e, i, j);
                 }
             }
         }
         // The tail, mostly pairs apart: which touch is found LANES pairs at a time (the
         // test of `pair_force`, so that the same pairs go on, in the same order).
-        let mut one = |pair: [u32; 2], code: u8| {
+        let mut one = |pair: [u32; 2], code: u8, h: &mut L::History| {
             let (i, j) = disks.index(pair);
             let (d, ny) = sep.get(code, disks.pos(i), disks.pos(j));
-            if let Some(p) = pair_force::<PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny) {
-                if i != current {
-                    if current != usize::MAX {
-                        force.add(current.min(disks.last), acc);
+            let found = pair_force::<L, PER_ATOM_MASS>(table, tilt_rate, &disks, i, j, d, ny, h);
+            match found {
+                Some((p, e)) => {
+                    if i != current {
+                        if current != usize::MAX {
+                            force.add(current.min(disks.last), acc);
+                        }
+                        (current, acc) = (i, Vec2::zeros());
                     }
-                    (current, acc) = (i, Vec2::zeros());
+                    acc += p.f;
+                    force.add(j, -p.f);
+                    record::<FULL, L>(&mut st, &p, e, i, j);
                 }
-                acc += p.f;
-                force.add(j, -p.f);
-                record::<FULL>(&mut st, &p, i, j);
+                // A contact that ended forgets its history.
+                None => *h = L::History::default(),
             }
         };
+        if history_of {
+            let history = &mut history[first + head..first + pairs.len()];
+            for ((&pair, &code), h) in tail_pairs.iter().zip(tail_codes).zip(history) {
+                one(pair, code, h);
+            }
+            total.merge(&st);
+            continue;
+        }
         let (tail_lanes, tail_codes_lanes) = (
             tail_pairs.chunks_exact(LANES),
             tail_codes.chunks_exact(LANES),
@@ -665,13 +576,13 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K:
             if touch.iter().any(|&t| t) {
                 for l in 0..LANES {
                     if touch[l] {
-                        one(pl[l], cl[l]);
+                        one(pl[l], cl[l], &mut no_history);
                     }
                 }
             }
         }
         for (&pair, &code) in rest {
-            one(pair, code);
+            one(pair, code, &mut no_history);
         }
         total.merge(&st);
     }
@@ -681,26 +592,29 @@ fn scatter_forces<const FULL: bool, const PER_ATOM_MASS: bool, S: Separation, K:
     total
 }
 
-/// The pairs' forces on `sys`: one scatter without `spills` or below PARALLEL_MIN_PARTICLES
-/// disks. Otherwise the pairs in two fixed halves (split at a block boundary), scattered side by
-/// side: the pairs are in order of their first disk, so the first half owns the forces of the
-/// disks below the second half's first disk m and the second half those from m on; a force on a
-/// disk of the other range (pairs across the boundary of the two halves' regions, a small
-/// fraction) is kept aside in `spills` and added afterwards, the first half's before the
-/// second's. The halves do not depend on the thread count, so one thread (running them in turn)
-/// gives the same bits as two.
+/// The pairs' forces on `sys`: one scatter without `spills` or below the large-system size.
+/// Otherwise the pairs in two fixed halves (split at a chunk boundary), scattered side by side:
+/// the pairs are in order of their first disk, so the first half owns the forces of the disks
+/// below the second half's first disk m and the second half those from m on; a force on a disk
+/// of the other range (pairs across the boundary of the two halves' regions, a small fraction)
+/// is kept aside in `spills` and added afterwards, the first half's before the second's. The
+/// halves do not depend on the thread count, so one thread (running them in turn) gives the
+/// same bits as two.
 #[allow(clippy::too_many_arguments)]
-fn scatter(
+fn scatter<L: ContactLaw>(
     full: bool,
-    table: &PairTable,
+    table: &PairTable<L>,
     (pairs, contacts): Listed,
     sep: &impl Separation,
     spills: Option<&mut [Vec<(u32, Vec2)>; 2]>,
     per_atom_mass: bool,
+    history: &mut [L::History],
+    tuning: &Tuning,
     sys: &mut System,
 ) -> ContactStats {
     let tilt_rate = sys.cell.tilt_rate;
     let n = sys.len();
+    let chunk = tuning.pair_chunk;
     let (disks, force) = Disks::with_forces(sys);
     let job = |pairs, contacts, offset| Scatter {
         table,
@@ -710,18 +624,21 @@ fn scatter(
         sep,
         tilt_rate,
         disks: &disks,
+        chunk,
+        ahead: tuning.prefetch_ahead,
     };
-    let Some(spills) = spills.filter(|_| n >= PARALLEL_MIN_PARTICLES) else {
-        return job(pairs, contacts, 0).run(full, per_atom_mass, &mut AllForces(force));
+    let Some(spills) = spills.filter(|_| tuning.large(n)) else {
+        let all = &mut AllForces(force);
+        return job(pairs, contacts, 0).run(full, per_atom_mass, all, history);
     };
-    let half = ((pairs.len() / 2).div_ceil(BLOCK) * BLOCK).min(pairs.len());
+    let half = ((pairs.len() / 2).div_ceil(chunk) * chunk).min(pairs.len());
     // The smallest first disk of the second half (its first chunk: a chunk's head and tail
     // are each in order). Any m is correct; this one keeps the spills small.
-    let m = (pairs[half..(half + BLOCK).min(pairs.len())].iter())
+    let m = (pairs[half..(half + chunk).min(pairs.len())].iter())
         .map(|p| p[0] as usize)
         .min()
         .map_or(n, |m| m.min(n));
-    let split = (half / BLOCK).min(contacts.len());
+    let split = (half / chunk).min(contacts.len());
     let (first, second) = (
         job(&pairs[..half], &contacts[..split], 0),
         job(&pairs[half..], &contacts[split..], half),
@@ -742,9 +659,10 @@ fn scatter(
         force: high,
         spill: spill_high,
     };
+    let (h_low, h_high) = history.split_at_mut(if history.is_empty() { 0 } else { half });
     let (a, b) = rayon::join(
-        || first.run(full, per_atom_mass, &mut low),
-        || second.run(full, per_atom_mass, &mut high),
+        || first.run(full, per_atom_mass, &mut low, h_low),
+        || second.run(full, per_atom_mass, &mut high, h_high),
     );
     for &(k, f) in spills.iter().flatten() {
         force[k as usize] += f;
@@ -752,4 +670,84 @@ fn scatter(
     let mut total = a;
     total.merge(&b);
     total
+}
+
+/// Pair contact forces of `law` for the given pairs (minimum image) on one thread: f_i += f,
+/// f_j -= f in pair order (a reference for tests; no history).
+pub fn contact_forces<L: ContactLaw>(
+    table: &PairTable<L>,
+    pairs: &[[u32; 2]],
+    sys: &mut System,
+) -> ContactStats {
+    let per_atom_mass = has_per_atom_mass(sys);
+    let sep = ByMinImage(MinImage::new(&sys.cell));
+    let mut history = vec![L::History::default(); pairs.len()];
+    let h = if keeps_history::<L>() {
+        &mut history[..]
+    } else {
+        &mut []
+    };
+    let tuning = Tuning::default();
+    scatter(
+        true,
+        table,
+        (pairs, &[]),
+        &sep,
+        None,
+        per_atom_mass,
+        h,
+        &tuning,
+        sys,
+    )
+}
+
+/// The listed pairs' forces, by the list's image codes when it has them: on one scatter below
+/// the large-system size, in two halves above (see [`scatter`]).
+#[allow(clippy::too_many_arguments)]
+pub fn list_forces<L: ContactLaw>(
+    full: bool,
+    table: &PairTable<L>,
+    list: &VerletList,
+    spills: &mut [Vec<(u32, Vec2)>; 2],
+    per_atom_mass: bool,
+    history: &mut [L::History],
+    tuning: &Tuning,
+    sys: &mut System,
+) -> ContactStats {
+    let listed = (&list.pairs[..], &list.contacts[..]);
+    let h = if keeps_history::<L>() {
+        history
+    } else {
+        &mut []
+    };
+    if list.codes.len() == list.pairs.len() {
+        let sep = ByCode {
+            codes: &list.codes,
+            shifts: ImageShifts::new(&sys.cell),
+        };
+        scatter(
+            full,
+            table,
+            listed,
+            &sep,
+            Some(spills),
+            per_atom_mass,
+            h,
+            tuning,
+            sys,
+        )
+    } else {
+        let sep = ByMinImage(MinImage::new(&sys.cell));
+        scatter(
+            full,
+            table,
+            listed,
+            &sep,
+            Some(spills),
+            per_atom_mass,
+            h,
+            tuning,
+            sys,
+        )
+    }
 }

@@ -1,0 +1,259 @@
+//! The force field: the per-disk force terms (the drag first), the contacts of one law over the
+//! neighbour list, the flow they act in, and the statistics of the last evaluation.
+
+use super::contact::{ContactLaw, HistoryStore, PairTable};
+use super::pairs::{self, ContactStats};
+use super::{DragKernel, ForceTerm};
+use crate::boundary::Vec2;
+use crate::flow::Flow;
+use crate::neighbor::VerletList;
+use crate::params::Tuning;
+use crate::system::{Species, System};
+
+/// The contacts of one law, its type erased: the force field holds one.
+pub trait ContactModel: Send + Sync + std::fmt::Debug {
+    /// The law's name.
+    fn name(&self) -> &'static str;
+
+    /// Add the listed pairs' contact forces to `sys.force` (the list up to date); the whole
+    /// statistics when `full`, else the count and the deepest overlap.
+    #[allow(clippy::too_many_arguments)]
+    fn add_forces(
+        &mut self,
+        full: bool,
+        list: &VerletList,
+        spills: &mut [Vec<(u32, Vec2)>; 2],
+        per_atom_mass: bool,
+        tuning: &Tuning,
+        sys: &mut System,
+    ) -> ContactStats;
+
+    /// The list was rebuilt: carry the contacts' history over to its new pairs.
+    fn rebuilt(&mut self, list: &VerletList, sys: &System);
+
+    /// A reference: the contact forces of the given pairs (each by the minimum image) added to
+    /// `sys.force` on one thread, in pair order, with no history (for tests against the list).
+    fn pair_forces(&self, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats;
+
+    /// The `pair_coeff` lines of every species pair, or why LAMMPS cannot express the law.
+    fn lammps_pair_coeffs(&self) -> Result<String, String>;
+
+    /// A boxed copy.
+    fn clone_box(&self) -> Box<dyn ContactModel>;
+}
+
+impl Clone for Box<dyn ContactModel> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// A law with its table for a species list and its contacts' history.
+#[derive(Debug, Clone)]
+pub struct Contacts<L: ContactLaw> {
+    pub law: L,
+    pub table: PairTable<L>,
+    pub history: HistoryStore<L::History>,
+}
+
+impl<L: ContactLaw> Contacts<L> {
+    /// `law` for `species`.
+    pub fn new(law: L, species: &[Species]) -> Contacts<L> {
+        Contacts {
+            table: PairTable::new(&law, species),
+            law,
+            history: HistoryStore::default(),
+        }
+    }
+}
+
+impl<L: ContactLaw> ContactModel for Contacts<L> {
+    fn name(&self) -> &'static str {
+        self.law.name()
+    }
+
+    fn add_forces(
+        &mut self,
+        full: bool,
+        list: &VerletList,
+        spills: &mut [Vec<(u32, Vec2)>; 2],
+        per_atom_mass: bool,
+        tuning: &Tuning,
+        sys: &mut System,
+    ) -> ContactStats {
+        let history = &mut self.history.values[..];
+        pairs::list_forces(
+            full,
+            &self.table,
+            list,
+            spills,
+            per_atom_mass,
+            history,
+            tuning,
+            sys,
+        )
+    }
+
+    fn rebuilt(&mut self, list: &VerletList, sys: &System) {
+        if std::mem::size_of::<L::History>() != 0 {
+            self.history.rebuilt(&list.pairs, &sys.id, L::reverse);
+        }
+    }
+
+    fn pair_forces(&self, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
+        pairs::contact_forces(&self.table, pairs, sys)
+    }
+
+    fn lammps_pair_coeffs(&self) -> Result<String, String> {
+        let n = self.table.len();
+        let mut s = String::new();
+        for a in 0..n {
+            for b in a..n {
+                let args = self.law.lammps_pair_coeff(&self.table.get(a, b).coeffs)?;
+                s.push_str(&format!(
+                    "pair_coeff      {} {} {args} tangential linear_nohistory 0 0\n",
+                    a + 1,
+                    b + 1
+                ));
+            }
+        }
+        Ok(s.trim_end().to_string())
+    }
+
+    fn clone_box(&self) -> Box<dyn ContactModel> {
+        Box::new(self.clone())
+    }
+}
+
+/// Everything that produces forces: the per-disk terms, the contacts, the flow and the
+/// neighbour list.
+#[derive(Debug, Clone)]
+pub struct ForceField {
+    /// Per-disk force terms in order (the first sets the forces, the others add to them).
+    pub terms: Vec<Box<dyn ForceTerm>>,
+    /// The contacts of the disks.
+    pub contacts: Box<dyn ContactModel>,
+    /// The flow the terms act in.
+    pub flow: Box<dyn Flow>,
+    pub list: VerletList,
+    /// The engine's tuning parameters.
+    pub tuning: Tuning,
+    /// Statistics of the last evaluation.
+    pub stats: ContactStats,
+    /// Whether the next evaluations gather the whole [`ContactStats`] (true) or only the
+    /// contact count and the deepest overlap (false: virial and elastic energy stay zero),
+    /// for the steps whose statistics nobody reads.
+    pub full_stats: bool,
+    /// Forces each half of a large list gives to disks of the other half's range.
+    spills: [Vec<(u32, Vec2)>; 2],
+    /// Whether some disk's mass differs from its species' (masses do not change within a
+    /// stage, so this is found once, on the first evaluation).
+    per_atom_mass: Option<bool>,
+}
+
+impl ForceField {
+    /// A force field; the list is built on first use.
+    pub fn new(
+        terms: Vec<Box<dyn ForceTerm>>,
+        contacts: Box<dyn ContactModel>,
+        flow: Box<dyn Flow>,
+        mut list: VerletList,
+        tuning: Tuning,
+    ) -> ForceField {
+        list.tuning = tuning;
+        ForceField {
+            terms,
+            contacts,
+            flow,
+            list,
+            tuning,
+            stats: ContactStats::default(),
+            full_stats: true,
+            spills: [vec![], vec![]],
+            per_atom_mass: None,
+        }
+    }
+
+    /// Follow a [`System::reorder`]: the list is rebuilt on the next evaluation and the
+    /// statistics name the particles at their new indices.
+    pub fn reorder(&mut self, order: &[u32]) {
+        self.list.invalidate();
+        let mut new_index = vec![0u32; order.len()];
+        for (k, &old) in order.iter().enumerate() {
+            new_index[old as usize] = k as u32;
+        }
+        for i in &mut self.stats.max_overlap_pair {
+            if let Some(&k) = new_index.get(*i) {
+                *i = k as usize;
+            }
+        }
+    }
+
+    /// Compute all forces on `sys` from its positions and velocities.
+    pub fn compute(&mut self, sys: &mut System) {
+        self.update_list(sys);
+        self.apply_terms(sys);
+        self.add_pair_forces(sys);
+    }
+
+    /// [`compute`](Self::compute) when every force already holds [`fused`](Self::fused) at its
+    /// disk's current state (set by the integrator's pass that moved the disks, which saves a
+    /// pass over memory): the terms are redone only when the list's rebuild wrapped the disks
+    /// into the cell. The same bits as `compute`.
+    pub fn compute_fused(&mut self, sys: &mut System) {
+        if self.update_list(sys) {
+            self.apply_terms(sys);
+        }
+        self.add_pair_forces(sys);
+    }
+
+    /// The per-disk forces as one kernel an integrator may fuse into its pass over the disks:
+    /// when the field has one term and that term offers one.
+    pub fn fused(&self) -> Option<DragKernel<'_>> {
+        match &self.terms[..] {
+            [only] => only.fused(),
+            _ => None,
+        }
+    }
+
+    /// Bring the list up to date (the contacts' history follows a rebuild); true when it
+    /// rebuilt.
+    fn update_list(&mut self, sys: &mut System) -> bool {
+        let rebuilt = self.list.update(sys, self.flow.as_ref());
+        if rebuilt {
+            self.contacts.rebuilt(&self.list, sys);
+        }
+        rebuilt
+    }
+
+    /// Set the forces to the per-disk terms (zero without terms).
+    pub fn apply_terms(&self, sys: &mut System) {
+        let mut force = std::mem::take(&mut sys.force);
+        force.resize(sys.len(), Vec2::zeros());
+        match self.terms.split_first() {
+            Some((first, rest)) => {
+                first.set(sys, self.flow.as_ref(), &self.tuning, &mut force);
+                for t in rest {
+                    t.add(sys, self.flow.as_ref(), &self.tuning, &mut force);
+                }
+            }
+            None => force.fill(Vec2::zeros()),
+        }
+        sys.force = force;
+    }
+
+    /// Add the listed pairs' contact forces to the forces (the list up to date).
+    fn add_pair_forces(&mut self, sys: &mut System) {
+        let per_atom_mass = *self
+            .per_atom_mass
+            .get_or_insert_with(|| pairs::has_per_atom_mass(sys));
+        self.stats = self.contacts.add_forces(
+            self.full_stats,
+            &self.list,
+            &mut self.spills,
+            per_atom_mass,
+            &self.tuning,
+            sys,
+        );
+    }
+}

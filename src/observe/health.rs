@@ -1,0 +1,144 @@
+//! The health check after every step: finite positions and velocities, and no overlap deeper
+//! than a limit; and the last good state to fall back on.
+
+use super::{Observer, View};
+use crate::boundary::Vec2;
+use crate::error::{Error, Result};
+use crate::integrate::Dynamics;
+use crate::system::System;
+
+/// Check a state after a step: finite positions and velocities, and (when `overlap_limit` is
+/// given) no overlap deeper than `overlap_limit` times the smaller radius of the pair.
+pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -> Result<()> {
+    // A NaN or an infinity in any coordinate makes the sum non-finite (one vectorisable pass;
+    // the disk is looked for only then).
+    let coordinate_sum = |x: &Vec2, v: &Vec2| (x.x + x.y) + (v.x + v.y);
+    let mut lanes = [0.0f64; 4];
+    let (pos, vel) = (sys.pos.chunks_exact(4), sys.vel.chunks_exact(4));
+    let (pos_rest, vel_rest) = (pos.remainder(), vel.remainder());
+    for (x, v) in pos.zip(vel) {
+        for l in 0..4 {
+            lanes[l] += coordinate_sum(&x[l], &v[l]);
+        }
+    }
+    let rest: f64 = pos_rest
+        .iter()
+        .zip(vel_rest)
+        .map(|(x, v)| coordinate_sum(x, v))
+        .sum();
+    let total = lanes.iter().sum::<f64>() + rest;
+    let bad = if total.is_finite() {
+        None
+    } else {
+        (0..sys.len()).find(|&i| !coordinate_sum(&sys.pos[i], &sys.vel[i]).is_finite())
+    };
+    if let Some(i) = bad {
+        return Err(Error::BlowUp {
+            step: sys.step,
+            message: format!(
+                "the particle with id {} has a non-finite position or velocity",
+                sys.id[i] + 1
+            ),
+        });
+    }
+    let st = &dyn_.forces.stats;
+    let limit = overlap_limit.unwrap_or(f64::INFINITY);
+    if st.max_overlap_ratio > limit {
+        let [i, j] = st.max_overlap_pair;
+        return Err(Error::BlowUp {
+            step: sys.step,
+            message: format!(
+                "the particles with ids {} and {} overlap by {:.3} of the smaller radius (limit {limit:.3})",
+                sys.id[i] + 1,
+                sys.id[j] + 1,
+                st.max_overlap_ratio
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// [`check_health`] after every step it observes; keeps the deepest overlap seen.
+#[derive(Debug, Clone)]
+pub struct Health {
+    /// The deepest overlap allowed, in units of the smaller radius (None: any).
+    pub overlap_limit: Option<f64>,
+    /// The deepest overlap seen so far, in units of the smaller radius.
+    pub max_overlap: f64,
+}
+
+impl Health {
+    /// A check with this overlap limit.
+    pub fn new(overlap_limit: Option<f64>) -> Health {
+        Health {
+            overlap_limit,
+            max_overlap: 0.0,
+        }
+    }
+}
+
+impl Observer for Health {
+    fn observe(&mut self, v: &View) -> Result<()> {
+        check_health(v.state, v.dynamics, self.overlap_limit)?;
+        self.max_overlap = self
+            .max_overlap
+            .max(v.dynamics.forces.stats.max_overlap_ratio);
+        Ok(())
+    }
+}
+
+/// A copy of the state at the steps it observes (and at the start), to write when a later step
+/// fails; copied into the same buffers each time.
+#[derive(Debug, Clone)]
+pub struct LastGood {
+    pub state: System,
+}
+
+impl LastGood {
+    /// Keep `state` until the first observed step.
+    pub fn new(state: &System) -> LastGood {
+        LastGood {
+            state: state.clone(),
+        }
+    }
+}
+
+impl Observer for LastGood {
+    fn observe(&mut self, v: &View) -> Result<()> {
+        self.state.clone_from(v.state);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A NaN or an infinity in any coordinate of any disk (also among the last disks, past the
+    /// blocks of four) is a blow-up naming that disk by its id.
+    #[test]
+    fn check_health_finds_every_non_finite_coordinate() {
+        let mut cfg = crate::config::Config::default();
+        cfg.system.box_size = [18.0, 18.0];
+        let mut sys = crate::recipe::random_state(&cfg);
+        let n = sys.len();
+        let stage = crate::recipe::Stage::production(&cfg, 1);
+        let d = crate::recipe::dynamics(&cfg, &mut sys, stage);
+        assert!(check_health(&sys, &d, None).is_ok());
+        for (i, coord) in [(0, 0), (n / 2, 1), (n - 1, 2), (n - 2, 3)] {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut s = sys.clone();
+                s.id.reverse();
+                match coord {
+                    0 => s.pos[i].x = bad,
+                    1 => s.pos[i].y = bad,
+                    2 => s.vel[i].x = bad,
+                    _ => s.vel[i].y = bad,
+                }
+                let e = check_health(&s, &d, None).unwrap_err().to_string();
+                let id = format!("id {} ", n - i);
+                assert!(e.contains(&id), "{e} should name {id}");
+            }
+        }
+    }
+}

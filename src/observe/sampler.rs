@@ -1,0 +1,217 @@
+//! The time series (`timeseries.csv`: delta, kinetic energy, stresses) and the strip profiles
+//! averaged over the end of a run (`profiles.csv`), with the progress bar's report.
+
+use super::{Observer, View};
+use crate::analysis::{self, Strips};
+use crate::error::Result;
+use crate::flow::Flow;
+use crate::integrate::Dynamics;
+use crate::io::AtomicFile;
+use crate::system::System;
+use std::time::Instant;
+
+/// One row of the time series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub step: u64,
+    pub time: f64,
+    pub strain: f64,
+    pub delta: f64,
+    pub kinetic_energy: f64,
+    pub contacts: usize,
+    pub max_overlap: f64,
+    /// Contact part of the pressure tensor, sum d_x f_y / A.
+    pub pressure_xy_contact: f64,
+    /// Kinetic part of the pressure tensor, sum m dv_x dv_y / A.
+    pub pressure_xy_kinetic: f64,
+    pub tilt: f64,
+}
+
+impl Sample {
+    /// Column names of timeseries.csv.
+    pub const HEADER: &'static str = "step,t,strain,delta,kinetic_energy,contacts,max_overlap,pressure_xy_contact,pressure_xy_kinetic,shear_stress,tilt";
+
+    /// Measure the current state (`gdot` gives the strain gdot t).
+    pub fn measure(sys: &System, d: &Dynamics, gdot: f64) -> Sample {
+        let st = &d.forces.stats;
+        let flow = d.forces.flow.as_ref();
+        let pc = st.virial[1] / sys.cell.area();
+        let pk = analysis::kinetic_pressure_xy(sys, flow);
+        Sample {
+            step: sys.step,
+            time: sys.time,
+            strain: gdot * sys.time,
+            delta: analysis::delta(sys),
+            kinetic_energy: analysis::fluctuation_kinetic_energy(sys, flow),
+            contacts: st.contacts,
+            max_overlap: st.max_overlap_ratio,
+            pressure_xy_contact: pc,
+            pressure_xy_kinetic: pk,
+            tilt: sys.cell.tilt,
+        }
+    }
+
+    /// The CSV row (shear_stress = -(P_xy contact + P_xy kinetic)).
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            self.step,
+            self.time,
+            self.strain,
+            self.delta,
+            self.kinetic_energy,
+            self.contacts,
+            self.max_overlap,
+            self.pressure_xy_contact,
+            self.pressure_xy_kinetic,
+            -(self.pressure_xy_contact + self.pressure_xy_kinetic),
+            self.tilt
+        )
+    }
+}
+
+/// Time-averaged strip profiles.
+#[derive(Debug, Clone, Default)]
+pub struct ProfileAccumulator {
+    pub samples: usize,
+    pub area_fraction: Vec<Vec<f64>>,
+    pub vx_sum: Vec<f64>,
+    pub vx_count: Vec<usize>,
+    pub height: f64,
+}
+
+impl ProfileAccumulator {
+    /// Add one measurement.
+    pub fn add(&mut self, s: &Strips) {
+        if self.samples == 0 {
+            self.area_fraction = vec![vec![0.0; s.count.len()]; s.area_fraction.len()];
+            self.vx_sum = vec![0.0; s.count.len()];
+            self.vx_count = vec![0; s.count.len()];
+            self.height = s.height;
+        }
+        self.samples += 1;
+        for (acc, a) in self.area_fraction.iter_mut().zip(&s.area_fraction) {
+            for (x, y) in acc.iter_mut().zip(a) {
+                *x += y;
+            }
+        }
+        for k in 0..s.count.len() {
+            if s.count[k] > 0 {
+                self.vx_sum[k] += s.mean_vx[k] * s.count[k] as f64;
+                self.vx_count[k] += s.count[k];
+            }
+        }
+    }
+
+    /// profiles.csv text: y, the area fraction of each species a_<name> and in total c, the mean
+    /// particle velocity vx against the flow u, the local shear rate, the local viscous length
+    /// (Eq. zeta-final with the local |du/dy|, both mass conventions) and centres per sample.
+    pub fn csv(&self, sys: &System, flow: &dyn Flow, eta: f64) -> String {
+        let mut s = String::from("y");
+        for sp in &sys.species {
+            s.push_str(&format!(",a_{}", sp.name));
+        }
+        s.push_str(",c,vx,u,shear_rate,zeta,zeta_paper,centres_per_sample\n");
+        let n = self.samples.max(1) as f64;
+        for k in 0..self.vx_sum.len() {
+            let y = (k as f64 + 0.5) * self.height;
+            s.push_str(&format!("{y}"));
+            let mut c = 0.0;
+            for a in &self.area_fraction {
+                s.push_str(&format!(",{}", a[k] / n));
+                c += a[k] / n;
+            }
+            let vx = if self.vx_count[k] > 0 {
+                self.vx_sum[k] / self.vx_count[k] as f64
+            } else {
+                f64::NAN
+            };
+            let g = flow.shear_rate(y);
+            let (z, zp) = analysis::zeta_both(sys, g.abs(), eta);
+            s.push_str(&format!(
+                ",{c},{vx},{},{g},{z},{zp},{}\n",
+                crate::flow::velocity_x(flow, y),
+                self.vx_count[k] as f64 / n
+            ));
+        }
+        s
+    }
+}
+
+/// Samples the time series at the start and at the steps it observes, and accumulates the
+/// strip profiles from step `window_start` of the run on; reports on the progress bar.
+pub struct Sampler {
+    out: AtomicFile,
+    /// gdot, for the strain gdot t.
+    pub gdot: f64,
+    /// The first step of the run whose samples enter the profiles.
+    pub window_start: u64,
+    /// The first sample (of the start state).
+    pub first: Option<Sample>,
+    /// (strain, delta) of every sample.
+    pub delta_series: Vec<(f64, f64)>,
+    /// delta of the samples in the profile window.
+    pub window_deltas: Vec<f64>,
+    pub profiles: ProfileAccumulator,
+    bar: indicatif::ProgressBar,
+    started: Instant,
+}
+
+impl Sampler {
+    /// A sampler writing `out`, reporting on `bar`.
+    pub fn new(out: AtomicFile, gdot: f64, window_start: u64, bar: indicatif::ProgressBar) -> Self {
+        Sampler {
+            out,
+            gdot,
+            window_start,
+            first: None,
+            delta_series: vec![],
+            window_deltas: vec![],
+            profiles: ProfileAccumulator::default(),
+            bar,
+            started: Instant::now(),
+        }
+    }
+
+    fn row(&mut self, s: &Sample) -> Result<()> {
+        writeln!(self.out.writer(), "{}", s.csv()).map_err(|e| self.out.err(e))?;
+        self.delta_series.push((s.strain, s.delta));
+        Ok(())
+    }
+}
+
+impl Observer for Sampler {
+    fn begin(&mut self, v: &View) -> Result<()> {
+        writeln!(self.out.writer(), "{}", Sample::HEADER).map_err(|e| self.out.err(e))?;
+        let s = Sample::measure(v.state, v.dynamics, self.gdot);
+        self.first = Some(s);
+        self.started = Instant::now();
+        self.row(&s)
+    }
+
+    fn observe(&mut self, v: &View) -> Result<()> {
+        let s = Sample::measure(v.state, v.dynamics, self.gdot);
+        self.row(&s)?;
+        if v.step >= self.window_start {
+            self.profiles.add(&Strips::measure(v.state, 1.0));
+            self.window_deltas.push(s.delta);
+        }
+        self.bar.set_position(v.step);
+        let elapsed = self.started.elapsed().as_secs_f64().max(1e-9);
+        let rate = v.state.len() as f64 * v.step as f64 / elapsed;
+        self.bar.set_message(format!(
+            "strain {:.1}  delta {:.4}  {:.2e} particle-steps/s",
+            s.strain, s.delta, rate
+        ));
+        Ok(())
+    }
+
+    fn end(&mut self, _v: &View) -> Result<()> {
+        self.bar.finish_and_clear();
+        self.out.finish()
+    }
+
+    fn reads_contact_stats(&self) -> bool {
+        true
+    }
+}

@@ -1,0 +1,63 @@
+//! Snapshots like the paper's Figs. 3 and 4 (`snapshot_initial.png`, then one at each of the
+//! figure's strains the run passes: `snapshot_strain_020.png`, ...).
+
+use super::{Observer, View};
+use crate::error::Result;
+use crate::system::System;
+use std::path::PathBuf;
+
+/// Draws the start state, and the state at each strain of `strains` the run reaches.
+#[derive(Debug, Clone)]
+pub struct Snapshots {
+    pub dir: PathBuf,
+    /// gdot, for the strain gdot t.
+    pub gdot: f64,
+    /// The |v_x| drawn black.
+    pub v_scale: f64,
+    /// The strains to draw at, ascending.
+    pub strains: Vec<f64>,
+    next: usize,
+}
+
+impl Snapshots {
+    /// Snapshots into `dir` at the paper's Fig. 4 strains 0, 20, 70, 110, 220.
+    pub fn new(dir: PathBuf, gdot: f64, v_scale: f64) -> Snapshots {
+        Snapshots {
+            dir,
+            gdot,
+            v_scale,
+            strains: vec![0.0, 20.0, 70.0, 110.0, 220.0],
+            next: 0,
+        }
+    }
+
+    /// Draw `sys` to `name` in the folder.
+    pub fn draw(&self, sys: &System, name: &str) -> Result<()> {
+        let title = format!(
+            "gdot*t = {:.1}   delta = {:.4}",
+            self.gdot * sys.time,
+            crate::analysis::delta(sys)
+        );
+        crate::plot::snapshot(sys, &self.dir.join(name), 800, self.v_scale, &title)
+    }
+}
+
+impl Observer for Snapshots {
+    fn begin(&mut self, v: &View) -> Result<()> {
+        let strain = self.gdot * v.state.time;
+        while self.next < self.strains.len() && self.strains[self.next] <= strain + 1e-9 {
+            self.next += 1;
+        }
+        self.draw(v.state, "snapshot_initial.png")
+    }
+
+    fn observe(&mut self, v: &View) -> Result<()> {
+        let strain = self.gdot * v.state.time;
+        if self.next < self.strains.len() && strain >= self.strains[self.next] - 1e-9 {
+            let name = format!("snapshot_strain_{:03}.png", self.strains[self.next] as u64);
+            self.draw(v.state, &name)?;
+            self.next += 1;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,67 @@
+//! The engine's tuning parameters in one documented struct (as rapier's
+//! `IntegrationParameters`): how work is split into blocks and threads, how far the force loop
+//! prefetches, how much checking may keep a neighbour list. None of them changes the physics;
+//! [`Tuning::default`] is what every measurement in `docs/performance.md` used.
+//!
+//! Results are the same at any thread count for given tuning; `pair_chunk` also fixes the order
+//! in which contact forces and statistics are summed, so another value changes results at the
+//! level of rounding.
+
+use serde::{Deserialize, Serialize};
+
+/// Tuning parameters of the engine's loops.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tuning {
+    /// Smallest system whose per-disk passes, neighbour search and force loop run on several
+    /// threads, whose force loop prefetches the second disks of its pairs, and whose thread
+    /// pool is kept awake while it steps. Default 20 000: below it one step is too short
+    /// (about 25 us at 1 455 disks) for the threads' hand-offs to pay.
+    pub parallel_min_disks: usize,
+    /// Disks per block of a per-disk pass on several threads: each thread runs plain loops
+    /// over whole blocks. Default 4096.
+    pub disk_block: usize,
+    /// Pairs per chunk of the neighbour list: each chunk holds its pairs touching at the build
+    /// first, and the force loop sums its statistics per chunk (fixed, so that sums do not
+    /// depend on the thread count). Default 4096.
+    pub pair_chunk: usize,
+    /// Disks per chunk of the parallel neighbour search (the chunks' pairs are joined in
+    /// order). Default 4096.
+    pub search_chunk: usize,
+    /// Pairs ahead of the current ones whose second disk the force loop of a large system
+    /// prefetches. Default 16 (8 and 32 measured the same within noise).
+    pub prefetch_ahead: usize,
+    /// Candidates per disk that the checks of the fast disks may visit over a list's life
+    /// before the list is rebuilt instead. Default 2 (a build visits about 9 per disk in the
+    /// standard case and costs several times more per candidate; measured best of 2, 4, 8, 16).
+    pub check_budget: usize,
+    /// Side, in mean radii, of the squares of the Z-order (Morton) curve along which disks are
+    /// renumbered. Default 4 (a few disks each).
+    pub order_square: f64,
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Tuning {
+            parallel_min_disks: 20_000,
+            disk_block: 4096,
+            pair_chunk: 4096,
+            search_chunk: 4096,
+            prefetch_ahead: 16,
+            check_budget: 2,
+            order_square: 4.0,
+        }
+    }
+}
+
+impl Tuning {
+    /// True when per-disk loops over `n` disks run on several threads (results are the same).
+    pub fn parallel(&self, n: usize) -> bool {
+        n >= self.parallel_min_disks && rayon::current_num_threads() > 1
+    }
+
+    /// True when a system of `n` disks takes the large-system paths (the force loop in two
+    /// halves, prefetching), at any thread count.
+    pub fn large(&self, n: usize) -> bool {
+        n >= self.parallel_min_disks
+    }
+}
