@@ -47,7 +47,7 @@ fn engine(c: &mut Criterion) {
                     steps: 0,
                 },
             );
-            let mut integ = lanes::integrate::from_kind(kind);
+            let mut integ = lanes::recipe::integrator(kind);
             integ.setup(&mut sys, &mut d);
             b.iter(|| integ.step(&mut sys, &mut d))
         });

@@ -29,7 +29,7 @@ fn main() {
             c.integrator.sort_every = k;
         }
         let mut d = lanes::recipe::dynamics(&c, &mut sys, stage);
-        let mut integ = lanes::integrate::from_kind(c.integrator.kind);
+        let mut integ = lanes::recipe::integrator(c.integrator.kind);
         integ.setup(&mut sys, &mut d);
         d.forces.full_stats = false;
         let block = total / 10;

@@ -7,7 +7,7 @@ use crate::boundary::{Cell, Vec2};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::flow::{self, Flow, FlowParams};
-use crate::integrate::{self, Dynamics, TiltSchedule};
+use crate::integrate::{self, Dynamics, Integrator, TiltSchedule};
 use crate::model::contact::{hertz, linear};
 use crate::model::{ContactModel, Contacts, Drag, ForceField, ForceTerm};
 use crate::neighbor::{RebuildRule, VerletList};
@@ -80,10 +80,7 @@ pub fn contacts(config: &Config, restitution: f64, species: &[Species]) -> Box<d
     let stiffness = config.contact.stiffness;
     match config.contact.law.as_str() {
         hertz::NAME => Box::new(Contacts::new(
-            hertz::HertzTsuji {
-                restitution,
-                stiffness,
-            },
+            hertz::HertzTsuji::new(restitution, stiffness),
             species,
         )),
         _ => Box::new(Contacts::new(
@@ -93,6 +90,16 @@ pub fn contacts(config: &Config, restitution: f64, species: &[Species]) -> Box<d
             },
             species,
         )),
+    }
+}
+
+/// The integrator a config names.
+pub fn integrator(kind: crate::config::IntegratorKind) -> Box<dyn Integrator> {
+    use crate::config::IntegratorKind;
+    match kind {
+        IntegratorKind::Gear => Box::new(integrate::Gear::default()),
+        IntegratorKind::Verlet => Box::new(integrate::VelocityVerlet::default()),
+        IntegratorKind::LammpsVerlet => Box::new(integrate::LammpsVerlet::default()),
     }
 }
 
@@ -146,9 +153,7 @@ pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Dynamics {
             sys.cell.tilt_rate = 0.0;
             TiltSchedule::Fixed
         }
-        Some(gdot) => {
-            integrate::from_kind(config.integrator.kind).tilt_schedule(sys, gdot, dt, stage.steps)
-        }
+        Some(gdot) => integrator(config.integrator.kind).tilt_schedule(sys, gdot, dt, stage.steps),
     };
     let list = list(config, rate.is_some());
     Dynamics {
@@ -162,7 +167,7 @@ pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Dynamics {
 /// A simulation of one stage of `config` from `sys` (the integrator set up).
 pub fn simulation<'o>(config: &Config, mut sys: System, stage: Stage) -> Simulation<'o> {
     let d = dynamics(config, &mut sys, stage);
-    Simulation::new(sys, d, integrate::from_kind(config.integrator.kind))
+    Simulation::new(sys, d, integrator(config.integrator.kind))
 }
 
 /// The production of `config` from `sys`, as long as the config's run.

@@ -31,7 +31,7 @@ fn stepped(c: &Config, runs: &[u64]) -> System {
         steps: STEPS,
     };
     let mut d = recipe::dynamics(c, &mut sys, stage);
-    let mut integ = lanes::integrate::from_kind(c.integrator.kind);
+    let mut integ = lanes::recipe::integrator(c.integrator.kind);
     integ.setup(&mut sys, &mut d);
     for &n in runs {
         integ.advance_by(&mut sys, &mut d, n);

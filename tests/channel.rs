@@ -181,3 +181,46 @@ fn uniform_state_has_a_flat_concentration_profile() {
         );
     }
 }
+
+/// Couette flow between walls moving with the fluid: the reflection at a moving wall is the
+/// wall's velocity plus the reflected relative velocity, which for a wall moving along itself is
+/// the reflection at rest; the disks' mean velocity follows u = gdot (y - y_c); a Couette config
+/// needs walls.
+#[test]
+fn couette_walls_reflect_in_their_frame_and_the_disks_follow_the_linear_profile() {
+    let mut cfg = channel_config(IntegratorKind::Verlet);
+    cfg.fluid.flow = "couette".into();
+    cfg.fluid.shear_rate = 0.02;
+    cfg.system.box_size = [40.0, 40.0];
+    let flow = recipe::flow(&cfg, &Cell::walls(40.0, 40.0)).unwrap();
+    let [lo, hi] = flow.wall_velocity();
+    assert_eq!((lo, hi), (-0.4, 0.4));
+    // One disk through the lower wall: reflected in the wall's frame (dyadic numbers, exact).
+    let mut sys = System::new(Cell::walls(40.0, 40.0), lanes::recipe::species(&cfg));
+    sys.push(0, V::new(5.0, 0.5), V::new(0.5, -0.5));
+    lanes::integrate::reflect_walls(&mut sys, |_| {});
+    let u = -0.25;
+    let relative = V::new(0.5 - u, 0.5);
+    assert_eq!(sys.vel[0], relative + V::new(u, 0.0));
+    assert_eq!(sys.pos[0].y, 2.0 * sys.radius[0] - 0.5);
+    // A dense Couette channel: the mean v_x of each band of disks follows the profile.
+    cfg.preparation.damped_until = 5.0;
+    cfg.preparation.elastic_until = 10.0;
+    let sys = recipe::prepare(&cfg).unwrap();
+    let mut sim = recipe::simulation(&cfg, sys, Stage::production(&cfg, 3000));
+    sim.advance(3000);
+    let s = Strips::measure(&sim.state, 4.0);
+    for k in 1..s.count.len() - 1 {
+        let y = s.center(k);
+        let want = 0.02 * (y - 20.0);
+        assert!(
+            (s.mean_vx[k] - want).abs() < 0.05,
+            "band at y = {y}: v_x {} against u {want}",
+            s.mean_vx[k]
+        );
+    }
+    let e = Config::load(None, &["fluid.flow=\"couette\"".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("needs system.boundary = \"walls\""), "{e}");
+}

@@ -25,12 +25,14 @@ fn golden(name: &str) -> std::path::PathBuf {
 }
 
 /// The cases whose LAMMPS outputs are kept in reference/lammps (small files).
-const GOLDEN: [&str; 5] = [
+const GOLDEN: [&str; 7] = [
     "collisions",
     "relaxation",
     "lees_edwards",
     "three_species",
     "channel",
+    "hertz",
+    "couette",
 ];
 
 #[test]

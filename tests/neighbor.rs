@@ -120,7 +120,7 @@ fn check_no_contact_missed(
     if let Some(b) = check_budget {
         d.forces.list.tuning.check_budget = b;
     }
-    let mut integ = lanes::integrate::from_kind(cfg.integrator.kind);
+    let mut integ = lanes::recipe::integrator(cfg.integrator.kind);
     integ.setup(&mut sys, &mut d);
     let all = brute_pairs(sys.len());
     // Force evaluations of disks lying outside the cell (positions are wrapped only at builds).

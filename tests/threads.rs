@@ -25,7 +25,7 @@ fn run(threads: usize, kind: IntegratorKind) -> (lanes::system::System, u64, u64
                 steps: 60,
             },
         );
-        let mut integ = lanes::integrate::from_kind(kind);
+        let mut integ = lanes::recipe::integrator(kind);
         integ.setup(&mut sys, &mut d);
         for _ in 0..60 {
             integ.advance(&mut sys, &mut d);

@@ -10,16 +10,15 @@
 //!
 //! LAMMPS: `fix addforce` with 6 pi eta r_T gdot (y - y_c), `fix wall/reflect` per species.
 
-use super::{Flow, FlowEntry, FlowParams, Profile, Shape};
+use super::shear::Shear;
+use super::{Flow, FlowEntry, FlowParams, Profile};
 use crate::boundary::{BoundaryKind, Vec2};
 
-/// u = gdot (y - y_c) e_x between walls moving with u(0) and u(L).
+/// u = gdot (y - y_c) e_x between walls moving with u(0) and u(L): the simple shear's field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Couette {
-    /// gdot.
-    pub rate: f64,
-    /// y_c.
-    pub y_center: f64,
+    /// The field, gdot (y - y_c).
+    pub shear: Shear,
     /// L.
     pub height: f64,
 }
@@ -31,8 +30,10 @@ pub const ENTRY: FlowEntry = FlowEntry {
     boundaries: &[BoundaryKind::Walls],
     build: |p: &FlowParams| {
         Box::new(Couette {
-            rate: p.shear_rate,
-            y_center: 0.5 * p.ly,
+            shear: Shear {
+                rate: p.shear_rate,
+                y_center: 0.5 * p.ly,
+            },
             height: p.ly,
         })
     },
@@ -42,32 +43,21 @@ impl Flow for Couette {
     fn name(&self) -> &'static str {
         ENTRY.name
     }
-    fn velocity(&self, x: Vec2, _t: f64) -> Vec2 {
-        Vec2::new(self.rate * (x.y - self.y_center), 0.0)
+    fn velocity(&self, x: Vec2, t: f64) -> Vec2 {
+        self.shear.velocity(x, t)
     }
     fn profile(&self) -> Option<Profile> {
-        Some(Profile {
-            amplitude: self.rate,
-            shape: Shape::linear(self.y_center),
-        })
+        self.shear.profile()
     }
-    fn shear_rate(&self, _y: f64) -> f64 {
-        self.rate
+    fn shear_rate(&self, y: f64) -> f64 {
+        self.shear.shear_rate(y)
     }
     fn max_shear_rate(&self) -> f64 {
-        self.rate.abs()
+        self.shear.max_shear_rate()
     }
     fn wall_velocity(&self) -> [f64; 2] {
-        [
-            self.rate * (0.0 - self.y_center),
-            self.rate * (self.height - self.y_center),
-        ]
-    }
-    fn lammps(&self) -> Result<(), String> {
-        Ok(())
-    }
-    fn clone_box(&self) -> Box<dyn Flow> {
-        Box::new(*self)
+        let u = |y| self.velocity(Vec2::new(0.0, y), 0.0).x;
+        [u(0.0), u(self.height)]
     }
 }
 

@@ -134,7 +134,7 @@ impl Profile {
 }
 
 /// A background flow.
-pub trait Flow: Send + Sync + std::fmt::Debug {
+pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
     /// The name in configs (`fluid.flow`).
     fn name(&self) -> &'static str;
 
@@ -167,11 +167,29 @@ pub trait Flow: Send + Sync + std::fmt::Debug {
     /// Whether LAMMPS can express the flow: Ok when the deck's `fix addforce`, `velocity set`
     /// and `fix deform` (from [`profile`](Self::profile) and
     /// [`boundary_shear_rate`](Self::boundary_shear_rate)) and `fix wall/reflect` give it
-    /// exactly; otherwise the reason, for a refusal that names `fluid.flow`.
-    fn lammps(&self) -> Result<(), String>;
+    /// exactly (by default: when it is a profile); otherwise the reason, for a refusal that
+    /// names `fluid.flow`.
+    fn lammps(&self) -> Result<(), String> {
+        match self.profile() {
+            Some(_) => Ok(()),
+            None => Err(format!(
+                "the flow `{}` is not a profile u(y) that fix addforce can evaluate",
+                self.name()
+            )),
+        }
+    }
+}
 
+/// Boxed copies of flows (every `Flow + Clone` has one).
+pub trait FlowClone {
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Flow>;
+}
+
+impl<T: Flow + Clone + 'static> FlowClone for T {
+    fn clone_box(&self) -> Box<dyn Flow> {
+        Box::new(self.clone())
+    }
 }
 
 impl Clone for Box<dyn Flow> {

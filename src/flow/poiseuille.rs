@@ -57,12 +57,6 @@ impl Flow for Poiseuille {
     fn max_shear_rate(&self) -> f64 {
         (4.0 * self.max_velocity / self.height).abs()
     }
-    fn lammps(&self) -> Result<(), String> {
-        Ok(())
-    }
-    fn clone_box(&self) -> Box<dyn Flow> {
-        Box::new(*self)
-    }
 }
 
 #[cfg(test)]

@@ -40,12 +40,6 @@ impl Flow for Rest {
     fn max_shear_rate(&self) -> f64 {
         0.0
     }
-    fn lammps(&self) -> Result<(), String> {
-        Ok(())
-    }
-    fn clone_box(&self) -> Box<dyn Flow> {
-        Box::new(*self)
-    }
 }
 
 #[cfg(test)]

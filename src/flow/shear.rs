@@ -51,12 +51,6 @@ impl Flow for Shear {
     fn boundary_shear_rate(&self) -> Option<f64> {
         (self.rate != 0.0).then_some(self.rate)
     }
-    fn lammps(&self) -> Result<(), String> {
-        Ok(())
-    }
-    fn clone_box(&self) -> Box<dyn Flow> {
-        Box::new(*self)
-    }
 }
 
 #[cfg(test)]

@@ -103,7 +103,9 @@ pub trait Integrator: Send {
 
 /// Reflect every disk whose surface passed a wall (centre beyond r_i from y = 0 or y = ly) as
 /// LAMMPS's `fix wall/reflect` with one wall per species at ylo + r and yhi - r:
-/// y -> 2c - y and v_y -> -v_y. Calls `mirror(i)` for each reflected disk.
+/// y -> 2c - y and v_y -> -v_y. Calls `mirror(i)` for each reflected disk. A wall moving along x
+/// with velocity U (Couette) gives the same: the reflected velocity relative to the wall plus
+/// the wall's, (v_x - U, -v_y) + (U, 0), is (v_x, -v_y).
 pub fn reflect_walls(sys: &mut System, mut mirror: impl FnMut(usize)) {
     if sys.cell.y_periodic {
         return;
@@ -125,15 +127,5 @@ pub fn reflect_walls(sys: &mut System, mut mirror: impl FnMut(usize)) {
             sys.vel[i].y = -sys.vel[i].y;
             mirror(i);
         }
-    }
-}
-
-/// Build the integrator named in a config.
-pub fn from_kind(kind: crate::config::IntegratorKind) -> Box<dyn Integrator> {
-    use crate::config::IntegratorKind;
-    match kind {
-        IntegratorKind::Gear => Box::new(Gear::default()),
-        IntegratorKind::Verlet => Box::new(VelocityVerlet::default()),
-        IntegratorKind::LammpsVerlet => Box::new(LammpsVerlet::default()),
     }
 }

@@ -34,6 +34,10 @@ impl VelocityVerlet {
     }
 }
 
+/// The form in [`KickDrift::go`] that leaves the forces alone (walls: the drag follows the
+/// reflections).
+const KEEP_FORCE: u8 = u8::MAX;
+
 /// The opening of a step over a run of disks: v += dt/2 f/m (twice when the last step's closing
 /// kick was left to it), x += dt v, and, with a `drag`, f = the drag at the new state.
 struct KickDrift<'a> {
@@ -55,15 +59,17 @@ impl KickDrift<'_> {
     /// One plain loop per case, so that each stays tight.
     #[inline(always)]
     fn run(&self, r: Run) {
+        let off = crate::model::DragKernel::OFF;
         match (self.drag, self.twice) {
-            (None, true) => self.go_keep::<true>(r),
-            (None, false) => self.go_keep::<false>(r),
+            (None, true) => self.go::<true, KEEP_FORCE>(r, off),
+            (None, false) => self.go::<false, KEEP_FORCE>(r, off),
             (Some(d), true) => crate::with_drag_form!(d.form, F => self.go::<true, F>(r, d)),
             (Some(d), false) => crate::with_drag_form!(d.form, F => self.go::<false, F>(r, d)),
         }
     }
 
-    /// The loop that sets the forces to the drag, of form `DRAG`.
+    /// The loop for one case: the forces set to the drag of form `DRAG`, or left alone for
+    /// [`KEEP_FORCE`].
     #[inline(always)]
     fn go<const TWICE: bool, const DRAG: u8>(&self, r: Run, drag: crate::model::DragKernel) {
         let dt = self.dt;
@@ -81,25 +87,9 @@ impl KickDrift<'_> {
             pos.x += dt * vel.x;
             pos.y += dt * vel.y;
             (*x, *v) = (pos, vel);
-            *f = drag.at::<DRAG>(k, vel, pos.y);
-        }
-    }
-
-    /// The loop that leaves the forces alone.
-    #[inline(always)]
-    fn go_keep<const TWICE: bool>(&self, r: Run) {
-        let dt = self.dt;
-        for ((x, v), (f, &dtfm)) in (r.x.iter_mut().zip(r.v)).zip(r.f.iter().zip(r.dtfm)) {
-            let (mut pos, mut vel, force) = (*x, *v, *f);
-            if TWICE {
-                vel.x += dtfm * force.x;
-                vel.y += dtfm * force.y;
+            if DRAG != KEEP_FORCE {
+                *f = drag.at::<DRAG>(k, vel, pos.y);
             }
-            vel.x += dtfm * force.x;
-            vel.y += dtfm * force.y;
-            pos.x += dt * vel.x;
-            pos.y += dt * vel.y;
-            (*x, *v) = (pos, vel);
         }
     }
 }

@@ -91,7 +91,7 @@ impl Case {
             steps: self.steps(),
         };
         let mut d = recipe::dynamics(&cfg, &mut sys, stage);
-        let mut integ = integrate::from_kind(kind);
+        let mut integ = crate::recipe::integrator(kind);
         integ.setup(&mut sys, &mut d);
         (sys, d, integ)
     }
@@ -801,8 +801,52 @@ pub fn case_crossing() -> Result<Case> {
     Ok(Case::new("crossing", about, cfg, state, 400, 2, rule, 1e-9))
 }
 
+/// Case 8: the Hertz law with Tsuji's damping (`contact.law = "hertz"`, e = 0.7): binary
+/// collisions of every species pair and a sheared dense box of two species.
+pub fn case_hertz() -> Result<Case> {
+    let mut cfg = base_config();
+    cfg.contact.law = "hertz".into();
+    cfg.contact.restitution = 0.7;
+    cfg.system.box_size = [30.0, 30.0];
+    cfg.system.area_fraction = 0.5;
+    cfg.integrator.skin = 0.5;
+    cfg.fluid.shear_rate = 0.02;
+    let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
+    let counts = cfg.species_counts();
+    let total: usize = counts.iter().sum();
+    scatter(&mut sys, total, 8, |i| usize::from(i < counts[1]));
+    recipe::start_flow(&cfg, &mut sys)?;
+    // Random kicks, so that disks collide at once.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(8);
+    for v in &mut sys.vel {
+        *v += Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.4;
+    }
+    let about = "Hertz contacts with Tsuji damping, e = 0.7, sheared";
+    let rule = RebuildKind::EveryStep;
+    Ok(Case::new("hertz", about, cfg, sys, 1000, 20, rule, 1e-10))
+}
+
+/// Case 9: Couette flow between walls moving with the fluid (`fluid.flow = "couette"`), disks
+/// kicked toward the walls.
+pub fn case_couette() -> Result<Case> {
+    let mut cfg = base_config();
+    cfg.system.boundary = BoundaryKind::Walls;
+    cfg.fluid.flow = "couette".into();
+    cfg.fluid.shear_rate = 0.02;
+    cfg.system.box_size = [30.0, 30.0];
+    let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
+    scatter(&mut sys, 20, 9, |i| usize::from(i < 3));
+    recipe::start_flow(&cfg, &mut sys)?;
+    for (i, v) in sys.vel.iter_mut().enumerate() {
+        v.y = if i % 2 == 0 { 0.3 } else { -0.3 };
+    }
+    let about = "Couette flow between moving walls";
+    let rule = RebuildKind::EveryStep;
+    Ok(Case::new("couette", about, cfg, sys, 2000, 50, rule, 1e-10))
+}
+
 /// All case names.
-pub const CASES: [&str; 8] = [
+pub const CASES: [&str; 10] = [
     "collisions",
     "relaxation",
     "lees_edwards",
@@ -810,6 +854,8 @@ pub const CASES: [&str; 8] = [
     "three_species",
     "channel",
     "crossing",
+    "hertz",
+    "couette",
     "dense_long",
 ];
 
@@ -824,6 +870,8 @@ pub fn case(name: &str) -> Result<Case> {
         "three_species" => case_three_species(),
         "channel" => case_channel(),
         "crossing" => case_crossing(),
+        "hertz" => case_hertz(),
+        "couette" => case_couette(),
         other => Err(Error::config(
             "CASE",
             other,

@@ -76,6 +76,18 @@ pub struct DragKernel<'a> {
     pub form: u8,
 }
 
+/// The coefficients of no drag.
+static NO_DRAG: [[f64; 2]; 256] = [[0.0; 2]; 256];
+
+impl DragKernel<'static> {
+    /// No drag (form `OFF`).
+    pub const OFF: DragKernel<'static> = DragKernel {
+        coeffs: &NO_DRAG,
+        shape: Shape::FLAT,
+        form: drag_form::OFF,
+    };
+}
+
 impl DragKernel<'_> {
     /// The drag on a disk of species byte `k` at velocity `v` and height `y`, for `FORM` =
     /// `self.form`.

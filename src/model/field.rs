@@ -40,6 +40,9 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug {
 
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn ContactModel>;
+
+    /// The model as `Any`, to reach a law's own type (its history, its coefficients).
+    fn as_any(&self) -> &dyn std::any::Any;
 }
 
 impl Clone for Box<dyn ContactModel> {
@@ -122,6 +125,10 @@ impl<L: ContactLaw> ContactModel for Contacts<L> {
 
     fn clone_box(&self) -> Box<dyn ContactModel> {
         Box::new(self.clone())
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }
 

@@ -751,3 +751,105 @@ pub fn list_forces<L: ContactLaw>(
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::Cell;
+    use crate::model::contact::{hertz::HertzTsuji, linear::LinearDamped};
+    use crate::system::Species;
+    use rand::{RngExt, SeedableRng};
+
+    /// A small sheared box crowded with disks of two sizes (most pairs touch), random velocities,
+    /// and masses of their species or (`per_atom`) their own.
+    fn crowd(per_atom: bool) -> System {
+        let species = vec![
+            Species {
+                name: "small".into(),
+                radius: 0.875,
+                mass: 0.765625,
+            },
+            Species {
+                name: "big".into(),
+                radius: 3.5,
+                mass: 12.25,
+            },
+        ];
+        let mut cell = Cell::lees_edwards(9.0, 9.0, 0.3);
+        cell.tilt = 1.7;
+        let mut sys = System::new(cell, species);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for k in 0..48 {
+            let x = Vec2::new(rng.random::<f64>() * 9.0, rng.random::<f64>() * 9.0);
+            let v = Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+            sys.push(usize::from(k % 6 == 0), x, v);
+            if per_atom {
+                let m = sys.mass[k] * (0.5 + rng.random::<f64>());
+                sys.mass[k] = m;
+            }
+        }
+        sys
+    }
+
+    /// Every lane of the vector kernel gives the bits of the one-pair kernel, for both laws,
+    /// with species and with per-disk masses, on random pairs (touching or not).
+    fn lanes_equal_scalar<L: ContactLaw>(law: L) {
+        for per_atom in [false, true] {
+            let sys = crowd(per_atom);
+            let table = PairTable::new(&law, &sys.species);
+            let disks = Disks {
+                pos: &sys.pos,
+                vel: &sys.vel,
+                radius: &sys.radius,
+                kind: &sys.kind,
+                mass: &sys.mass,
+            };
+            let local = Local::new(&disks, sys.len());
+            let sep = ByMinImage(MinImage::new(&sys.cell));
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+            let (mut touching, mut apart) = (0, 0);
+            for _ in 0..2000 {
+                let ij: [(usize, usize); LANES] = std::array::from_fn(|_| {
+                    let i = rng.random_range(0..sys.len());
+                    let j = (i + rng.random_range(1..sys.len())) % sys.len();
+                    (i, j)
+                });
+                let tilt_rate = sys.cell.tilt_rate;
+                let lanes = if per_atom {
+                    pair_forces_lanes::<L, true, _>(&table, tilt_rate, &local, &sep, ij, [0; 4])
+                } else {
+                    pair_forces_lanes::<L, false, _>(&table, tilt_rate, &local, &sep, ij, [0; 4])
+                };
+                for (l, &(i, j)) in ij.iter().enumerate() {
+                    let (d, ny) = sep.get(0, local.pos(i), local.pos(j));
+                    let mut h = L::History::default();
+                    let one = if per_atom {
+                        pair_force::<L, true>(&table, tilt_rate, &local, i, j, d, ny, &mut h)
+                    } else {
+                        pair_force::<L, false>(&table, tilt_rate, &local, i, j, d, ny, &mut h)
+                    };
+                    match (&lanes[l], one) {
+                        (Some((a, _)), Some((b, _))) => {
+                            touching += 1;
+                            let bits =
+                                |p: &PairForce| [p.f.x, p.f.y, p.delta, p.ratio].map(f64::to_bits);
+                            assert_eq!(bits(a), bits(&b), "pair {i} {j}");
+                        }
+                        (None, None) => apart += 1,
+                        _ => panic!("pair {i} {j}: the kernels disagree on touching"),
+                    }
+                }
+            }
+            assert!(
+                touching > 1000 && apart > 1000,
+                "{touching} touching, {apart} apart"
+            );
+        }
+    }
+
+    #[test]
+    fn vector_lanes_give_the_bits_of_the_scalar_kernel() {
+        lanes_equal_scalar(LinearDamped::paper(0.8));
+        lanes_equal_scalar(HertzTsuji::new(0.7, 1.0));
+    }
+}

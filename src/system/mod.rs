@@ -42,6 +42,17 @@ pub struct Species {
     pub mass: f64,
 }
 
+impl Species {
+    /// A disk of radius 1 and mass 1 (the engine's units), for tests and examples.
+    pub fn default_disk() -> Species {
+        Species {
+            name: "disk".into(),
+            radius: 1.0,
+            mass: 1.0,
+        }
+    }
+}
+
 /// Most species a system holds (species indices are one byte).
 pub const MAX_SPECIES: usize = 256;
 

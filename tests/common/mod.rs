@@ -3,7 +3,7 @@
 
 use lanes::boundary::{Cell, Vec2};
 use lanes::config::{BoundaryKind, Config, IntegratorKind};
-use lanes::integrate::{self, Dynamics, Integrator};
+use lanes::integrate::{Dynamics, Integrator};
 use lanes::recipe::{self, Stage};
 use lanes::system::System;
 
@@ -20,7 +20,7 @@ pub fn config(kind: IntegratorKind, dt: f64) -> Config {
 /// A stepper ready to go: dynamics and integrator after setup.
 pub fn stepper(cfg: &Config, sys: &mut System, stage: Stage) -> (Dynamics, Box<dyn Integrator>) {
     let mut d = recipe::dynamics(cfg, sys, stage);
-    let mut integ = integrate::from_kind(cfg.integrator.kind);
+    let mut integ = recipe::integrator(cfg.integrator.kind);
     integ.setup(sys, &mut d);
     (d, integ)
 }

@@ -1,0 +1,139 @@
+//! Per-contact history (`ContactLaw::History`) survives neighbour-list rebuilds and
+//! renumberings: a law that counts the force evaluations a contact has lasted keeps, for every
+//! pair, the count an independent brute-force tracking by disk ids finds, over a sheared run
+//! with many rebuilds and renumberings; and the counts are the same on one and two threads.
+
+mod common;
+use lanes::boundary::Vec2;
+use lanes::config::{BoundaryKind, IntegratorKind};
+use lanes::model::Contacts;
+use lanes::model::contact::linear::LinearDamped;
+use lanes::model::contact::{ContactLaw, LANES, Overlap, Real};
+use lanes::system::{Species, System};
+use std::collections::HashMap;
+use wide::f64x4;
+
+/// The paper's linear law, which also counts the evaluations of each contact.
+#[derive(Debug, Clone)]
+struct Aging(LinearDamped);
+
+impl ContactLaw for Aging {
+    type Coeffs<R: Real> = <LinearDamped as ContactLaw>::Coeffs<R>;
+    type History = u32;
+    fn name(&self) -> &'static str {
+        "aging"
+    }
+    fn coeffs(&self, a: &Species, b: &Species) -> Self::Coeffs<f64> {
+        self.0.coeffs(a, b)
+    }
+    fn gather(c: [&Self::Coeffs<f64>; LANES]) -> Self::Coeffs<f64x4> {
+        LinearDamped::gather(c)
+    }
+    fn normal_force<R: Real, const PER_ATOM_MASS: bool>(
+        c: &Self::Coeffs<R>,
+        o: &Overlap<R>,
+        history: &mut u32,
+    ) -> R {
+        *history += 1;
+        LinearDamped::normal_force::<R, PER_ATOM_MASS>(c, o, &mut ())
+    }
+    fn elastic_energy(c: &Self::Coeffs<f64>, delta: f64) -> f64 {
+        LinearDamped::elastic_energy(c, delta)
+    }
+    fn lammps_pair_coeff(&self, _c: &Self::Coeffs<f64>) -> Result<String, String> {
+        Err("a test law".into())
+    }
+}
+
+/// The touching pairs of `sys` by ids (brute force, minimum image).
+fn touching(sys: &System) -> Vec<[u32; 2]> {
+    let mut out = vec![];
+    for i in 0..sys.len() {
+        for j in i + 1..sys.len() {
+            let (d, _) = sys.cell.min_image(sys.pos[i] - sys.pos[j]);
+            let rc = sys.radius[i] + sys.radius[j];
+            if d.x * d.x + d.y * d.y < rc * rc {
+                let (a, b) = (sys.id[i], sys.id[j]);
+                out.push([a.min(b), a.max(b)]);
+            }
+        }
+    }
+    out
+}
+
+fn history_of(d: &lanes::integrate::Dynamics) -> &Contacts<Aging> {
+    let any = d.forces.contacts.as_any();
+    any.downcast_ref::<Contacts<Aging>>()
+        .expect("the aging law")
+}
+
+#[test]
+fn contact_ages_survive_rebuilds_and_renumberings() {
+    let (mut cfg, mut sys) = common::dense(30.0, 30.0, 0.6, 4, BoundaryKind::LeesEdwards);
+    cfg.integrator.kind = IntegratorKind::Verlet;
+    cfg.integrator.sort_every = 7;
+    cfg.integrator.skin = 0.3;
+    cfg.fluid.shear_rate = 0.05;
+    for (i, v) in sys.vel.iter_mut().enumerate() {
+        *v = Vec2::new(0.1 * (i as f64).sin(), 0.1 * (i as f64).cos());
+    }
+    let stage = common::production(&cfg, 300);
+    let mut d = lanes::recipe::dynamics(&cfg, &mut sys, stage);
+    d.forces.contacts = Box::new(Contacts::new(Aging(LinearDamped::paper(0.8)), &sys.species));
+    let mut integ = lanes::recipe::integrator(cfg.integrator.kind);
+    integ.setup(&mut sys, &mut d);
+    let mut ages: HashMap<[u32; 2], u32> = HashMap::new();
+    let track = |ages: &mut HashMap<[u32; 2], u32>, sys: &System| {
+        let now = touching(sys);
+        ages.retain(|k, _| now.contains(k));
+        for k in now {
+            *ages.entry(k).or_insert(0) += 1;
+        }
+    };
+    track(&mut ages, &sys);
+    let (builds0, mut checked, mut long) = (d.forces.list.builds, 0, 0);
+    for _ in 0..300 {
+        integ.advance(&mut sys, &mut d);
+        track(&mut ages, &sys);
+        let h = history_of(&d);
+        for (&[a, b], &age) in &ages {
+            let kept = h.history.get(a, b).expect("a touching pair is listed");
+            assert_eq!(kept, age, "ids {a} {b}");
+            checked += 1;
+            long += usize::from(age > 30);
+        }
+    }
+    let builds = d.forces.list.builds - builds0;
+    assert!(!sys.in_id_order(), "no renumbering happened");
+    assert!(builds > 20, "only {builds} builds");
+    assert!(long > 100, "too few long contacts ({long})");
+    eprintln!("{checked} contact ages checked over {builds} builds; {long} older than 30 steps");
+}
+
+#[test]
+fn contact_ages_do_not_depend_on_the_thread_count() {
+    let run = |threads: usize| {
+        common::with_threads(threads, || {
+            let mut cfg = common::standard(common::large());
+            cfg.integrator.kind = IntegratorKind::Verlet;
+            cfg.integrator.sort_every = 25;
+            cfg.preparation.damped_until = 1.0;
+            cfg.preparation.elastic_until = 1.0;
+            let mut sys = lanes::recipe::prepare(&cfg).unwrap();
+            let mut d = lanes::recipe::dynamics(&cfg, &mut sys, common::production(&cfg, 60));
+            let law = Aging(LinearDamped::paper(0.8));
+            d.forces.contacts = Box::new(Contacts::new(law, &sys.species));
+            let mut integ = lanes::recipe::integrator(cfg.integrator.kind);
+            integ.setup(&mut sys, &mut d);
+            for _ in 0..60 {
+                integ.advance(&mut sys, &mut d);
+            }
+            let h = &history_of(&d).history;
+            let total: u64 = h.values.iter().map(|&a| a as u64).sum();
+            (sys.pos.clone(), h.values.clone(), total)
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.2 > 10_000, "ages sum to {}", a.2);
+    assert!(a == b, "the thread count changed positions or contact ages");
+}
