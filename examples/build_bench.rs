@@ -8,7 +8,7 @@ fn main() {
     let mut l = lanes::neighbor::VerletList::new(1.0);
     for threads in [1, 2] {
         let reps = (2_000_000 / state.len()).clamp(3, 200);
-        let per = lanes::bench::with_threads(threads, || {
+        let per = lanes::parallel::with_threads(threads, || {
             l.build(&state);
             let t = std::time::Instant::now();
             for _ in 0..reps {

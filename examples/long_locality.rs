@@ -16,7 +16,7 @@ fn main() {
     let cfg = lanes::bench::config_for(Some(n));
     let state =
         lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500).unwrap();
-    lanes::bench::with_threads(1, || {
+    lanes::parallel::with_threads(1, || {
         let mut sys = state.clone();
         let stage = lanes::recipe::Stage {
             restitution: 0.8,

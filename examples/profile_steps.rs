@@ -34,7 +34,7 @@ fn main() {
     let tuning = lanes::params::Tuning::default();
     let order = state.spatial_order(&tuning);
     state.reorder(&order, &tuning);
-    let (r, b) = lanes::bench::with_threads(threads, || {
+    let (r, b) = lanes::parallel::with_threads(threads, || {
         lanes::bench::time_engine(&cfg, &state, kind, steps)
     });
     println!(

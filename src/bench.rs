@@ -267,7 +267,7 @@ fn release_free_memory() {
     }
 }
 
-pub use crate::parallel::with_threads;
+use crate::parallel::with_threads;
 
 /// What to time, and how often.
 #[derive(Debug, Clone, Copy)]

@@ -90,6 +90,33 @@ pub fn blocks<D: Blocks, R: Send>(
         .collect()
 }
 
+/// Run `body(part)` over `data` cut into parts of `chunk` items (the last shorter), on all
+/// threads when `parallel`, else one after the other; returns the parts' results in order. The
+/// parts are the same either way (for work whose result depends on them).
+pub fn chunks<D: Blocks, R: Send>(
+    parallel: bool,
+    chunk: usize,
+    data: D,
+    body: impl Fn(D) -> R + Sync,
+) -> Vec<R> {
+    let chunk = chunk.max(1);
+    let mut parts = Vec::with_capacity(data.len().div_ceil(chunk));
+    let mut rest = data;
+    while rest.len() > chunk {
+        let (part, tail) = rest.split_at(chunk);
+        parts.push(part);
+        rest = tail;
+    }
+    if !rest.is_empty() {
+        parts.push(rest);
+    }
+    if parallel {
+        parts.into_par_iter().map(&body).collect()
+    } else {
+        parts.into_iter().map(body).collect()
+    }
+}
+
 /// `f(item)` for every item of `items`, collected in order (on all threads for a large system).
 pub fn map_collect<T: Sync, U: Send>(
     tuning: &Tuning,
@@ -194,5 +221,15 @@ mod tests {
             };
             assert_eq!(parts.len(), expect.max(1), "{n} disks");
         }
+    }
+
+    /// Chunks are the same serial and parallel, in order, covering every item once.
+    #[test]
+    fn chunks_are_the_same_serial_and_parallel() {
+        let a: Vec<u32> = (0..10_001).collect();
+        let sums = |par: bool| with_threads(2, || chunks(par, 4096, &a[..], |c| (c[0], c.len())));
+        assert_eq!(sums(true), sums(false));
+        assert_eq!(sums(false), vec![(0, 4096), (4096, 4096), (8192, 1809)]);
+        assert!(chunks(false, 8, &a[..0], |c| c.len()).is_empty());
     }
 }

@@ -566,22 +566,13 @@ impl VerletList {
         };
         let parallel = self.tuning.parallel(sys.len());
         let chunk = self.tuning.pair_chunk;
-        let (pairs, codes) = (&mut self.pairs, &mut self.codes);
-        self.contacts = match (codes.len() == pairs.len(), parallel) {
-            (true, true) => (pairs.par_chunks_mut(chunk).zip(codes.par_chunks_mut(chunk)))
-                .map(|(p, c)| partition(p, Some(c)))
-                .collect(),
-            (true, false) => (pairs.chunks_mut(chunk).zip(codes.chunks_mut(chunk)))
-                .map(|(p, c)| partition(p, Some(c)))
-                .collect(),
-            (false, true) => pairs
-                .par_chunks_mut(chunk)
-                .map(|p| partition(p, None))
-                .collect(),
-            (false, false) => pairs
-                .chunks_mut(chunk)
-                .map(|p| partition(p, None))
-                .collect(),
+        let (pairs, codes) = (&mut self.pairs[..], &mut self.codes[..]);
+        self.contacts = if codes.len() == pairs.len() {
+            crate::parallel::chunks(parallel, chunk, (pairs, codes), |(p, c)| {
+                partition(p, Some(c))
+            })
+        } else {
+            crate::parallel::chunks(parallel, chunk, pairs, |p| partition(p, None))
         };
     }
 
