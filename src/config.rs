@@ -95,6 +95,19 @@ pub struct FluidConfig {
     /// Poiseuille only: the centre-line velocity u_max, instead of `shear_rate` (give one of them).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_velocity: Option<f64>,
+    /// A solved fluid (`ns_*`) only: its mass per unit area (default 1), or instead...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
+    /// ...its Reynolds number Re = rho u_c (L/2) / eta, u_c the pure fluid's centre velocity
+    /// (the walls' speed for Couette).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reynolds: Option<f64>,
+    /// A solved fluid only: the side of its square grid cells (default about the largest disk
+    /// radius); must divide both box sides.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid_spacing: Option<f64>,
+    /// A solved fluid only: fluid steps per particle step (default 1).
+    pub substeps: u64,
 }
 
 /// Integrator choice.
@@ -253,6 +266,10 @@ impl Default for FluidConfig {
             flow: "shear".into(),
             shear_rate: 0.01,
             max_velocity: None,
+            density: None,
+            reynolds: None,
+            grid_spacing: None,
+            substeps: 1,
         }
     }
 }
@@ -348,11 +365,11 @@ impl Config {
             ));
         }
         if let Some(u) = cfg.fluid.max_velocity {
-            if cfg.fluid.flow != "poiseuille" {
+            if !["poiseuille", "ns_channel"].contains(&cfg.fluid.flow.as_str()) {
                 return Err(Error::config(
                     "fluid.max_velocity",
                     u,
-                    "only applies to fluid.flow = \"poiseuille\"",
+                    "only applies to fluid.flow = \"poiseuille\" or \"ns_channel\"",
                 ));
             }
             if !(u.is_finite() && u >= 0.0) {
@@ -424,11 +441,13 @@ impl Config {
         positive("system.box[0]", self.system.box_size[0])?;
         positive("system.box[1]", self.system.box_size[1])?;
         let c = self.system.area_fraction;
-        if !(c.is_finite() && c > 0.0 && c < 0.9069) {
+        let pure_fluid =
+            c == 0.0 && crate::flow::lookup(&self.fluid.flow).is_some_and(|f| f.solved);
+        if !(c.is_finite() && c > 0.0 && c < 0.9069) && !pure_fluid {
             return Err(Error::config(
                 "system.area_fraction",
                 c,
-                "must lie in (0, 0.9069), below hexagonal close packing",
+                "must lie in (0, 0.9069), below hexagonal close packing (0: the pure fluid, for a solved fluid)",
             ));
         }
         if !self.system.mass_exponent.is_finite() {
@@ -501,6 +520,31 @@ impl Config {
             ));
         }
         positive("contact.stiffness", self.contact.stiffness)?;
+        let f = &self.fluid;
+        if !flow.solved {
+            let set = [
+                ("fluid.density", f.density),
+                ("fluid.reynolds", f.reynolds),
+                ("fluid.grid_spacing", f.grid_spacing),
+            ];
+            if let Some((key, Some(v))) = set.into_iter().find(|(_, v)| v.is_some()) {
+                return Err(Error::config(
+                    key,
+                    v,
+                    "only applies to a solved fluid (fluid.flow = \"ns_channel\", \"ns_couette\" or \"ns_periodic\")",
+                ));
+            }
+            if f.substeps != 1 {
+                return Err(Error::config(
+                    "fluid.substeps",
+                    f.substeps,
+                    "only applies to a solved fluid (fluid.flow = \"ns_...\")",
+                ));
+            }
+        } else {
+            // Builds the fluid: its grid, density and stability limits are checked there.
+            crate::recipe::flow(self, &crate::recipe::cell(self))?;
+        }
         let p = &self.preparation;
         if !(p.damped_restitution > 0.0 && p.damped_restitution <= 1.0) {
             return Err(Error::config(
@@ -569,7 +613,7 @@ impl Config {
             }
         }
         let counts = self.species_counts();
-        if counts.iter().sum::<usize>() == 0 {
+        if counts.iter().sum::<usize>() == 0 && !pure_fluid {
             return Err(Error::config(
                 "system.area_fraction",
                 c,

@@ -14,6 +14,7 @@ pub mod boundary;
 pub mod config;
 pub mod error;
 pub mod flow;
+pub mod fluid;
 pub mod integrate;
 pub mod io;
 pub mod lammps;

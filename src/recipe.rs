@@ -68,11 +68,19 @@ pub fn flow(config: &Config, cell: &Cell) -> Result<Box<dyn Flow>> {
             format!("must be one of {}", flow::names()),
         )
     })?;
-    Ok((entry.build)(&FlowParams {
-        shear_rate: config.fluid.shear_rate,
+    let f = &config.fluid;
+    (entry.build)(&FlowParams {
+        shear_rate: f.shear_rate,
         lx: cell.lx,
         ly: cell.ly,
-    }))
+        viscosity: f.viscosity,
+        density: f.density,
+        reynolds: f.reynolds,
+        grid_spacing: f.grid_spacing,
+        substeps: f.substeps,
+        dt: config.integrator.dt,
+        r_max: config.scaled_radii().iter().cloned().fold(0.0, f64::max),
+    })
 }
 
 /// The config's contact law with restitution `restitution`, for `species`.

@@ -11,7 +11,8 @@ use crate::error::{Error, Result};
 use crate::flow::Flow;
 use crate::io::{AtomicFile, write_atomic};
 use crate::observe::{
-    Checkpoints, Health, LastGood, ProfileAccumulator, Sampler, Snapshots, Trajectory, Trigger,
+    Checkpoints, FluidRecorder, FluidSummary, Health, LastGood, ProfileAccumulator, Sampler,
+    Snapshots, Trajectory, Trigger,
 };
 use crate::recipe::{self, Stage};
 use crate::system::System;
@@ -48,7 +49,12 @@ pub struct Summary {
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
     pub neighbor_builds: u64,
+    /// The deepest overlap of the run, in units of the smaller radius of the pair (a blow-up is
+    /// one beyond 1, or beyond the start's deepest).
     pub max_overlap_ratio: f64,
+    /// A solved fluid's numbers (Reynolds number, flow rates, flattening, stationarity).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub fluid: Option<FluidSummary>,
 }
 
 /// Options of one run.
@@ -108,6 +114,14 @@ fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summ
         path: dir.join("checkpoint.json"),
     };
     let mut snapshots = Snapshots::new(dir.clone(), gdot, v_scale);
+    let solved = d.forces.flow.is_solved();
+    let mut fluid = match solved {
+        true => Some(FluidRecorder::new(
+            AtomicFile::create(dir.join("fluid_timeseries.csv"))?,
+            steps / 2,
+        )),
+        false => None,
+    };
     sim.observe(Trigger::Always, &mut health);
     sim.observe(Trigger::EveryAndLast(out.sample_every), &mut sampler);
     sim.observe(Trigger::EveryAndLast(out.sample_every), &mut last_good);
@@ -115,6 +129,9 @@ fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summ
     sim.observe(Trigger::Every(out.checkpoint_every), &mut checkpoints);
     if out.pictures {
         sim.observe(Trigger::Always, &mut snapshots);
+    }
+    if let Some(f) = fluid.as_mut() {
+        sim.observe(Trigger::EveryAndLast(out.sample_every), f);
     }
     let t_run = Instant::now();
     let outcome = sim.run(steps);
@@ -147,6 +164,17 @@ fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summ
             .csv(sys, flow, config.fluid.viscosity)
             .as_bytes(),
     )?;
+    let fluid_summary = match (fluid.as_ref(), solved_fluid(flow)) {
+        (Some(rec), Some(f)) => {
+            let (csv, summary) = rec.finish(f);
+            write_atomic(&dir.join("fluid_profile.csv"), csv.as_bytes())?;
+            if out.pictures {
+                fluid_pictures(sys, f, &summary, gdot, dir)?;
+            }
+            Some(summary)
+        }
+        _ => None,
+    };
     let first = sampler.first.expect("the sampler begins with the run");
     let delta_series = &sampler.delta_series;
     if out.pictures {
@@ -200,10 +228,77 @@ fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summ
         },
         neighbor_builds: d.forces.list.builds,
         max_overlap_ratio: health.max_overlap,
+        fluid: fluid_summary,
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::io(dir, e))?;
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     Ok(summary)
+}
+
+/// The flow as a solved fluid, when it is one.
+fn solved_fluid(flow: &dyn Flow) -> Option<&crate::flow::navier_stokes::SolvedFluid> {
+    flow.as_any().downcast_ref()
+}
+
+/// A solved fluid's pictures: `snapshot_fluid.png`, the final configuration over the fluid's
+/// speed (the paper's Fig. 8), and `fluid_profile.png`, the mean profile of the last half against
+/// the laminar one and the parabolic fit (Fig. 9).
+fn fluid_pictures(
+    sys: &System,
+    f: &crate::flow::navier_stokes::SolvedFluid,
+    summary: &FluidSummary,
+    gdot: f64,
+    dir: &Path,
+) -> Result<()> {
+    let ns = &f.ns;
+    let (nx, ny, h) = (ns.params.nx, ns.params.ny, ns.params.h);
+    let speed: Vec<f64> = (0..ny)
+        .flat_map(|j| (0..nx).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let x = crate::boundary::Vec2::new((i as f64 + 0.5) * h, (j as f64 + 0.5) * h);
+            ns.velocity_at(x).norm()
+        })
+        .collect();
+    let max = speed.iter().cloned().fold(0.0, f64::max);
+    let field = crate::plot::Field {
+        nx,
+        ny,
+        values: &speed,
+        max,
+    };
+    let title = format!(
+        "gdot*t = {:.1}   Re = {:.0}   fluid speed (white 0, blue {:.3})",
+        gdot * sys.time,
+        f.reynolds,
+        max
+    );
+    let path = dir.join("snapshot_fluid.png");
+    crate::plot::snapshot_on(sys, &path, 800, max.max(1e-12), &title, Some(&field))?;
+    let csv =
+        std::fs::read_to_string(dir.join("fluid_profile.csv")).map_err(|e| Error::io(dir, e))?;
+    let rows: Vec<Vec<f64>> = (csv.lines().skip(1))
+        .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
+        .collect();
+    let col = |k: usize| -> Vec<(f64, f64)> { rows.iter().map(|r| (r[0], r[k])).collect() };
+    let (measured, laminar, fit) = (col(1), col(3), col(4));
+    let series = |label: &str, points| crate::plot::Series {
+        label: label.into(),
+        points,
+    };
+    crate::plot::points_and_lines(
+        &dir.join("fluid_profile.png"),
+        &format!(
+            "fluid velocity profile, last half (flattening {:.3}, flow rate {:.3} of laminar {:.3})",
+            summary.flattening, summary.flow_rate, summary.flow_rate_pure
+        ),
+        "y",
+        "u_x",
+        &[series("with disks", &measured)],
+        &[
+            series("laminar, pure fluid", &laminar),
+            series("parabolic fit", &fit),
+        ],
+    )
 }
 
 /// profiles.png (area fractions against y) and velocity.png (mean v_x of the disks against u(y)).

@@ -29,14 +29,15 @@ pub const ENTRY: FlowEntry = FlowEntry {
     about: "Couette u = gdot (y - y_c) between walls moving with -+ gdot L/2",
     boundaries: &[BoundaryKind::Walls],
     build: |p: &FlowParams| {
-        Box::new(Couette {
+        Ok(Box::new(Couette {
             shear: Shear {
                 rate: p.shear_rate,
                 y_center: 0.5 * p.ly,
             },
             height: p.ly,
-        })
+        }))
     },
+    solved: false,
 };
 
 impl Flow for Couette {
@@ -67,11 +68,7 @@ mod tests {
 
     #[test]
     fn couette_walls_move_with_the_fluid_there() {
-        let f = (ENTRY.build)(&FlowParams {
-            shear_rate: 0.01,
-            lx: 80.0,
-            ly: 40.0,
-        });
+        let f = (ENTRY.build)(&FlowParams::prescribed(0.01, 80.0, 40.0)).unwrap();
         let [lo, hi] = f.wall_velocity();
         assert_eq!(lo, f.velocity(Vec2::new(0.0, 0.0), 0.0).x);
         assert_eq!(hi, f.velocity(Vec2::new(0.0, 40.0), 0.0).x);

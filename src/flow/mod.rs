@@ -8,6 +8,7 @@
 //! `fix addforce` variable; any other flow (a solved fluid) gives u(x, t) point by point.
 
 pub mod couette;
+pub mod navier_stokes;
 pub mod poiseuille;
 pub mod rest;
 pub mod shear;
@@ -141,9 +142,24 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
     /// The fluid velocity u at point `x` and time `t`.
     fn velocity(&self, x: Vec2, t: f64) -> Vec2;
 
+    /// u at every point of `pos` into `out` (a solved fluid interpolates them in one pass and
+    /// keeps the weights for the [`couple`](Self::couple) that follows).
+    fn velocities(&self, pos: &[Vec2], t: f64, out: &mut [Vec2]) {
+        for (o, x) in out.iter_mut().zip(pos) {
+            *o = self.velocity(*x, t);
+        }
+    }
+
     /// The flow as a profile in y, when it is one: the drag's compiled passes, the neighbour
     /// list's affine reference and the LAMMPS mapping use it. None for a field.
     fn profile(&self) -> Option<Profile>;
+
+    /// The profile the neighbour list measures the disks' affine motion against: the flow's
+    /// own, or for a solved fluid a profile near it (any profile is correct; a near one keeps
+    /// the list longer).
+    fn reference_profile(&self) -> Option<Profile> {
+        self.profile()
+    }
 
     /// du_x/dy at height y (averaged along x for a field).
     fn shear_rate(&self, y: f64) -> f64;
@@ -178,17 +194,57 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
             )),
         }
     }
+
+    /// Whether the flow is a solved fluid, which the disks' drag pushes back on.
+    fn is_solved(&self) -> bool {
+        false
+    }
+
+    /// A solved fluid takes the drag on each disk after a force evaluation (`force_on_disks`,
+    /// at `pos`): the opposite force enters it as a point force until the next evaluation.
+    fn couple(&mut self, pos: &[Vec2], force_on_disks: &[Vec2]) {
+        let _ = (pos, force_on_disks);
+    }
+
+    /// A solved fluid advances by one particle step `dt` (called by the integrators before
+    /// each force evaluation of a step).
+    fn advance(&mut self, dt: f64) {
+        let _ = dt;
+    }
+
+    /// Whether a solved fluid is still sound after a step of `dt` (finite, within its stability
+    /// limit); else why not.
+    fn check(&self, dt: f64) -> Result<(), String> {
+        let _ = dt;
+        Ok(())
+    }
+
+    /// Numbers a run reports about the flow (for `summary.json`): name and value.
+    fn report(&self) -> Vec<(&'static str, f64)> {
+        vec![]
+    }
 }
 
-/// Boxed copies of flows (every `Flow + Clone` has one).
+/// Boxed copies of flows (every `Flow + Clone` has one), and the flow as `Any` (to reach a
+/// solved fluid's field).
 pub trait FlowClone {
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Flow>;
+    /// The flow as `Any`.
+    fn as_any(&self) -> &dyn std::any::Any;
+    /// The flow as mutable `Any` (to set a solved fluid's field).
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
 }
 
 impl<T: Flow + Clone + 'static> FlowClone for T {
     fn clone_box(&self) -> Box<dyn Flow> {
         Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
     }
 }
 
@@ -199,12 +255,39 @@ impl Clone for Box<dyn Flow> {
 }
 
 /// What a config gives a flow: `fluid.shear_rate` (gdot; for Poiseuille the rate at L/4 from the
-/// centre) and the cell.
+/// centre) and the cell; for a solved fluid also its viscosity, density (or Reynolds number),
+/// grid spacing, fluid steps per particle step, the particle time step and the largest disk
+/// radius (for the default grid and the stability limits).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlowParams {
     pub shear_rate: f64,
     pub lx: f64,
     pub ly: f64,
+    pub viscosity: f64,
+    pub density: Option<f64>,
+    pub reynolds: Option<f64>,
+    pub grid_spacing: Option<f64>,
+    pub substeps: u64,
+    pub dt: f64,
+    pub r_max: f64,
+}
+
+impl FlowParams {
+    /// The parameters of a prescribed flow (the solved fluid's fields at their defaults).
+    pub fn prescribed(shear_rate: f64, lx: f64, ly: f64) -> FlowParams {
+        FlowParams {
+            shear_rate,
+            lx,
+            ly,
+            viscosity: 0.0,
+            density: None,
+            reynolds: None,
+            grid_spacing: None,
+            substeps: 1,
+            dt: 0.0,
+            r_max: 0.0,
+        }
+    }
 }
 
 /// One flow of the registry.
@@ -215,12 +298,23 @@ pub struct FlowEntry {
     pub about: &'static str,
     /// The boundaries the flow runs with.
     pub boundaries: &'static [BoundaryKind],
-    /// Build the flow for a config's parameters.
-    pub build: fn(&FlowParams) -> Box<dyn Flow>,
+    /// Build the flow for a config's parameters (an error names the config key).
+    pub build: fn(&FlowParams) -> crate::Result<Box<dyn Flow>>,
+    /// Whether it is a solved fluid (which takes the keys `fluid.density`, `fluid.reynolds`,
+    /// `fluid.grid_spacing`, `fluid.substeps`).
+    pub solved: bool,
 }
 
 /// Every flow, by its config name.
-pub const REGISTRY: &[FlowEntry] = &[rest::ENTRY, shear::ENTRY, poiseuille::ENTRY, couette::ENTRY];
+pub const REGISTRY: &[FlowEntry] = &[
+    rest::ENTRY,
+    shear::ENTRY,
+    poiseuille::ENTRY,
+    couette::ENTRY,
+    navier_stokes::CHANNEL,
+    navier_stokes::COUETTE,
+    navier_stokes::PERIODIC,
+];
 
 /// The registry's flow of this name.
 pub fn lookup(name: &str) -> Option<&'static FlowEntry> {
@@ -231,6 +325,16 @@ pub fn lookup(name: &str) -> Option<&'static FlowEntry> {
 pub fn names() -> String {
     let names: Vec<String> = REGISTRY.iter().map(|e| format!("\"{}\"", e.name)).collect();
     names.join(", ")
+}
+
+/// u_x of `flow` at a point as a function (the profile looked up once; a field asked at the
+/// point, at t = 0).
+pub fn u_x_at(flow: &dyn Flow) -> impl Fn(Vec2) -> f64 + '_ {
+    let profile = flow.profile();
+    move |x| match profile {
+        Some(p) => p.velocity(x.y),
+        None => flow.velocity(x, 0.0).x,
+    }
 }
 
 /// u_x of `flow` at height y: its profile's, or for a field u_x at x = 0, t = 0.
@@ -252,8 +356,17 @@ pub(crate) mod tests {
     use super::*;
 
     /// The checks every flow passes: u(x, t) is its profile where it has one, the shear rate is
-    /// the profile's slope (by central differences) and bounded by the maximum.
+    /// the profile's slope (by central differences) and bounded by the maximum; a solved fluid
+    /// (no profile) starts as its reference profile at the grid's rows and is refused by LAMMPS.
     pub fn check_flow(flow: &dyn Flow, ly: f64) {
+        if flow.profile().is_none() {
+            assert!(flow.lammps().is_err() && flow.is_solved());
+            if let Some(p) = flow.reference_profile() {
+                let u = flow.velocity(Vec2::new(0.0, 0.5 * ly), 0.0).x;
+                assert!((u - p.velocity(0.5 * ly)).abs() < 1e-3 * p.amplitude.abs() + 1e-12);
+            }
+            return;
+        }
         let h = 1e-5 * ly;
         for k in 1..20 {
             let y = ly * k as f64 / 20.0;
@@ -277,13 +390,10 @@ pub(crate) mod tests {
 
     #[test]
     fn every_registry_flow_builds_and_passes_the_common_checks() {
-        let params = FlowParams {
-            shear_rate: 0.01,
-            lx: 80.0,
-            ly: 40.0,
-        };
+        let mut params = FlowParams::prescribed(0.01, 80.0, 40.0);
+        (params.viscosity, params.dt, params.r_max) = (0.01, 0.15, 3.5);
         for e in REGISTRY {
-            let flow = (e.build)(&params);
+            let flow = (e.build)(&params).unwrap();
             assert_eq!(flow.name(), e.name);
             check_flow(flow.as_ref(), params.ly);
             assert!(lookup(e.name).is_some());

@@ -24,12 +24,13 @@ pub const ENTRY: FlowEntry = FlowEntry {
     boundaries: &[BoundaryKind::Walls],
     // gdot at y = L/4 from the centre is 2 u_max / L.
     build: |p: &FlowParams| {
-        Box::new(Poiseuille {
+        Ok(Box::new(Poiseuille {
             max_velocity: p.shear_rate * p.ly / 2.0,
             y_center: 0.5 * p.ly,
             height: p.ly,
-        })
+        }))
     },
+    solved: false,
 };
 
 impl Poiseuille {
@@ -65,11 +66,7 @@ mod tests {
 
     #[test]
     fn poiseuille_vanishes_at_the_walls_and_has_the_papers_rate_at_a_quarter() {
-        let f = (ENTRY.build)(&FlowParams {
-            shear_rate: 0.01,
-            lx: 100.0,
-            ly: 100.0,
-        });
+        let f = (ENTRY.build)(&FlowParams::prescribed(0.01, 100.0, 100.0)).unwrap();
         for y in [0.0, 100.0] {
             assert!(f.velocity(Vec2::new(0.0, y), 0.0).x.abs() < 1e-15);
         }

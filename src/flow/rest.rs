@@ -18,7 +18,8 @@ pub const ENTRY: FlowEntry = FlowEntry {
         BoundaryKind::Periodic,
         BoundaryKind::Walls,
     ],
-    build: |_: &FlowParams| Box::new(Rest),
+    build: |_: &FlowParams| Ok(Box::new(Rest)),
+    solved: false,
 };
 
 impl Flow for Rest {

@@ -22,11 +22,12 @@ pub const ENTRY: FlowEntry = FlowEntry {
     about: "simple shear u = gdot (y - y_c) with Lees-Edwards boundaries",
     boundaries: &[BoundaryKind::LeesEdwards],
     build: |p: &FlowParams| {
-        Box::new(Shear {
+        Ok(Box::new(Shear {
             rate: p.shear_rate,
             y_center: 0.5 * p.ly,
-        })
+        }))
     },
+    solved: false,
 };
 
 impl Flow for Shear {

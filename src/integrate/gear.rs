@@ -47,6 +47,7 @@ impl Integrator for Gear {
         self.reflect(sys);
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, dt);
+        d.forces.advance_flow(dt);
         d.forces.compute(sys);
         let [c0, c1, c2, c3, c4] = GEAR_COEFFS;
         let (k0, k1, k3, k4) = (

@@ -161,6 +161,7 @@ impl Integrator for VelocityVerlet {
         reflect_walls(sys, |_| {});
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, d.dt);
+        d.forces.advance_flow(d.dt);
         if fused {
             d.forces.compute_fused(sys);
         } else {

@@ -144,6 +144,14 @@ pub fn deck(
     segments: &[Segment],
     opts: &DeckOptions,
 ) -> Result<String> {
+    // A flow LAMMPS cannot express is refused first, with its own reason.
+    recipe::flow(config, &sys.cell)?.lammps().map_err(|why| {
+        Error::config(
+            "fluid.flow",
+            &config.fluid.flow,
+            format!("LAMMPS cannot run it: {why}"),
+        )
+    })?;
     let walls = !sys.cell.y_periodic;
     let groups = if walls {
         (0..sys.species.len())

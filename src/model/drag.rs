@@ -184,14 +184,15 @@ impl ForceTerm for Drag {
                 crate::parallel::blocks(tuning, data, |_, (f, v, x, k)| drag.set(f, v, x, k));
             }
             None => {
-                let t = sys.time;
-                crate::parallel::blocks(tuning, data, |_, (f, v, x, k)| {
-                    for (f, ((v, x), k)) in f.iter_mut().zip(v.iter().zip(x).zip(k)) {
-                        let g = self.by_kind[*k as usize][0];
-                        let u = flow.velocity(*x, t);
-                        *f = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
-                    }
-                });
+                // The flow's velocity at every disk in one call (a solved fluid interpolates
+                // and keeps the weights for its coupling), then the drag.
+                let mut u = vec![Vec2::zeros(); sys.len()];
+                flow.velocities(&sys.pos, sys.time, &mut u);
+                let (f, v, _, k) = data;
+                for (f, ((v, u), k)) in f.iter_mut().zip(v.iter().zip(&u).zip(k)) {
+                    let g = self.by_kind[*k as usize][0];
+                    *f = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
+                }
             }
         }
     }

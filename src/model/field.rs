@@ -196,11 +196,21 @@ impl ForceField {
         }
     }
 
-    /// Compute all forces on `sys` from its positions and velocities.
+    /// Compute all forces on `sys` from its positions and velocities. A solved fluid takes
+    /// the per-disk forces (its drag) before the contacts are added: their opposite pushes it.
     pub fn compute(&mut self, sys: &mut System) {
         self.update_list(sys);
         self.apply_terms(sys);
+        if self.flow.is_solved() {
+            self.flow.couple(&sys.pos, &sys.force);
+        }
         self.add_pair_forces(sys);
+    }
+
+    /// Advance a solved fluid by one step `dt` (nothing for a prescribed flow): the
+    /// integrators call it before the force evaluation of each step.
+    pub fn advance_flow(&mut self, dt: f64) {
+        self.flow.advance(dt);
     }
 
     /// [`compute`](Self::compute) when every force already holds [`fused`](Self::fused) at its

@@ -306,16 +306,21 @@ impl VerletList {
         // reference U(y0) = s (y0 - yc) (Lees-Edwards) or u(y0) dt (channel): positions are
         // not wrapped between builds, so x - x0 is the displacement itself.
         let periodic = c.y_periodic;
-        // The flow's profile (a solved fluid, which has none, is referred to rest).
-        let profile = flow.profile().unwrap_or(crate::flow::Profile {
+        // The flow's profile, or for a solved fluid its reference profile (the pure fluid's;
+        // none: rest, U = 0).
+        let own = flow.profile().is_some();
+        let profile = flow.reference_profile().unwrap_or(crate::flow::Profile {
             amplitude: 0.0,
             shape: crate::flow::Shape::FLAT,
         });
         let (u_sheared, u_channel) = (|y0| s * (y0 - yc), |y0| profile.velocity(y0) * dt);
         let strain = if periodic {
             s.abs()
-        } else {
+        } else if own {
             flow.max_shear_rate() * dt.abs()
+        } else {
+            // The reference's own largest slope bounds its shear.
+            (profile.amplitude * profile.shape.max_slope()).abs() * dt.abs()
         };
         let lambda = shrink(strain);
         let r_max = sys.species.iter().map(|s| s.radius).fold(0.0, f64::max);

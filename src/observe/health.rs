@@ -41,6 +41,12 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
             ),
         });
     }
+    if let Err(why) = dyn_.forces.flow.check(dyn_.dt) {
+        return Err(Error::BlowUp {
+            step: sys.step,
+            message: why,
+        });
+    }
     let st = &dyn_.forces.stats;
     let limit = overlap_limit.unwrap_or(f64::INFINITY);
     if st.max_overlap_ratio > limit {

@@ -5,12 +5,14 @@
 //! reads; it never changes the state.
 
 mod checkpoint;
+mod fluid;
 mod health;
 mod sampler;
 mod snapshots;
 mod trajectory;
 
 pub use checkpoint::Checkpoints;
+pub use fluid::{FluidRecorder, FluidSummary};
 pub use health::{Health, LastGood, check_health};
 pub use sampler::{ProfileAccumulator, Sample, Sampler};
 pub use snapshots::Snapshots;

@@ -24,8 +24,29 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::io(path, format!("cannot draw picture: {e}"))
 }
 
+/// A field over the cell drawn under the disks: `nx` x `ny` cells (row-major from y = 0) of
+/// values from 0 to `max` (white to blue).
+pub struct Field<'a> {
+    pub nx: usize,
+    pub ny: usize,
+    pub values: &'a [f64],
+    pub max: f64,
+}
+
 /// Draw a snapshot of `sys` to `path` (PNG), `pixels` wide; `v_scale` is the |v_x| drawn black.
 pub fn snapshot(sys: &System, path: &Path, pixels: u32, v_scale: f64, title: &str) -> Result<()> {
+    snapshot_on(sys, path, pixels, v_scale, title, None)
+}
+
+/// [`snapshot`] with a field drawn under the disks (the speed of a solved fluid).
+pub fn snapshot_on(
+    sys: &System,
+    path: &Path,
+    pixels: u32,
+    v_scale: f64,
+    title: &str,
+    field: Option<&Field>,
+) -> Result<()> {
     ensure_font();
     let c = &sys.cell;
     let margin = 30u32;
@@ -47,6 +68,23 @@ pub fn snapshot(sys: &System, path: &Path, pixels: u32, v_scale: f64, title: &st
                 && px.1 + r >= margin as i32
                 && px.1 - r <= (height - margin) as i32
         };
+        if let Some(f) = field {
+            let (cw, ch) = (c.lx / f.nx as f64, c.ly / f.ny as f64);
+            for j in 0..f.ny {
+                for i in 0..f.nx {
+                    let s = (f.values[j * f.nx + i] / f.max.max(1e-300)).clamp(0.0, 1.0);
+                    let color = RGBColor(
+                        (255.0 * (1.0 - 0.75 * s)) as u8,
+                        (255.0 * (1.0 - 0.55 * s)) as u8,
+                        255,
+                    );
+                    let (x0, y0) = (i as f64 * cw, j as f64 * ch);
+                    let rect = [to_px(x0, y0 + ch), to_px(x0 + cw, y0)];
+                    root.draw(&Rectangle::new(rect, color.filled()))
+                        .map_err(|e| plot_err(path, e))?;
+                }
+            }
+        }
         let (big, _) = sys.big_and_small();
         for (i, (p, v, _)) in sys.wrapped_states().enumerate() {
             let x0 = p.x - (p.x / c.lx).floor() * c.lx;
@@ -140,6 +178,21 @@ pub fn points(
     chart(path, title, xlabel, ylabel, series, true)
 }
 
+/// Series of points (crosses) and series of lines in one plot to `path` (PNG).
+pub fn points_and_lines(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    markers: &[Series],
+    curves: &[Series],
+) -> Result<()> {
+    let series: Vec<(&Series, bool)> = (markers.iter().map(|s| (s, true)))
+        .chain(curves.iter().map(|s| (s, false)))
+        .collect();
+    chart_of(path, title, xlabel, ylabel, &series)
+}
+
 fn chart(
     path: &Path,
     title: &str,
@@ -148,10 +201,22 @@ fn chart(
     series: &[Series],
     markers: bool,
 ) -> Result<()> {
+    let series: Vec<(&Series, bool)> = series.iter().map(|s| (s, markers)).collect();
+    chart_of(path, title, xlabel, ylabel, &series)
+}
+
+/// A chart of series, each drawn with crosses (true) or as a line.
+fn chart_of(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[(&Series, bool)],
+) -> Result<()> {
     ensure_font();
     let all = series
         .iter()
-        .flat_map(|s| s.points.iter())
+        .flat_map(|s| s.0.points.iter())
         .filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in all {
@@ -185,7 +250,7 @@ fn chart(
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(|e| plot_err(path, e))?;
-        for (k, s) in series.iter().enumerate() {
+        for (k, &(s, markers)) in series.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             let finite = s
                 .points
@@ -208,7 +273,7 @@ fn chart(
                     });
             }
         }
-        if series.len() > 1 || !series[0].label.is_empty() {
+        if series.len() > 1 || series.first().is_some_and(|s| !s.0.label.is_empty()) {
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.8))

@@ -1,0 +1,390 @@
+//! The solved fluid as a flow: a [`NavierStokes`] field that the disks' drag pushes back on
+//! (two-way coupling by point forces, the method of the paper's Navier-Stokes check after
+//! Kalthoff and Schwarzer 1995). Three registry entries:
+//! - `ns_channel`: walls at rest at y = 0 and L, driven by a uniform body force G (a pressure
+//!   gradient) that gives the pure fluid the centre velocity u_c = gdot_{L/4} L / 2 (the
+//!   Poiseuille flow's), G = 8 eta u_c / L^2; the counterpart of `poiseuille`;
+//! - `ns_couette`: walls moving with -+ gdot L / 2, the counterpart of `couette`;
+//! - `ns_periodic`: a doubly periodic box, no driving (for tests and relaxation studies).
+//!
+//! The fluid starts as the pure fluid's laminar profile. Its density is `fluid.density`, or
+//! follows from `fluid.reynolds`, Re = rho u_c (L/2) / eta: the pure fluid's centre velocity
+//! (the walls' speed for Couette) and the half-width. Its viscosity is the drag's, `eta`. The
+//! grid's cells are squares of side `fluid.grid_spacing` (default: about the largest disk
+//! radius, L_y / round(L_y / r_max)), which must divide both box sides. The fluid takes
+//! `fluid.substeps` steps per particle step; the limits: advective CFL u dt_f / h <= 0.5, and
+//! the drag's relaxation of a cell dt_f 6 pi eta r_max / (rho h^2) <= 0.5.
+//!
+//! LAMMPS has no 2D Navier-Stokes fluid: exporting a config with a solved fluid is refused.
+
+use super::{Flow, FlowEntry, FlowParams, Profile, Shape};
+use crate::boundary::{BoundaryKind, Vec2};
+use crate::error::{Error, Result};
+use crate::fluid::{FluidBoundary, FluidParams, NavierStokes, Stencil};
+
+/// Which solved flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Kind {
+    Channel,
+    Couette,
+    Periodic,
+}
+
+/// The solved fluid and what it was built with.
+#[derive(Debug)]
+pub struct SolvedFluid {
+    pub kind: Kind,
+    pub ns: NavierStokes,
+    /// Fluid steps per particle step.
+    pub substeps: u64,
+    /// The pure fluid's centre velocity (channel), the walls' speed (Couette), 0 (periodic).
+    pub u_centre: f64,
+    /// Re = rho u_c (L/2) / eta.
+    pub reynolds: f64,
+    /// The points of the last [`Flow::velocities`] and their stencils, which the coupling that
+    /// follows (at the same points) reuses.
+    last: std::sync::Mutex<(Vec<Vec2>, Vec<Stencil>)>,
+}
+
+impl Clone for SolvedFluid {
+    fn clone(&self) -> Self {
+        SolvedFluid {
+            kind: self.kind,
+            ns: self.ns.clone(),
+            substeps: self.substeps,
+            u_centre: self.u_centre,
+            reynolds: self.reynolds,
+            last: Default::default(),
+        }
+    }
+}
+
+impl PartialEq for SolvedFluid {
+    fn eq(&self, o: &Self) -> bool {
+        (
+            self.kind,
+            &self.ns,
+            self.substeps,
+            self.u_centre,
+            self.reynolds,
+        ) == (o.kind, &o.ns, o.substeps, o.u_centre, o.reynolds)
+    }
+}
+
+/// The registry's entries.
+pub const CHANNEL: FlowEntry = FlowEntry {
+    name: "ns_channel",
+    about: "Navier-Stokes channel between walls at rest, driven by a body force",
+    boundaries: &[BoundaryKind::Walls],
+    build: |p| build(p, Kind::Channel),
+    solved: true,
+};
+/// See [`CHANNEL`].
+pub const COUETTE: FlowEntry = FlowEntry {
+    name: "ns_couette",
+    about: "Navier-Stokes Couette flow between walls moving with -+ gdot L/2",
+    boundaries: &[BoundaryKind::Walls],
+    build: |p| build(p, Kind::Couette),
+    solved: true,
+};
+/// See [`CHANNEL`].
+pub const PERIODIC: FlowEntry = FlowEntry {
+    name: "ns_periodic",
+    about: "Navier-Stokes fluid in a doubly periodic box, at rest",
+    boundaries: &[BoundaryKind::Periodic],
+    build: |p| build(p, Kind::Periodic),
+    solved: true,
+};
+
+/// The number of cells of side `h` along `l`, when they fit to 1e-9.
+fn cells(l: f64, h: f64) -> Option<usize> {
+    let n = (l / h).round();
+    ((n >= 3.0) && (n * h - l).abs() <= 1e-9 * l).then_some(n as usize)
+}
+
+/// Build a solved fluid from a config's parameters, checking its keys and limits.
+pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
+    let eta = p.viscosity;
+    if !(eta.is_finite() && eta > 0.0) {
+        return Err(Error::config(
+            "fluid.viscosity",
+            eta,
+            "a solved fluid needs a finite viscosity > 0",
+        ));
+    }
+    let height = p.ly;
+    let u_centre = match kind {
+        Kind::Channel | Kind::Couette => p.shear_rate * height / 2.0,
+        Kind::Periodic => 0.0,
+    };
+    let density = match (p.density, p.reynolds) {
+        (Some(_), Some(re)) => {
+            return Err(Error::config(
+                "fluid.reynolds",
+                re,
+                "give either fluid.density or fluid.reynolds, not both",
+            ));
+        }
+        (Some(rho), None) => rho,
+        (None, Some(re)) => {
+            if !(re.is_finite() && re > 0.0) || u_centre == 0.0 {
+                return Err(Error::config(
+                    "fluid.reynolds",
+                    re,
+                    "must be a finite number > 0, for a flow with a velocity scale (fluid.shear_rate > 0)",
+                ));
+            }
+            re * eta / (u_centre * height / 2.0)
+        }
+        (None, None) => 1.0,
+    };
+    if !(density.is_finite() && density > 0.0) {
+        return Err(Error::config(
+            "fluid.density",
+            density,
+            "must be a finite number > 0",
+        ));
+    }
+    let h = match p.grid_spacing {
+        Some(h) if !(h.is_finite() && h > 0.0) => {
+            return Err(Error::config(
+                "fluid.grid_spacing",
+                h,
+                "must be a finite number > 0",
+            ));
+        }
+        Some(h) => h,
+        None => height / (height / p.r_max.max(1.0)).round().max(3.0),
+    };
+    let (Some(nx), Some(ny)) = (cells(p.lx, h), cells(p.ly, h)) else {
+        return Err(Error::config(
+            "fluid.grid_spacing",
+            h,
+            format!(
+                "square cells of this side must divide the box {} x {} into at least 3 x 3 \
+                 (give a spacing that divides both sides)",
+                p.lx, p.ly
+            ),
+        ));
+    };
+    if p.substeps == 0 {
+        return Err(Error::config("fluid.substeps", 0, "must be >= 1"));
+    }
+    let dt_f = p.dt / p.substeps as f64;
+    let cfl = u_centre.abs() * dt_f / h;
+    if cfl > 0.5 {
+        return Err(Error::config(
+            "integrator.dt",
+            p.dt,
+            format!(
+                "the fluid's advective CFL number u dt / (substeps h) = {cfl:.3} exceeds 0.5: \
+                 lower integrator.dt or raise fluid.substeps"
+            ),
+        ));
+    }
+    let relax = dt_f * 6.0 * std::f64::consts::PI * eta * p.r_max / (density * h * h);
+    if relax > 0.5 {
+        return Err(Error::config(
+            "integrator.dt",
+            p.dt,
+            format!(
+                "the drag relaxes a fluid cell by dt 6 pi eta r / (rho h^2) = {relax:.3} per \
+                 fluid step, above 0.5: lower integrator.dt, raise fluid.substeps, \
+                 fluid.density or fluid.grid_spacing"
+            ),
+        ));
+    }
+    let (boundary, body_force) = match kind {
+        Kind::Channel => (
+            FluidBoundary::Walls {
+                bottom: 0.0,
+                top: 0.0,
+            },
+            8.0 * eta * u_centre / (height * height),
+        ),
+        Kind::Couette => (
+            FluidBoundary::Walls {
+                bottom: -u_centre,
+                top: u_centre,
+            },
+            0.0,
+        ),
+        Kind::Periodic => (FluidBoundary::Periodic, 0.0),
+    };
+    let mut ns = NavierStokes::new(FluidParams {
+        nx,
+        ny,
+        h,
+        density,
+        viscosity: eta,
+        body_force: [body_force, 0.0],
+        boundary,
+    });
+    ns.set_profile(|y| laminar(kind, u_centre, height, y));
+    Ok(Box::new(SolvedFluid {
+        kind,
+        ns,
+        substeps: p.substeps,
+        u_centre,
+        reynolds: density * u_centre * (height / 2.0) / eta,
+        last: Default::default(),
+    }))
+}
+
+/// The pure fluid's laminar profile u(y) in a box of height `height`: the channel's parabola
+/// 4 u_c y (L - y) / L^2, Couette's line u_c (2 y / L - 1), rest in a periodic box.
+pub fn laminar(kind: Kind, u_centre: f64, height: f64, y: f64) -> f64 {
+    match kind {
+        Kind::Channel => 4.0 * u_centre * y * (height - y) / (height * height),
+        Kind::Couette => u_centre * (2.0 * y / height - 1.0),
+        Kind::Periodic => 0.0,
+    }
+}
+
+impl SolvedFluid {
+    /// The pure fluid's laminar profile u(y) under this driving.
+    pub fn laminar(&self, y: f64) -> f64 {
+        laminar(self.kind, self.u_centre, self.ns.size().1, y)
+    }
+
+    /// The flow rate per unit depth, the integral of the x-averaged u over y.
+    pub fn flow_rate(&self) -> f64 {
+        self.ns.mean_profile().iter().sum::<f64>() * self.ns.params.h
+    }
+
+    /// The pure fluid's laminar flow rate under the same driving (channel: 2/3 u_c L).
+    pub fn laminar_flow_rate(&self) -> f64 {
+        let height = self.ns.size().1;
+        match self.kind {
+            Kind::Channel => 2.0 / 3.0 * self.u_centre * height,
+            _ => 0.0,
+        }
+    }
+}
+
+impl Flow for SolvedFluid {
+    fn name(&self) -> &'static str {
+        match self.kind {
+            Kind::Channel => CHANNEL.name,
+            Kind::Couette => COUETTE.name,
+            Kind::Periodic => PERIODIC.name,
+        }
+    }
+
+    fn velocity(&self, x: Vec2, _t: f64) -> Vec2 {
+        self.ns.velocity_at(x)
+    }
+
+    fn velocities(&self, pos: &[Vec2], _t: f64, out: &mut [Vec2]) {
+        let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
+        let (points, stencils) = &mut *last;
+        points.clear();
+        points.extend_from_slice(pos);
+        stencils.clear();
+        for (o, x) in out.iter_mut().zip(pos) {
+            let s = self.ns.stencil(*x);
+            *o = self.ns.velocity_of(&s);
+            stencils.push(s);
+        }
+    }
+
+    fn profile(&self) -> Option<Profile> {
+        None
+    }
+
+    /// The pure fluid's laminar profile.
+    fn reference_profile(&self) -> Option<Profile> {
+        let height = self.ns.size().1;
+        match self.kind {
+            Kind::Channel => Some(Profile {
+                amplitude: self.u_centre,
+                shape: Shape::parabolic(0.5 * height, height),
+            }),
+            Kind::Couette => Some(Profile {
+                amplitude: 2.0 * self.u_centre / height,
+                shape: Shape::linear(0.5 * height),
+            }),
+            Kind::Periodic => None,
+        }
+    }
+
+    /// du_x/dy of the x-averaged field by central differences of the rows (one-sided at the
+    /// first and last).
+    fn shear_rate(&self, y: f64) -> f64 {
+        let m = self.ns.mean_profile();
+        let h = self.ns.params.h;
+        let j = ((y / h - 0.5).round().max(0.0) as usize).min(m.len() - 1);
+        let (a, b) = (j.saturating_sub(1), (j + 1).min(m.len() - 1));
+        (m[b] - m[a]) / ((b - a).max(1) as f64 * h)
+    }
+
+    fn max_shear_rate(&self) -> f64 {
+        let m = self.ns.mean_profile();
+        let h = self.ns.params.h;
+        m.windows(2)
+            .map(|w| ((w[1] - w[0]) / h).abs())
+            .fold(0.0, f64::max)
+    }
+
+    fn wall_velocity(&self) -> [f64; 2] {
+        match self.ns.params.boundary {
+            FluidBoundary::Walls { bottom, top } => [bottom, top],
+            FluidBoundary::Periodic => [0.0, 0.0],
+        }
+    }
+
+    fn lammps(&self) -> std::result::Result<(), String> {
+        Err("LAMMPS has no 2D Navier-Stokes fluid to couple the disks to".into())
+    }
+
+    fn is_solved(&self) -> bool {
+        true
+    }
+
+    fn couple(&mut self, pos: &[Vec2], force_on_disks: &[Vec2]) {
+        self.ns.clear_point_forces();
+        let last = std::mem::take(self.last.get_mut().unwrap_or_else(|p| p.into_inner()));
+        if last.0 == pos {
+            for (s, f) in last.1.iter().zip(force_on_disks) {
+                self.ns.add_force_at(s, -*f);
+            }
+        } else {
+            for (x, f) in pos.iter().zip(force_on_disks) {
+                self.ns.add_point_force(*x, -*f);
+            }
+        }
+        *self.last.get_mut().unwrap_or_else(|p| p.into_inner()) = last;
+    }
+
+    fn advance(&mut self, dt: f64) {
+        let dt_f = dt / self.substeps as f64;
+        for _ in 0..self.substeps {
+            self.ns.step(dt_f);
+        }
+    }
+
+    fn check(&self, dt: f64) -> std::result::Result<(), String> {
+        let dt_f = dt / self.substeps as f64;
+        let cfl = self.ns.cfl(dt_f);
+        if !cfl.is_finite() {
+            return Err("the fluid's velocity is not finite".into());
+        }
+        if cfl > 1.0 {
+            return Err(format!(
+                "the fluid's CFL number reached {cfl:.2} (stable to about 0.5): lower \
+                 integrator.dt or raise fluid.substeps"
+            ));
+        }
+        Ok(())
+    }
+
+    fn report(&self) -> Vec<(&'static str, f64)> {
+        vec![
+            ("reynolds", self.reynolds),
+            ("fluid_density", self.ns.params.density),
+            ("grid_spacing", self.ns.params.h),
+            ("flow_rate", self.flow_rate()),
+            ("flow_rate_pure", self.laminar_flow_rate()),
+        ]
+    }
+}

@@ -1,0 +1,811 @@
+//! A finite-difference Navier-Stokes fluid for two-way coupling with the disks (the paper's
+//! verification run, after Kalthoff and Schwarzer 1995): 2D incompressible flow,
+//! rho (du/dt + (u.grad) u) = -grad p + eta lap u + f, div u = 0, on a staggered (MAC) grid of
+//! square cells of side h, periodic in x; in y periodic, or between walls at y = 0 and y = L_y
+//! moving along x with given velocities (no slip; at rest for a channel driven by a body force).
+//!
+//! Discretisation (second order in space and time):
+//! - u on the x faces (i h, (j + 1/2) h), v on the y faces ((i + 1/2) h, j h), p at the centres;
+//!   divergence, gradient and Laplacian the usual central differences; at a wall the tangential
+//!   velocity enters by quadratic extrapolation to the ghost row (exact for a parabola: the
+//!   steady channel is the analytic profile to rounding), v = 0 on the wall's faces.
+//! - advection in conservative form (Harlow and Welch), which conserves momentum exactly in a
+//!   periodic box, by Adams-Bashforth 2 (Euler for the first step); viscosity by Crank-Nicolson;
+//!   the pressure by an incremental projection (Brown, Cortez and Minion 2001):
+//!   (u* - u^n)/dt = -(3/2 N^n - 1/2 N^(n-1)) - grad p^(n-1/2) + nu/2 lap (u* + u^n) + f/rho,
+//!   lap phi = div u* / dt, u^(n+1) = u* - dt grad phi, p^(n+1/2) = p^(n-1/2) + phi - nu dt/2 lap phi.
+//! - every linear solve direct and exact to rounding ([`spectral`]: FFT in x, tridiagonal in y),
+//!   so the projected field is divergence-free to rounding after every step.
+//!
+//! Stability: the advection is explicit, |u| dt / h <= 0.5 ([`NavierStokes::cfl`]); the
+//! viscosity is implicit (no limit); a point force is explicit, its relaxation of the cell it
+//! acts on, dt gamma / (rho h^2), must stay <= 0.5 (checked by the coupling's builder).
+//!
+//! Coupling (see `crate::flow::navier_stokes`): a disk at x feels the drag toward u(x), u
+//! interpolated bilinearly from the staggered components ([`NavierStokes::velocity_at`]);
+//! the opposite force enters the fluid as a point force spread with the same weights (the
+//! transpose, [`NavierStokes::add_point_force`]), so that in a periodic box the momentum of the
+//! disks and the fluid is conserved to rounding.
+
+pub mod spectral;
+
+use crate::boundary::Vec2;
+use serde::{Deserialize, Serialize};
+use spectral::{Rows, Spectral};
+
+/// The interpolation (and spreading) stencil of one point: four u nodes and four v nodes with
+/// their bilinear weights. Between walls the u nodes index the rows of u with a row of the
+/// wall's velocity below and above ([`NavierStokes::u_nodes`]), the v nodes the rows of v
+/// (whose first and last lie on the walls); periodic, the fields' own rows.
+///
+/// Each of the two is the node (i0, r0) below and left of the point, the offsets of its right
+/// and upper neighbours (periodic wraps included, two's complement) and the four weights
+/// (1 - tx)(1 - ty), tx (1 - ty), (1 - tx) ty and tx ty of the point's fractions (tx, ty).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stencil {
+    /// u: [node, right offset, up offset].
+    pub u: [u32; 3],
+    /// v: [node, right offset, up offset].
+    pub v: [u32; 3],
+    /// u's weights.
+    pub wu: [f64; 4],
+    /// v's weights.
+    pub wv: [f64; 4],
+}
+
+impl Stencil {
+    /// The four nodes of one component.
+    #[inline(always)]
+    fn nodes([k0, dx, dy]: [u32; 3]) -> [usize; 4] {
+        let k1 = k0.wrapping_add(dx);
+        [k0, k1, k0.wrapping_add(dy), k1.wrapping_add(dy)].map(|k| k as usize)
+    }
+
+    /// The four weights of the fractions (tx, ty).
+    #[inline(always)]
+    fn weights(tx: f64, ty: f64) -> [f64; 4] {
+        [
+            (1.0 - tx) * (1.0 - ty),
+            tx * (1.0 - ty),
+            (1.0 - tx) * ty,
+            tx * ty,
+        ]
+    }
+}
+
+/// The fluid's boundary in y.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum FluidBoundary {
+    /// Periodic in y (a doubly periodic box).
+    Periodic,
+    /// Walls at y = 0 and y = L_y moving along x with velocities `bottom` and `top`.
+    Walls { bottom: f64, top: f64 },
+}
+
+/// The fluid's grid and physical parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FluidParams {
+    /// Cells along x and y.
+    pub nx: usize,
+    pub ny: usize,
+    /// Cell side.
+    pub h: f64,
+    /// Mass per unit area.
+    pub density: f64,
+    /// Dynamic viscosity eta.
+    pub viscosity: f64,
+    /// Force per unit area on the fluid (a channel's driving pressure gradient).
+    pub body_force: [f64; 2],
+    pub boundary: FluidBoundary,
+}
+
+/// Scratch arrays of a step, kept between steps.
+#[derive(Debug, Default)]
+struct Work {
+    corners: Vec<f64>,
+    adv_u: Vec<f64>,
+    adv_v: Vec<f64>,
+    lap_u: Vec<f64>,
+    lap_v: Vec<f64>,
+    ru: Vec<f64>,
+    rv: Vec<f64>,
+    vs: Vec<f64>,
+    phi: Vec<f64>,
+    lap_phi: Vec<f64>,
+}
+
+/// The solvers of one time step (built for a dt; rebuilt when it changes).
+#[derive(Debug)]
+struct Solvers {
+    dt: f64,
+    helm_u: Spectral,
+    helm_v: Spectral,
+    poisson: Spectral,
+}
+
+/// The fluid's state and solvers.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct NavierStokes {
+    pub params: FluidParams,
+    /// u at the x faces, `ny` rows of `nx`.
+    pub u: Vec<f64>,
+    /// v at the y faces: `ny` rows (periodic) or `ny + 1` rows (walls: rows 0 and ny on the
+    /// walls, zero).
+    pub v: Vec<f64>,
+    /// The pressure at the centres (p^(n-1/2)).
+    pub p: Vec<f64>,
+    /// The advection terms of the last step (Adams-Bashforth history; empty before the first).
+    n_u: Vec<f64>,
+    n_v: Vec<f64>,
+    /// Force per unit area from point forces at the u nodes (laid out as [`Self::u_nodes`]) and
+    /// the v nodes (set by the coupling, held over the steps until changed).
+    f_u: Vec<f64>,
+    f_v: Vec<f64>,
+    /// u with the walls' velocity rows below and above (walls; empty for a periodic box): the
+    /// nodes the interpolation reads, refreshed after every change of u.
+    #[serde(skip)]
+    u_nodes: Vec<f64>,
+    /// 1 / h.
+    #[serde(skip)]
+    inv_h: f64,
+    /// Time and steps done.
+    pub time: f64,
+    pub steps: u64,
+    #[serde(skip)]
+    solvers: Option<Solvers>,
+    #[serde(skip)]
+    work: Work,
+}
+
+impl Clone for NavierStokes {
+    fn clone(&self) -> Self {
+        NavierStokes {
+            params: self.params,
+            u: self.u.clone(),
+            v: self.v.clone(),
+            p: self.p.clone(),
+            n_u: self.n_u.clone(),
+            n_v: self.n_v.clone(),
+            f_u: self.f_u.clone(),
+            f_v: self.f_v.clone(),
+            u_nodes: self.u_nodes.clone(),
+            inv_h: self.inv_h,
+            time: self.time,
+            steps: self.steps,
+            solvers: None,
+            work: Work::default(),
+        }
+    }
+}
+
+impl PartialEq for NavierStokes {
+    fn eq(&self, o: &Self) -> bool {
+        (self.params, &self.u, &self.v, &self.p, &self.n_u, &self.n_v)
+            == (o.params, &o.u, &o.v, &o.p, &o.n_u, &o.n_v)
+            && (&self.f_u, &self.f_v, self.time, self.steps) == (&o.f_u, &o.f_v, o.time, o.steps)
+    }
+}
+
+impl NavierStokes {
+    /// A fluid at rest with these parameters (nx, ny >= 3).
+    pub fn new(params: FluidParams) -> NavierStokes {
+        let (nx, ny) = (params.nx, params.ny);
+        let (v_rows, u_node_rows) = match params.boundary {
+            FluidBoundary::Periodic => (ny, ny),
+            FluidBoundary::Walls { .. } => (ny + 1, ny + 2),
+        };
+        NavierStokes {
+            params,
+            u: vec![0.0; nx * ny],
+            v: vec![0.0; nx * v_rows],
+            p: vec![0.0; nx * ny],
+            n_u: vec![],
+            n_v: vec![],
+            f_u: vec![0.0; nx * u_node_rows],
+            f_v: vec![0.0; nx * v_rows],
+            u_nodes: vec![],
+            inv_h: 1.0 / params.h,
+            time: 0.0,
+            steps: 0,
+            solvers: None,
+            work: Work::default(),
+        }
+    }
+
+    /// Width and height of the box.
+    pub fn size(&self) -> (f64, f64) {
+        let p = &self.params;
+        (p.nx as f64 * p.h, p.ny as f64 * p.h)
+    }
+
+    fn walls(&self) -> Option<(f64, f64)> {
+        match self.params.boundary {
+            FluidBoundary::Walls { bottom, top } => Some((bottom, top)),
+            FluidBoundary::Periodic => None,
+        }
+    }
+
+    /// Rows of v.
+    fn v_rows(&self) -> usize {
+        self.v.len() / self.params.nx
+    }
+
+    /// Set u(y) on every x face (v = 0): a laminar profile.
+    pub fn set_profile(&mut self, u: impl Fn(f64) -> f64) {
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        for j in 0..ny {
+            let uj = u((j as f64 + 0.5) * h);
+            self.u[j * nx..(j + 1) * nx].fill(uj);
+        }
+        self.v.fill(0.0);
+        self.refresh_nodes();
+    }
+
+    /// Rebuild [`Self::u_nodes`] from u and the walls (and the other caches a field read from a
+    /// file lacks).
+    pub fn refresh_nodes(&mut self) {
+        let nx = self.params.nx;
+        self.inv_h = 1.0 / self.params.h;
+        self.u_nodes.clear();
+        if let Some((bottom, top)) = self.walls() {
+            self.u_nodes.extend(std::iter::repeat_n(bottom, nx));
+            self.u_nodes.extend_from_slice(&self.u);
+            self.u_nodes.extend(std::iter::repeat_n(top, nx));
+        }
+    }
+
+    /// The u nodes the interpolation reads: u between rows of the walls' velocity (walls), or u.
+    pub fn u_nodes(&self) -> &[f64] {
+        if self.u_nodes.is_empty() {
+            &self.u
+        } else {
+            &self.u_nodes
+        }
+    }
+
+    /// Set the velocity field from u(x, y) at every face.
+    pub fn set_field(&mut self, f: impl Fn(Vec2) -> Vec2) {
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        for j in 0..ny {
+            for i in 0..nx {
+                self.u[j * nx + i] = f(Vec2::new(i as f64 * h, (j as f64 + 0.5) * h)).x;
+            }
+        }
+        let walls = self.walls().is_some();
+        for j in 0..self.v_rows() {
+            for i in 0..nx {
+                let on_wall = walls && (j == 0 || j == ny);
+                self.v[j * nx + i] = if on_wall {
+                    0.0
+                } else {
+                    f(Vec2::new((i as f64 + 0.5) * h, j as f64 * h)).y
+                };
+            }
+        }
+        self.refresh_nodes();
+    }
+
+    /// The largest |u| dt / h and |v| dt / h of the field: the advective CFL number.
+    pub fn cfl(&self, dt: f64) -> f64 {
+        let m = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        m(&self.u).max(m(&self.v)) * dt / self.params.h
+    }
+
+    /// The interpolation stencil of a point (bilinear in the staggered grid; see [`Stencil`]).
+    /// Points lie within a period of the box in x (the disks are wrapped at the list's
+    /// builds), between the walls in y. The u and v nodes are half a cell apart in each
+    /// direction, so one floor per direction serves both.
+    #[inline]
+    pub fn stencil(&self, x: Vec2) -> Stencil {
+        let p = &self.params;
+        let (nx, ny) = (p.nx as i32, p.ny as i32);
+        let nyf = ny as f64;
+        let inv_h = self.inv_h;
+        // Within a period: one wrap each way.
+        let wrap = |i: i32, n: i32| {
+            let i = if i < 0 { i + n } else { i };
+            if i >= n { i - n } else { i }
+        };
+        let right = |i: i32, n: i32| if i + 1 == n { 1 - n } else { 1 };
+        // x: the u nodes at i h, the v nodes at (i + 1/2) h.
+        let gx = x.x * inv_h;
+        let fx = gx.floor();
+        let tu = gx - fx;
+        let iu = wrap(fx as i32, nx);
+        let (iv, tv) = if tu >= 0.5 {
+            (iu, tu - 0.5)
+        } else {
+            (wrap(iu - 1, nx), tu + 0.5)
+        };
+        let gy = x.y * inv_h;
+        // y: rows (lower row, its offset to the upper in rows, fraction), u at (j + 1/2) h, v
+        // at j h.
+        let (ru, su, ty_u, rv, sv, ty_v) = match p.boundary {
+            FluidBoundary::Periodic => {
+                let fy = gy.floor();
+                let t = gy - fy;
+                let jv = wrap(fy as i32, ny);
+                let (ju, tu_y) = if t >= 0.5 {
+                    (jv, t - 0.5)
+                } else {
+                    (wrap(jv - 1, ny), t + 0.5)
+                };
+                (ju, right(ju, ny), tu_y, jv, right(jv, ny), t)
+            }
+            FluidBoundary::Walls { .. } => {
+                // v rows 0..=ny (the walls' at 0 and ny); u node rows: the bottom wall's (0, at
+                // y = 0), the field's rows j + 1 at (j + 1/2) h, the top wall's (ny + 1, at L).
+                let fy = gy.clamp(0.0, nyf);
+                let jv = (fy.floor() as i32).min(ny - 1);
+                let t = fy - jv as f64;
+                let (ju, tu_y) = if fy < 0.5 {
+                    (0, 2.0 * fy)
+                } else if fy > nyf - 0.5 {
+                    (ny, 2.0 * (fy - (nyf - 0.5)))
+                } else if t >= 0.5 {
+                    (jv + 1, t - 0.5)
+                } else {
+                    (jv, t + 0.5)
+                };
+                (ju, 1, tu_y, jv, 1, t)
+            }
+        };
+        let k =
+            |r: i32, i: i32, dy: i32| [(r * nx + i) as u32, right(i, nx) as u32, (dy * nx) as u32];
+        Stencil {
+            u: k(ru, iu, su),
+            v: k(rv, iv, sv),
+            wu: Stencil::weights(tu, ty_u),
+            wv: Stencil::weights(tv, ty_v),
+        }
+    }
+
+    /// The fluid velocity of a stencil's point.
+    #[inline]
+    pub fn velocity_of(&self, s: &Stencil) -> Vec2 {
+        let un = self.u_nodes();
+        let mut u = 0.0;
+        for (k, w) in Stencil::nodes(s.u).into_iter().zip(s.wu) {
+            u += w * un[k];
+        }
+        let mut v = 0.0;
+        for (k, w) in Stencil::nodes(s.v).into_iter().zip(s.wv) {
+            v += w * self.v[k];
+        }
+        Vec2::new(u, v)
+    }
+
+    /// The fluid velocity at `x`, interpolated bilinearly from the u and v nodes (the walls'
+    /// nodes with the walls' values).
+    pub fn velocity_at(&self, x: Vec2) -> Vec2 {
+        self.velocity_of(&self.stencil(x))
+    }
+
+    /// Forget the point forces.
+    pub fn clear_point_forces(&mut self) {
+        self.f_u.fill(0.0);
+        self.f_v.fill(0.0);
+    }
+
+    /// Add a point force `f` at a stencil's point, spread onto the u and v nodes with the
+    /// interpolation's weights (per unit area, so that the nodes' forces sum to `f`; the share
+    /// of a node on a wall goes to the wall).
+    #[inline]
+    pub fn add_force_at(&mut self, s: &Stencil, f: Vec2) {
+        let inv_area = 1.0 / (self.params.h * self.params.h);
+        let (fx, fy) = (f.x * inv_area, f.y * inv_area);
+        for (k, w) in Stencil::nodes(s.u).into_iter().zip(s.wu) {
+            self.f_u[k] += w * fx;
+        }
+        for (k, w) in Stencil::nodes(s.v).into_iter().zip(s.wv) {
+            self.f_v[k] += w * fy;
+        }
+    }
+
+    /// [`add_force_at`](Self::add_force_at) the point `x`.
+    pub fn add_point_force(&mut self, x: Vec2, f: Vec2) {
+        let s = self.stencil(x);
+        self.add_force_at(&s, f);
+    }
+
+    /// The sum of the point forces on the fluid (what the coupling spread, less the walls'
+    /// shares).
+    pub fn point_force_total(&self) -> Vec2 {
+        let area = self.params.h * self.params.h;
+        Vec2::new(
+            self.f_u.iter().sum::<f64>() * area,
+            self.f_v.iter().sum::<f64>() * area,
+        )
+    }
+
+    /// The fluid's momentum, rho h^2 sum u (x) and sum v (y).
+    pub fn momentum(&self) -> Vec2 {
+        let area = self.params.h * self.params.h * self.params.density;
+        Vec2::new(
+            self.u.iter().sum::<f64>() * area,
+            self.v.iter().sum::<f64>() * area,
+        )
+    }
+
+    /// u averaged along x in each row (at y = (j + 1/2) h).
+    pub fn mean_profile(&self) -> Vec<f64> {
+        let nx = self.params.nx;
+        self.u
+            .chunks(nx)
+            .map(|r| r.iter().sum::<f64>() / nx as f64)
+            .collect()
+    }
+
+    /// The largest |div u| of the cells times h (a velocity: divided by the velocity scale U
+    /// it is the divergence in units of U/h).
+    pub fn divergence_max(&self) -> f64 {
+        let mut d = vec![0.0; self.params.nx * self.params.ny];
+        self.divergence(&self.u, &self.v, &mut d);
+        d.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    }
+
+    /// The divergence of (u, v) at every cell, div * h.
+    fn divergence(&self, u: &[f64], v: &[f64], out: &mut [f64]) {
+        let (nx, ny) = (self.params.nx, self.params.ny);
+        let vr = v.len() / nx;
+        for j in 0..ny {
+            let jn = if j + 1 == vr { 0 } else { j + 1 };
+            let (ur, vr0, vr1) = (&u[j * nx..][..nx], &v[j * nx..][..nx], &v[jn * nx..][..nx]);
+            let o = &mut out[j * nx..][..nx];
+            for i in 0..nx {
+                let ip = if i + 1 == nx { 0 } else { i + 1 };
+                o[i] = (ur[ip] - ur[i]) + (vr1[i] - vr0[i]);
+            }
+        }
+    }
+
+    /// The conservative advection terms N_u, N_v of the field (u, v) (Harlow and Welch): the
+    /// products u v at the cell corners once, then the flux differences.
+    fn advection(&self, u: &[f64], v: &[f64], w: &mut Work) {
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        let walls = self.walls().is_some();
+        let vr = v.len() / nx;
+        let inv_h = 1.0 / h;
+        let im = |i: usize| if i == 0 { nx - 1 } else { i - 1 };
+        let ip = |i: usize| if i + 1 == nx { 0 } else { i + 1 };
+        // uv at the corners (i h, j h), j in 0..=ny (zero on walls, where v = 0; periodic: row
+        // ny is row 0).
+        let corners = &mut w.corners;
+        corners.resize((ny + 1) * nx, 0.0);
+        for j in 0..=ny {
+            let row = &mut corners[j * nx..][..nx];
+            if walls && (j == 0 || j == ny) {
+                row.fill(0.0);
+                continue;
+            }
+            let (js, jc) = if j == 0 { (ny - 1, 0) } else { (j - 1, j % ny) };
+            let jv = if j == vr { 0 } else { j };
+            let (us, un, vv) = (
+                &u[js * nx..][..nx],
+                &u[jc * nx..][..nx],
+                &v[jv * nx..][..nx],
+            );
+            for i in 0..nx {
+                row[i] = 0.25 * (us[i] + un[i]) * (vv[im(i)] + vv[i]);
+            }
+        }
+        for j in 0..ny {
+            let (ur, c0, c1) = (
+                &u[j * nx..][..nx],
+                &corners[j * nx..][..nx],
+                &corners[(j + 1) * nx..][..nx],
+            );
+            let o = &mut w.adv_u[j * nx..][..nx];
+            for i in 0..nx {
+                let uc = 0.5 * (ur[i] + ur[ip(i)]);
+                let uc_w = 0.5 * (ur[im(i)] + ur[i]);
+                o[i] = ((uc * uc - uc_w * uc_w) + (c1[i] - c0[i])) * inv_h;
+            }
+        }
+        for j in 0..vr {
+            let o = &mut w.adv_v[j * nx..][..nx];
+            if walls && (j == 0 || j == ny) {
+                o.fill(0.0);
+                continue;
+            }
+            let js = if j == 0 { vr - 1 } else { j - 1 };
+            let jn = if j + 1 == vr { 0 } else { j + 1 };
+            let (vs, vc, vn) = (&v[js * nx..][..nx], &v[j * nx..][..nx], &v[jn * nx..][..nx]);
+            let c = &corners[j * nx..][..nx];
+            for i in 0..nx {
+                let vc_n = 0.5 * (vc[i] + vn[i]);
+                let vc_s = 0.5 * (vs[i] + vc[i]);
+                o[i] = ((c[ip(i)] - c[i]) + (vc_n * vc_n - vc_s * vc_s)) * inv_h;
+            }
+        }
+    }
+
+    /// The Laplacian of u at its nodes, with the walls' values by quadratic extrapolation.
+    fn laplacian_u(&self, u: &[f64], out: &mut [f64]) {
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        let inv_h2 = 1.0 / (h * h);
+        let walls = self.walls();
+        for j in 0..ny {
+            let c = &u[j * nx..][..nx];
+            let o = &mut out[j * nx..][..nx];
+            // (weight below, row below, weight of the centre, weight above, row above, constant)
+            let (wb, below, wc, wa, above, k) = match walls {
+                None => {
+                    let (b, a) = (
+                        if j == 0 { ny - 1 } else { j - 1 },
+                        if j + 1 == ny { 0 } else { j + 1 },
+                    );
+                    (1.0, b, -2.0, 1.0, a, 0.0)
+                }
+                Some((bottom, _)) if j == 0 => (0.0, 0, -4.0, 4.0 / 3.0, 1, 8.0 / 3.0 * bottom),
+                Some((_, top)) if j == ny - 1 => (4.0 / 3.0, ny - 2, -4.0, 0.0, 0, 8.0 / 3.0 * top),
+                Some(_) => (1.0, j - 1, -2.0, 1.0, j + 1, 0.0),
+            };
+            let (b, a) = (&u[below * nx..][..nx], &u[above * nx..][..nx]);
+            for i in 0..nx {
+                let im = if i == 0 { nx - 1 } else { i - 1 };
+                let ip = if i + 1 == nx { 0 } else { i + 1 };
+                let lx = c[ip] - 2.0 * c[i] + c[im];
+                let ly = wa * a[i] + wc * c[i] + wb * b[i] + k;
+                o[i] = (lx + ly) * inv_h2;
+            }
+        }
+    }
+
+    /// The Laplacian of v at its nodes (zero on the walls' rows).
+    fn laplacian_v(&self, v: &[f64], out: &mut [f64]) {
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        let inv_h2 = 1.0 / (h * h);
+        let vr = v.len() / nx;
+        let walls = self.walls().is_some();
+        for j in 0..vr {
+            let o = &mut out[j * nx..][..nx];
+            if walls && (j == 0 || j == ny) {
+                o.fill(0.0);
+                continue;
+            }
+            let (js, jn) = (
+                if j == 0 { vr - 1 } else { j - 1 },
+                if j + 1 == vr { 0 } else { j + 1 },
+            );
+            let (c, b, a) = (&v[j * nx..][..nx], &v[js * nx..][..nx], &v[jn * nx..][..nx]);
+            for i in 0..nx {
+                let im = if i == 0 { nx - 1 } else { i - 1 };
+                let ip = if i + 1 == nx { 0 } else { i + 1 };
+                let lx = c[ip] - 2.0 * c[i] + c[im];
+                let ly = a[i] - 2.0 * c[i] + b[i];
+                o[i] = (lx + ly) * inv_h2;
+            }
+        }
+    }
+
+    /// The Neumann (walls) or periodic Laplacian of a cell field.
+    fn laplacian_p(&self, p: &[f64], out: &mut [f64]) {
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        let inv_h2 = 1.0 / (h * h);
+        let walls = self.walls().is_some();
+        for j in 0..ny {
+            let c = &p[j * nx..][..nx];
+            let o = &mut out[j * nx..][..nx];
+            // The neighbour rows with their weights (a wall's neighbour counts zero: Neumann).
+            let (wb, b, wa, a) = if walls {
+                (
+                    f64::from(u8::from(j > 0)),
+                    j.saturating_sub(1),
+                    f64::from(u8::from(j + 1 < ny)),
+                    (j + 1).min(ny - 1),
+                )
+            } else {
+                (
+                    1.0,
+                    if j == 0 { ny - 1 } else { j - 1 },
+                    1.0,
+                    if j + 1 == ny { 0 } else { j + 1 },
+                )
+            };
+            let (rb, ra) = (&p[b * nx..][..nx], &p[a * nx..][..nx]);
+            for i in 0..nx {
+                let im = if i == 0 { nx - 1 } else { i - 1 };
+                let ip = if i + 1 == nx { 0 } else { i + 1 };
+                let lx = c[ip] - 2.0 * c[i] + c[im];
+                let ly = wa * (ra[i] - c[i]) + wb * (rb[i] - c[i]);
+                o[i] = (lx + ly) * inv_h2;
+            }
+        }
+    }
+
+    fn solvers(&mut self, dt: f64) -> &mut Solvers {
+        let p = self.params;
+        let nu = p.viscosity / p.density;
+        if self.solvers.as_ref().is_none_or(|s| s.dt != dt) {
+            let beta = -0.5 * nu * dt;
+            let (bc_u, bc_v, bc_p, v_rows) = match p.boundary {
+                FluidBoundary::Periodic => (Rows::Periodic, Rows::Periodic, Rows::Periodic, p.ny),
+                FluidBoundary::Walls { .. } => {
+                    (Rows::WallRows, Rows::WallNodes, Rows::Neumann, p.ny - 1)
+                }
+            };
+            self.solvers = Some(Solvers {
+                dt,
+                helm_u: Spectral::new(p.nx, p.ny, p.h, 1.0, beta, bc_u),
+                helm_v: Spectral::new(p.nx, v_rows, p.h, 1.0, beta, bc_v),
+                poisson: Spectral::new(p.nx, p.ny, p.h, 0.0, 1.0, bc_p),
+            });
+        }
+        self.solvers.as_mut().expect("built")
+    }
+
+    /// Advance the fluid by `dt` under the body force and the point forces.
+    pub fn step(&mut self, dt: f64) {
+        let p = self.params;
+        let (nx, ny, h) = (p.nx, p.ny, p.h);
+        let nu = p.viscosity / p.density;
+        let inv_rho = 1.0 / p.density;
+        let walls = self.walls();
+        let vr = self.v_rows();
+        let (nu_len, nv_len) = (self.u.len(), self.v.len());
+        let mut w = std::mem::take(&mut self.work);
+        for (buf, len) in [
+            (&mut w.adv_u, nu_len),
+            (&mut w.lap_u, nu_len),
+            (&mut w.ru, nu_len),
+            (&mut w.adv_v, nv_len),
+            (&mut w.lap_v, nv_len),
+            (&mut w.vs, nv_len),
+            (&mut w.phi, nx * ny),
+            (&mut w.lap_phi, nx * ny),
+        ] {
+            buf.resize(len, 0.0);
+        }
+        self.advection(&self.u, &self.v, &mut w);
+        if self.n_u.is_empty() {
+            self.n_u = w.adv_u.clone();
+            self.n_v = w.adv_v.clone();
+        }
+        self.laplacian_u(&self.u, &mut w.lap_u);
+        self.laplacian_v(&self.v, &mut w.lap_v);
+        let inv_h = 1.0 / h;
+        // The predictor's right-hand sides: u^n + dt (-AB2 advection - grad p / rho + nu/2 lap
+        // u^n + f / rho), and the implicit half's wall terms.
+        let wall_term = 0.5 * nu * dt * 8.0 / 3.0 / (h * h);
+        // The u forces' rows: after the bottom wall's node row between walls.
+        let f_off = if walls.is_some() { nx } else { 0 };
+        for j in 0..ny {
+            let wall_u = match walls {
+                Some((bottom, _)) if j == 0 => wall_term * bottom,
+                Some((_, top)) if j == ny - 1 => wall_term * top,
+                _ => 0.0,
+            };
+            let r = j * nx..(j + 1) * nx;
+            let (pr, adv, old) = (
+                &self.p[r.clone()],
+                &w.adv_u[r.clone()],
+                &self.n_u[r.clone()],
+            );
+            let (f, lap, u) = (
+                &self.f_u[r.start + f_off..r.end + f_off],
+                &w.lap_u[r.clone()],
+                &self.u[r.clone()],
+            );
+            let ru = &mut w.ru[r];
+            for i in 0..nx {
+                let pm = if i == 0 { pr[nx - 1] } else { pr[i - 1] };
+                let gp = (pr[i] - pm) * inv_h;
+                let a = 1.5 * adv[i] - 0.5 * old[i];
+                let fi = (p.body_force[0] + f[i]) * inv_rho;
+                ru[i] = u[i] + dt * (-a - gp * inv_rho + 0.5 * nu * lap[i] + fi) + wall_u;
+            }
+        }
+        let (v_first, v_last) = if walls.is_some() {
+            (1, ny - 1)
+        } else {
+            (0, vr - 1)
+        };
+        w.rv.resize((v_last + 1 - v_first) * nx, 0.0);
+        for j in v_first..=v_last {
+            let (jc, jm) = (j % ny, if j == 0 { ny - 1 } else { j - 1 });
+            let r = j * nx..(j + 1) * nx;
+            let (pc, pm) = (&self.p[jc * nx..][..nx], &self.p[jm * nx..][..nx]);
+            let (adv, old, f) = (
+                &w.adv_v[r.clone()],
+                &self.n_v[r.clone()],
+                &self.f_v[r.clone()],
+            );
+            let (lap, v) = (&w.lap_v[r.clone()], &self.v[r]);
+            let rv = &mut w.rv[(j - v_first) * nx..][..nx];
+            for i in 0..nx {
+                let gp = (pc[i] - pm[i]) * inv_h;
+                let a = 1.5 * adv[i] - 0.5 * old[i];
+                let fi = (p.body_force[1] + f[i]) * inv_rho;
+                rv[i] = v[i] + dt * (-a - gp * inv_rho + 0.5 * nu * lap[i] + fi);
+            }
+        }
+        std::mem::swap(&mut self.n_u, &mut w.adv_u);
+        std::mem::swap(&mut self.n_v, &mut w.adv_v);
+        let s = self.solvers(dt);
+        s.helm_u.solve(&mut w.ru);
+        s.helm_v.solve(&mut w.rv);
+        // u* = ru, v* = vs (wall rows zero).
+        w.vs.fill(0.0);
+        w.vs[v_first * nx..(v_last + 1) * nx].copy_from_slice(&w.rv);
+        // Projection: lap phi = div u* / dt.
+        self.divergence(&w.ru, &w.vs, &mut w.phi);
+        let scale = 1.0 / (h * dt);
+        w.phi.iter_mut().for_each(|x| *x *= scale);
+        self.solvers(dt).poisson.solve(&mut w.phi);
+        let g = dt * inv_h;
+        let phi = &w.phi;
+        for j in 0..ny {
+            let (ph, us) = (&phi[j * nx..][..nx], &w.ru[j * nx..][..nx]);
+            let u = &mut self.u[j * nx..][..nx];
+            for i in 0..nx {
+                let pm = if i == 0 { ph[nx - 1] } else { ph[i - 1] };
+                u[i] = us[i] - g * (ph[i] - pm);
+            }
+        }
+        for j in 0..vr {
+            let row = &mut self.v[j * nx..][..nx];
+            if walls.is_some() && (j == 0 || j == ny) {
+                row.fill(0.0);
+                continue;
+            }
+            let (jc, jm) = (j % ny, if j == 0 { ny - 1 } else { j - 1 });
+            for i in 0..nx {
+                row[i] = w.vs[j * nx + i] - g * (phi[jc * nx + i] - phi[jm * nx + i]);
+            }
+        }
+        // p^(n+1/2) = p^(n-1/2) + rho (phi - nu dt/2 lap phi) (phi is the kinematic pressure).
+        self.laplacian_p(&w.phi, &mut w.lap_phi);
+        for ((p_, ph), l) in self.p.iter_mut().zip(&w.phi).zip(&w.lap_phi) {
+            *p_ += p.density * (ph - 0.5 * nu * dt * l);
+        }
+        self.work = w;
+        self.refresh_nodes();
+        self.time += dt;
+        self.steps += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn channel(nx: usize, ny: usize, h: f64) -> NavierStokes {
+        NavierStokes::new(FluidParams {
+            nx,
+            ny,
+            h,
+            density: 0.25,
+            viscosity: 0.01,
+            body_force: [1e-4, 0.0],
+            boundary: FluidBoundary::Walls {
+                bottom: 0.0,
+                top: 0.0,
+            },
+        })
+    }
+
+    /// Point forces spread with the interpolation's weights: the nodes' forces sum to the force
+    /// (away from the walls), and the weights reproduce a linear field exactly.
+    #[test]
+    fn spreading_is_the_transpose_of_interpolation() {
+        let mut ns = channel(10, 8, 1.5);
+        let f = Vec2::new(0.3, -0.7);
+        let x = Vec2::new(4.2, 5.1);
+        ns.add_point_force(x, f);
+        let h2 = 1.5 * 1.5;
+        let total = Vec2::new(
+            ns.f_u.iter().sum::<f64>() * h2,
+            ns.f_v.iter().sum::<f64>() * h2,
+        );
+        let (lo, hi) = (&ns.f_u[..10], &ns.f_u[90..]);
+        assert!(
+            lo.iter().chain(hi).all(|&f| f == 0.0),
+            "no share for the walls' rows"
+        );
+        assert!((total - f).norm() < 1e-15, "{total:?}");
+        ns.set_field(|p| Vec2::new(0.1 * p.y + 0.3, 0.0));
+        let u = ns.velocity_at(x);
+        assert!((u.x - (0.1 * x.y + 0.3)).abs() < 1e-14, "{u:?}");
+    }
+}

@@ -1,0 +1,236 @@
+//! The solved fluid's record: its flow rate at every sample (`fluid_timeseries.csv`), and over
+//! the last half of the run the x-averaged velocity profile with its fluctuation along x and in
+//! time (`fluid_profile.csv`), against the pure fluid's laminar profile and a parabolic fit,
+//! with the flattening and the stationarity that `summary.json` reports.
+
+use super::{Observer, View};
+use crate::error::Result;
+use crate::flow::navier_stokes::SolvedFluid;
+use crate::io::AtomicFile;
+use serde::Serialize;
+
+/// What a run reports of its solved fluid.
+#[derive(Debug, Clone, Serialize)]
+pub struct FluidSummary {
+    /// Re = rho u_c (L/2) / eta, u_c the pure fluid's centre velocity (the walls' speed for
+    /// Couette), L the height.
+    pub reynolds: f64,
+    pub fluid_density: f64,
+    pub grid_spacing: f64,
+    pub grid_cells: [usize; 2],
+    /// The mean flow rate (integral of u_x over y, per unit depth) over the last half.
+    pub flow_rate: f64,
+    /// The pure fluid's laminar flow rate under the same driving.
+    pub flow_rate_pure: f64,
+    /// The relative standard deviation of the flow rate over the last half.
+    pub stationarity: f64,
+    /// 1 - u(centre) / fit(centre): how much flatter than the parabolic fit the mean profile is
+    /// in the centre (u(centre) the mean of the rows within L/10 of the centre line; positive:
+    /// flatter).
+    pub flattening: f64,
+    /// The parabolic fit u = a + b y + c y^2 of the mean profile (least squares over the rows).
+    pub parabolic_fit: [f64; 3],
+    /// The largest |div u| after a step, in units of u_c / h (0 for a fluid without a velocity
+    /// scale).
+    pub max_divergence: f64,
+}
+
+/// Records the solved fluid at the steps it observes.
+pub struct FluidRecorder {
+    out: AtomicFile,
+    /// The first step of the run whose samples enter the profile (the last half).
+    pub window_start: u64,
+    /// (step, time, flow rate) of every sample.
+    pub flow_rates: Vec<(u64, f64, f64)>,
+    /// Per row: sum of u over x and the samples, and of u^2; the number of values.
+    sum: Vec<f64>,
+    sum2: Vec<f64>,
+    count: usize,
+    max_div: f64,
+}
+
+fn fluid<'a>(v: &View<'a>) -> Option<&'a SolvedFluid> {
+    v.dynamics
+        .forces
+        .flow
+        .as_any()
+        .downcast_ref::<SolvedFluid>()
+}
+
+impl FluidRecorder {
+    /// A recorder writing `out`, averaging the profile from `window_start` on.
+    pub fn new(out: AtomicFile, window_start: u64) -> FluidRecorder {
+        FluidRecorder {
+            out,
+            window_start,
+            flow_rates: vec![],
+            sum: vec![],
+            sum2: vec![],
+            count: 0,
+            max_div: 0.0,
+        }
+    }
+
+    fn sample(&mut self, v: &View) -> Result<()> {
+        let Some(f) = fluid(v) else {
+            return Ok(());
+        };
+        let q = f.flow_rate();
+        writeln!(self.out.writer(), "{},{},{}", v.state.step, v.state.time, q)
+            .map_err(|e| self.out.err(e))?;
+        self.flow_rates.push((v.step, v.state.time, q));
+        let scale = f.u_centre.abs();
+        if scale > 0.0 {
+            self.max_div = self.max_div.max(f.ns.divergence_max() / scale);
+        }
+        if v.step >= self.window_start {
+            let nx = f.ns.params.nx;
+            if self.sum.is_empty() {
+                self.sum = vec![0.0; f.ns.params.ny];
+                self.sum2 = vec![0.0; f.ns.params.ny];
+            }
+            for (j, row) in f.ns.u.chunks(nx).enumerate() {
+                self.sum[j] += row.iter().sum::<f64>();
+                self.sum2[j] += row.iter().map(|u| u * u).sum::<f64>();
+            }
+            self.count += nx;
+        }
+        Ok(())
+    }
+
+    /// The profile table (`fluid_profile.csv`) and the summary, from the fluid at the end.
+    pub fn finish(&self, f: &SolvedFluid) -> (String, FluidSummary) {
+        let (h, ny) = (f.ns.params.h, f.ns.params.ny);
+        let height = f.ns.size().1;
+        let n = self.count.max(1) as f64;
+        let ys: Vec<f64> = (0..ny).map(|j| (j as f64 + 0.5) * h).collect();
+        let (mean, std): (Vec<f64>, Vec<f64>) = if self.count == 0 {
+            (f.ns.mean_profile(), vec![0.0; ny])
+        } else {
+            (0..ny)
+                .map(|j| {
+                    let m = self.sum[j] / n;
+                    (m, (self.sum2[j] / n - m * m).max(0.0).sqrt())
+                })
+                .unzip()
+        };
+        let fit = parabola(&ys, &mean);
+        let at = |y: f64| fit[0] + fit[1] * y + fit[2] * y * y;
+        let centre: Vec<f64> = (ys.iter().zip(&mean))
+            .filter(|(y, _)| (**y - 0.5 * height).abs() <= 0.1 * height)
+            .map(|(_, u)| *u)
+            .collect();
+        let u_centre = centre.iter().sum::<f64>() / centre.len().max(1) as f64;
+        let fit_centre = at(0.5 * height);
+        let half: Vec<f64> = (self.flow_rates.iter())
+            .filter(|r| r.0 >= self.window_start)
+            .map(|r| r.2)
+            .collect();
+        let q_mean = half.iter().sum::<f64>() / half.len().max(1) as f64;
+        let q_std = (half.iter().map(|q| (q - q_mean).powi(2)).sum::<f64>()
+            / half.len().max(1) as f64)
+            .sqrt();
+        let mut csv = String::from("y,ux,ux_std,laminar,parabolic_fit\n");
+        for j in 0..ny {
+            csv.push_str(&format!(
+                "{},{},{},{},{}\n",
+                ys[j],
+                mean[j],
+                std[j],
+                f.laminar(ys[j]),
+                at(ys[j])
+            ));
+        }
+        let summary = FluidSummary {
+            reynolds: f.reynolds,
+            fluid_density: f.ns.params.density,
+            grid_spacing: h,
+            grid_cells: [f.ns.params.nx, ny],
+            flow_rate: q_mean,
+            flow_rate_pure: f.laminar_flow_rate(),
+            stationarity: if q_mean != 0.0 {
+                q_std / q_mean.abs()
+            } else {
+                0.0
+            },
+            flattening: if fit_centre != 0.0 {
+                1.0 - u_centre / fit_centre
+            } else {
+                0.0
+            },
+            parabolic_fit: fit,
+            max_divergence: self.max_div,
+        };
+        (csv, summary)
+    }
+}
+
+/// The least-squares parabola a + b y + c y^2 through the points (normal equations, centred in
+/// y for conditioning).
+pub fn parabola(y: &[f64], u: &[f64]) -> [f64; 3] {
+    let n = y.len() as f64;
+    let yc = y.iter().sum::<f64>() / n.max(1.0);
+    let mut a = [[0.0f64; 3]; 3];
+    let mut r = [0.0f64; 3];
+    for (&yi, &ui) in y.iter().zip(u) {
+        let t = yi - yc;
+        let basis = [1.0, t, t * t];
+        for p in 0..3 {
+            for q in 0..3 {
+                a[p][q] += basis[p] * basis[q];
+            }
+            r[p] += basis[p] * ui;
+        }
+    }
+    // Gaussian elimination of the 3 x 3 system.
+    for k in 0..3 {
+        let piv = a[k][k];
+        if piv == 0.0 {
+            return [0.0; 3];
+        }
+        for i in k + 1..3 {
+            let m = a[i][k] / piv;
+            for j in k..3 {
+                a[i][j] -= m * a[k][j];
+            }
+            r[i] -= m * r[k];
+        }
+    }
+    let mut c = [0.0f64; 3];
+    for k in (0..3).rev() {
+        let s: f64 = (k + 1..3).map(|j| a[k][j] * c[j]).sum();
+        c[k] = (r[k] - s) / a[k][k];
+    }
+    // Back from t = y - yc: a + b (y - yc) + c (y - yc)^2.
+    [
+        c[0] - c[1] * yc + c[2] * yc * yc,
+        c[1] - 2.0 * c[2] * yc,
+        c[2],
+    ]
+}
+
+impl Observer for FluidRecorder {
+    fn begin(&mut self, v: &View) -> Result<()> {
+        writeln!(self.out.writer(), "step,t,flow_rate").map_err(|e| self.out.err(e))?;
+        self.sample(v)
+    }
+
+    fn observe(&mut self, v: &View) -> Result<()> {
+        self.sample(v)
+    }
+
+    fn end(&mut self, _v: &View) -> Result<()> {
+        self.out.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn parabola_fits_a_parabola_exactly() {
+        let y: Vec<f64> = (0..11).map(|j| 2.0 * j as f64 + 1.0).collect();
+        let u: Vec<f64> = y.iter().map(|y| 0.3 - 0.02 * y + 0.001 * y * y).collect();
+        let [a, b, c] = super::parabola(&y, &u);
+        assert!((a - 0.3).abs() < 1e-12 && (b + 0.02).abs() < 1e-13 && (c - 0.001).abs() < 1e-14);
+    }
+}

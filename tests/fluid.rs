@@ -1,0 +1,314 @@
+//! The Navier-Stokes solver against analytic flows: steady channel and Couette profiles to
+//! rounding; the start-up of channel flow against its series solution and a decaying
+//! Taylor-Green vortex against its analytic decay, with errors falling at second order under
+//! refinement (in h, with dt proportional to h: the orders are printed); the divergence after
+//! every projection at rounding.
+
+use lanes::boundary::Vec2;
+use lanes::fluid::{FluidBoundary, FluidParams, NavierStokes};
+use std::f64::consts::PI;
+
+const ETA: f64 = 0.01;
+const RHO: f64 = 0.25;
+
+fn fluid(nx: usize, ny: usize, h: f64, g: f64, boundary: FluidBoundary) -> NavierStokes {
+    NavierStokes::new(FluidParams {
+        nx,
+        ny,
+        h,
+        density: RHO,
+        viscosity: ETA,
+        body_force: [g, 0.0],
+        boundary,
+    })
+}
+
+const WALLS_AT_REST: FluidBoundary = FluidBoundary::Walls {
+    bottom: 0.0,
+    top: 0.0,
+};
+
+/// The largest relative deviation of the rows' u from `exact(y)`.
+fn profile_error(ns: &NavierStokes, exact: impl Fn(f64) -> f64) -> f64 {
+    let (nx, h) = (ns.params.nx, ns.params.h);
+    let scale = ns.u.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    let mut worst = 0.0f64;
+    for (k, u) in ns.u.iter().enumerate() {
+        let y = ((k / nx) as f64 + 0.5) * h;
+        worst = worst.max((u - exact(y)).abs() / scale);
+    }
+    worst
+}
+
+/// Step until the field stops changing (or `max` steps); returns the steps taken.
+fn to_steady(ns: &mut NavierStokes, dt: f64, max: u64) -> u64 {
+    for k in 0..max {
+        let before = ns.u.clone();
+        ns.step(dt);
+        let change = (ns.u.iter().zip(&before)).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        if change < 1e-16 {
+            return k;
+        }
+    }
+    max
+}
+
+#[test]
+fn steady_channel_and_couette_are_the_analytic_profiles() {
+    let (nx, ny, h) = (8, 16, 2.5);
+    let height = ny as f64 * h;
+    // Channel: G = 8 eta u_c / H^2 gives u = 4 u_c y (H - y) / H^2.
+    let uc = 0.2;
+    let g = 8.0 * ETA * uc / (height * height);
+    let mut ns = fluid(nx, ny, h, g, WALLS_AT_REST);
+    let steps = to_steady(&mut ns, 40.0, 20_000);
+    let exact = |y: f64| 4.0 * uc * y * (height - y) / (height * height);
+    let e = profile_error(&ns, exact);
+    eprintln!("steady channel after {steps} steps: largest relative error {e:.2e}");
+    assert!(e < 1e-10, "channel: {e:e}");
+    assert!(ns.v.iter().all(|v| v.abs() < 1e-15));
+    // Couette: walls at -U and +U give u = U (2 y / H - 1).
+    let wall = 0.4;
+    let walls = FluidBoundary::Walls {
+        bottom: -wall,
+        top: wall,
+    };
+    let mut ns = fluid(nx, ny, h, 0.0, walls);
+    let steps = to_steady(&mut ns, 40.0, 20_000);
+    let e = profile_error(&ns, |y| wall * (2.0 * y / height - 1.0));
+    eprintln!("steady Couette after {steps} steps: largest relative error {e:.2e}");
+    assert!(e < 1e-10, "Couette: {e:e}");
+}
+
+/// Start-up of channel flow from rest: u(y, t) = G/(2 eta) y (H - y) minus the series
+/// sum over odd n of 4 G H^2 / (eta pi^3 n^3) sin(n pi y / H) exp(-n^2 pi^2 nu t / H^2).
+fn startup_exact(g: f64, height: f64, y: f64, t: f64) -> f64 {
+    let nu = ETA / RHO;
+    let mut u = g / (2.0 * ETA) * y * (height - y);
+    for n in (1..400).step_by(2) {
+        let n = n as f64;
+        let a = 4.0 * g * height * height / (ETA * PI.powi(3) * n.powi(3));
+        u -=
+            a * (n * PI * y / height).sin() * (-n * n * PI * PI * nu * t / (height * height)).exp();
+    }
+    u
+}
+
+/// Convergence orders of successive errors for halved spacings.
+fn orders(errors: &[f64]) -> Vec<f64> {
+    errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}
+
+#[test]
+fn channel_startup_converges_at_second_order() {
+    let height = 40.0;
+    let g = 8.0 * ETA * 0.2 / (height * height);
+    // Late enough that the impulsive start's high modes (which decay as exp(-n^2 pi^2 nu t/H^2))
+    // are gone: at t = 600 the coarse grids are not yet in the asymptotic range (orders 2.6,
+    // 1.6, 1.8 for 8 to 64 rows). The time step adds errors below those of space here
+    // (dt = 0.1 h gives the same errors to three digits).
+    let t_end = 4000.0;
+    let mut errors = vec![];
+    for ny in [16, 32, 64, 128] {
+        let h = height / ny as f64;
+        let dt = 2.0 * h;
+        let mut ns = fluid(2, ny, h, g, WALLS_AT_REST);
+        let steps = (t_end / dt).round() as u64;
+        for _ in 0..steps {
+            ns.step(dt);
+        }
+        let scale = 0.2;
+        let e = (ns.u.iter().enumerate())
+            .map(|(k, u)| {
+                let y = ((k / 2) as f64 + 0.5) * h;
+                (u - startup_exact(g, height, y, t_end)).abs() / scale
+            })
+            .fold(0.0f64, f64::max);
+        errors.push(e);
+    }
+    let o = orders(&errors);
+    eprintln!("channel start-up: errors {errors:?}, orders {o:?}");
+    assert!(o.iter().all(|&x| x > 1.75), "orders {o:?}");
+    assert!((o[o.len() - 1] - 2.0).abs() < 0.1, "orders {o:?}");
+}
+
+#[test]
+fn taylor_green_vortex_decays_at_second_order() {
+    let l = 40.0;
+    let k = 2.0 * PI / l;
+    let nu = ETA / RHO;
+    let u0 = 0.05;
+    let t_end = 200.0;
+    let exact = |p: Vec2, t: f64| {
+        let d = u0 * (-2.0 * nu * k * k * t).exp();
+        Vec2::new(
+            -d * (k * p.x).cos() * (k * p.y).sin(),
+            d * (k * p.x).sin() * (k * p.y).cos(),
+        )
+    };
+    let mut errors = vec![];
+    for n in [8, 16, 32, 64] {
+        let h = l / n as f64;
+        let dt = 1.0 * h;
+        let mut ns = fluid(n, n, h, 0.0, FluidBoundary::Periodic);
+        ns.set_field(|p| exact(p, 0.0));
+        let steps = (t_end / dt).round() as u64;
+        let mut div = 0.0f64;
+        for _ in 0..steps {
+            ns.step(dt);
+            div = div.max(ns.divergence_max() / u0);
+        }
+        assert!(div < 1e-12, "divergence {div:e} (units of U/h)");
+        let mut e = 0.0f64;
+        for j in 0..n {
+            for i in 0..n {
+                let p = Vec2::new(i as f64 * h, (j as f64 + 0.5) * h);
+                e = e.max((ns.u[j * n + i] - exact(p, t_end).x).abs() / u0);
+            }
+        }
+        errors.push(e);
+    }
+    let o = orders(&errors);
+    eprintln!("Taylor-Green: errors {errors:?}, orders {o:?}");
+    for x in &o {
+        assert!((x - 2.0).abs() < 0.25, "order {x}");
+    }
+}
+
+// ----------------------------------------------------------------------------- the coupling
+
+use lanes::config::{Config, IntegratorKind};
+use lanes::flow::navier_stokes::SolvedFluid;
+
+/// A periodic box of `disks` disks with a solved fluid (`ns_periodic`), Verlet.
+fn coupled_box(l: f64, c: f64) -> Config {
+    let mut cfg = Config::default();
+    cfg.system.box_size = [l, l];
+    cfg.system.boundary = lanes::config::BoundaryKind::Periodic;
+    cfg.system.area_fraction = c;
+    cfg.fluid.flow = "ns_periodic".into();
+    cfg.fluid.density = Some(0.25);
+    cfg.fluid.grid_spacing = Some(2.0);
+    cfg.fluid.viscosity = 0.01;
+    cfg.integrator.kind = IntegratorKind::Verlet;
+    cfg
+}
+
+fn solved(d: &lanes::integrate::Dynamics) -> &SolvedFluid {
+    let any = d.forces.flow.as_any();
+    any.downcast_ref().expect("a solved fluid")
+}
+
+/// In a periodic box with no body force the momentum of the disks plus the fluid is conserved
+/// to rounding. With velocity Verlet the fluid takes the drag F_d of each force evaluation (at
+/// the half-step velocities) for the next step, so the conserved sum is
+/// P_fluid + sum m v - dt/2 sum F_d: the disks' momentum at the half step.
+#[test]
+fn disks_and_fluid_conserve_momentum_to_rounding() {
+    use rand::{RngExt, SeedableRng};
+    let cfg = coupled_box(40.0, 0.4);
+    let mut sys = lanes::recipe::random_state(&cfg);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    for v in &mut sys.vel {
+        *v = Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.2;
+    }
+    let stage = lanes::recipe::Stage::production(&cfg, 2000);
+    let mut sim = lanes::recipe::simulation(&cfg, sys, stage);
+    let total = |sim: &lanes::simulation::Simulation| {
+        let (sys, d) = (&sim.state, &sim.dynamics);
+        // The drag the fluid took at the last evaluation: the opposite of its point forces.
+        let drag = -solved(d).ns.point_force_total();
+        let fluid = solved(d).ns.momentum();
+        (
+            fluid + sys.momentum() - drag * (0.5 * d.dt),
+            sys.momentum().norm() + fluid.norm(),
+        )
+    };
+    let (p0, scale) = total(&sim);
+    let mut worst = 0.0f64;
+    let mut div = 0.0f64;
+    for _ in 0..2000 {
+        sim.integrator.step(&mut sim.state, &mut sim.dynamics);
+        worst = worst.max((total(&sim).0 - p0).norm() / scale);
+        div = div.max(solved(&sim.dynamics).ns.divergence_max() / 0.1);
+    }
+    let (sys, d) = (&sim.state, &sim.dynamics);
+    let moved = solved(d).ns.momentum().norm();
+    eprintln!(
+        "{} disks: momentum drift {worst:.2e} of {scale:.3e}; fluid momentum now {moved:.3e}; divergence {div:.1e} U/h",
+        sys.len()
+    );
+    assert!(
+        d.forces.stats.contacts > 0 && moved > 1e-3 * scale,
+        "the test must exchange momentum"
+    );
+    assert!(worst < 1e-12, "momentum drifts by {worst:e}");
+    assert!(div < 1e-12, "divergence {div:e}");
+}
+
+/// One disk released at rest in a fluid moving uniformly reaches the common velocity that
+/// momentum conservation gives: (rho A U0 - dt/2 F_d(0)) / (rho A + m), the conserved sum of
+/// the test above with the drag F_d(0) = 6 pi eta r U0 at the start (an O(dt) offset of velocity
+/// Verlet's half step).
+#[test]
+fn a_disk_released_at_rest_reaches_the_common_velocity() {
+    let mut cfg = coupled_box(20.0, 0.1);
+    // A light fluid (nu = 0.2) relaxes in time: its slowest mode decays as exp(-4 pi^2 nu t/L^2).
+    cfg.fluid.density = Some(0.05);
+    cfg.fluid.grid_spacing = Some(2.5);
+    let mut sys =
+        lanes::system::System::new(lanes::recipe::cell(&cfg), lanes::recipe::species(&cfg));
+    sys.push(1, Vec2::new(7.3, 11.1), Vec2::zeros());
+    let stage = lanes::recipe::Stage::production(&cfg, 1);
+    let mut d = lanes::recipe::dynamics(&cfg, &mut sys, stage);
+    let u0 = 0.05;
+    let fluid = d
+        .forces
+        .flow
+        .as_any_mut()
+        .downcast_mut::<SolvedFluid>()
+        .unwrap();
+    fluid.ns.set_field(|_| Vec2::new(u0, 0.0));
+    let (m, rho_a) = (sys.mass[0], 0.05 * 20.0 * 20.0);
+    let drag0 = 6.0 * std::f64::consts::PI * 0.01 * sys.radius[0] * u0;
+    let integ = lanes::recipe::integrator(cfg.integrator.kind);
+    let mut sim = lanes::simulation::Simulation::new(sys, d, integ);
+    // The disk and the fluid near it relax in some 2000 steps an e-fold.
+    sim.advance(40_000);
+    let want = (rho_a * u0 - 0.5 * cfg.integrator.dt * drag0) / (rho_a + m);
+    let v = sim.state.vel[0];
+    let fluid_mean = solved(&sim.dynamics).ns.momentum().x / rho_a;
+    eprintln!("disk {v:?}, fluid mean {fluid_mean}, common velocity {want}");
+    assert!(
+        (v.x - want).abs() < 1e-9 * u0 && v.y.abs() < 1e-9 * u0,
+        "disk at {v:?}"
+    );
+    assert!((fluid_mean - want).abs() < 1e-9 * u0);
+}
+
+/// A config with a solved fluid cannot be exported to LAMMPS: a refusal naming the key and why.
+#[test]
+fn lammps_export_of_a_solved_fluid_is_refused() {
+    let mut cfg = Config::default();
+    cfg.system.boundary = lanes::config::BoundaryKind::Walls;
+    cfg.system.box_size = [80.0, 40.0];
+    cfg.fluid.flow = "ns_channel".into();
+    let sys = lanes::recipe::random_state(&cfg);
+    let opts = lanes::lammps::deck::DeckOptions {
+        title: "t".into(),
+        data_file: "state.data".into(),
+        dump_file: "t.lammpstrj".into(),
+        final_data: None,
+        thermo_every: 10,
+        check: true,
+        skin: 1.0,
+    };
+    let segs = lanes::lammps::deck::export_segments(&cfg, true);
+    let e = lanes::lammps::deck::deck(&cfg, &sys, &segs, &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("fluid.flow") && e.contains("no 2D Navier-Stokes"),
+        "{e}"
+    );
+}
