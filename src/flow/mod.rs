@@ -218,11 +218,6 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
         let _ = dt;
         Ok(())
     }
-
-    /// Numbers a run reports about the flow (for `summary.json`): name and value.
-    fn report(&self) -> Vec<(&'static str, f64)> {
-        vec![]
-    }
 }
 
 /// Boxed copies of flows (every `Flow + Clone` has one), and the flow as `Any` (to reach a

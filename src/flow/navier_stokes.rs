@@ -377,14 +377,4 @@ impl Flow for SolvedFluid {
         }
         Ok(())
     }
-
-    fn report(&self) -> Vec<(&'static str, f64)> {
-        vec![
-            ("reynolds", self.reynolds),
-            ("fluid_density", self.ns.params.density),
-            ("grid_spacing", self.ns.params.h),
-            ("flow_rate", self.flow_rate()),
-            ("flow_rate_pure", self.laminar_flow_rate()),
-        ]
-    }
 }

@@ -17,7 +17,7 @@ use crate::system::System;
 pub const GEAR_COEFFS: [f64; 5] = [19.0 / 90.0, 3.0 / 4.0, 1.0, 1.0 / 2.0, 1.0 / 12.0];
 
 /// Gear state: acceleration and the third and fourth derivatives of each position.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Gear {
     pub acc: Vec<Vec2>,
     pub jerk: Vec<Vec2>,

@@ -10,7 +10,7 @@ use crate::params::Tuning;
 use crate::system::System;
 
 /// Velocity Verlet with LAMMPS's `fix deform` clock.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct LammpsVerlet(VelocityVerlet);
 
 impl Integrator for LammpsVerlet {

@@ -3,7 +3,7 @@
 use crate::system::System;
 
 /// The clock of the sheared boundary.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum TiltSchedule {
     /// No shear: the tilt stays as it is.
     Fixed,
@@ -19,7 +19,7 @@ pub enum TiltSchedule {
 }
 
 /// State of a LAMMPS `fix deform` (src/fix_deform.cpp) for the xy tilt.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Deform {
     pub begin: u64,
     pub end: u64,

@@ -14,7 +14,7 @@ use crate::params::Tuning;
 use crate::system::System;
 
 /// Velocity Verlet; the tilt schedule of [`Dynamics`] decides exact or LAMMPS-lagged shear.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct VelocityVerlet {
     /// dtf/m_i with dtf = dt/2, per disk (the same division as LAMMPS's `fix nve`, made once:
     /// masses do not change within a stage).

@@ -17,7 +17,7 @@ use std::borrow::Cow;
 use wide::f64x4 as F64s;
 
 /// Statistics of the last force evaluation.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactStats {
     /// Number of overlapping pairs.
     pub contacts: usize,

@@ -96,7 +96,7 @@ impl ImageShifts {
 }
 
 /// When the list is rebuilt (and the disks wrapped into the cell).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum RebuildRule {
     /// The engine's own rule (the module doc): exact, and blind to the affine motion of the flow.
     #[default]
@@ -121,8 +121,10 @@ fn box_corners_x(c: &crate::boundary::Cell) -> [f64; 8] {
     })
 }
 
-/// A half Verlet list (each pair once, as [i, j] with i the disk it was found from).
-#[derive(Debug, Clone, Default)]
+/// A half Verlet list (each pair once, as [i, j] with i the disk it was found from). It is
+/// saved whole in a checkpoint (pairs, codes, the reference state of its rule, the grid), so
+/// that a resumed run sums its forces in the same order.
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct VerletList {
     /// Skin added to r_i + r_j.
     pub skin: f64,
@@ -160,12 +162,13 @@ pub struct VerletList {
     built: bool,
     /// The pairs and codes of each chunk of disks searched in parallel, kept from build to
     /// build (fresh ones cost a page fault per 4 KiB at every build of a large list).
+    #[serde(skip)]
     parts: Vec<(Vec<[u32; 2]>, Vec<u8>)>,
 }
 
 /// The cell grid of a build: the disks binned row by row by their positions then, and the
 /// cell's geometry then. The build's search and the check of the fast disks both walk it.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct Grid {
     /// Cells per row and rows (0 when the build took all pairs).
     nx: usize,

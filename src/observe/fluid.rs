@@ -20,13 +20,14 @@ pub struct FluidSummary {
     pub grid_cells: [usize; 2],
     /// The mean flow rate (integral of u_x over y, per unit depth) over the last half.
     pub flow_rate: f64,
-    /// The pure fluid's laminar flow rate under the same driving.
+    /// The pure fluid's laminar flow rate under the same driving, on the same grid (h times the
+    /// sum of the laminar profile at the rows: the flow rate the solver gives the pure fluid).
     pub flow_rate_pure: f64,
     /// The relative standard deviation of the flow rate over the last half.
     pub stationarity: f64,
     /// 1 - u(centre) / fit(centre): how much flatter than the parabolic fit the mean profile is
-    /// in the centre (u(centre) the mean of the rows within L/10 of the centre line; positive:
-    /// flatter).
+    /// in the centre (u and the fit averaged over the rows within L/10 of the centre line;
+    /// positive: flatter; 0 for a parabola).
     pub flattening: f64,
     /// The parabolic fit u = a + b y + c y^2 of the mean profile (least squares over the rows).
     pub parabolic_fit: [f64; 3],
@@ -116,12 +117,13 @@ impl FluidRecorder {
         };
         let fit = parabola(&ys, &mean);
         let at = |y: f64| fit[0] + fit[1] * y + fit[2] * y * y;
-        let centre: Vec<f64> = (ys.iter().zip(&mean))
+        // The rows within L/10 of the centre line: their mean against the fit's mean there.
+        let centre: Vec<(f64, f64)> = (ys.iter().zip(&mean))
             .filter(|(y, _)| (**y - 0.5 * height).abs() <= 0.1 * height)
-            .map(|(_, u)| *u)
+            .map(|(y, u)| (*u, at(*y)))
             .collect();
-        let u_centre = centre.iter().sum::<f64>() / centre.len().max(1) as f64;
-        let fit_centre = at(0.5 * height);
+        let u_centre = centre.iter().map(|c| c.0).sum::<f64>();
+        let fit_centre = centre.iter().map(|c| c.1).sum::<f64>();
         let half: Vec<f64> = (self.flow_rates.iter())
             .filter(|r| r.0 >= self.window_start)
             .map(|r| r.2)
@@ -147,7 +149,7 @@ impl FluidRecorder {
             grid_spacing: h,
             grid_cells: [f.ns.params.nx, ny],
             flow_rate: q_mean,
-            flow_rate_pure: f.laminar_flow_rate(),
+            flow_rate_pure: ys.iter().map(|&y| f.laminar(y)).sum::<f64>() * h,
             stationarity: if q_mean != 0.0 {
                 q_std / q_mean.abs()
             } else {

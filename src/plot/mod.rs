@@ -79,7 +79,9 @@ pub fn snapshot_on(
                         255,
                     );
                     let (x0, y0) = (i as f64 * cw, j as f64 * ch);
-                    let rect = [to_px(x0, y0 + ch), to_px(x0 + cw, y0)];
+                    let (a, b) = (to_px(x0, y0 + ch), to_px(x0 + cw, y0));
+                    // One pixel wider, so that neighbouring cells leave no gap.
+                    let rect = [a, (b.0 + 1, b.1 + 1)];
                     root.draw(&Rectangle::new(rect, color.filled()))
                         .map_err(|e| plot_err(path, e))?;
                 }

@@ -177,7 +177,7 @@ impl<L: ContactLaw> PairTable<L> {
 /// with the pair's disk ids: when the list is rebuilt (also after a renumbering, which keeps
 /// ids), every pair that is listed again gets its entry back by its ids, turned round when it is
 /// listed the other way; a new pair starts from the default.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct HistoryStore<H> {
     /// The ids of each listed pair, as the list holds it.
     ids: Vec<[u32; 2]>,
