@@ -400,10 +400,10 @@ impl Config {
     /// so that the file loads again).
     pub fn to_toml(&self) -> String {
         let mut v = toml::Table::try_from(self).expect("config serializes");
-        if self.fluid.max_velocity.is_some() {
-            if let Some(toml::Value::Table(f)) = v.get_mut("fluid") {
-                f.remove("shear_rate");
-            }
+        if self.fluid.max_velocity.is_some()
+            && let Some(toml::Value::Table(f)) = v.get_mut("fluid")
+        {
+            f.remove("shear_rate");
         }
         toml::to_string(&v).expect("config serializes")
     }
@@ -443,7 +443,7 @@ impl Config {
         let c = self.system.area_fraction;
         let pure_fluid =
             c == 0.0 && crate::flow::lookup(&self.fluid.flow).is_some_and(|f| f.solved);
-        if !(c.is_finite() && c > 0.0 && c < 0.9069) && !pure_fluid {
+        if !(pure_fluid || (c.is_finite() && c > 0.0 && c < 0.9069)) {
             return Err(Error::config(
                 "system.area_fraction",
                 c,

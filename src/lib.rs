@@ -11,6 +11,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod boundary;
+pub mod checkpoint;
 pub mod config;
 pub mod error;
 pub mod flow;

@@ -30,6 +30,15 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Replace the outputs of an earlier run in the output folder (only lanes' own files
+        /// are removed); without it such a folder is refused.
+        #[arg(long)]
+        force: bool,
+        /// Continue the killed run in this folder from its last checkpoint (its config and
+        /// start are the folder's); the finished folder is the uninterrupted run's.
+        #[arg(long, value_name = "DIR",
+              conflicts_with_all = ["config", "out", "set", "initial", "force"])]
+        resume: Option<PathBuf>,
     },
     /// Print the default config with a comment on every key (or the resolved config with --set).
     Config {
@@ -158,20 +167,40 @@ fn dispatch(cmd: Command) -> Result<()> {
             set,
             initial,
             quiet,
+            force,
+            resume,
         } => {
-            let cfg = Config::load(config.as_deref(), &set)?;
-            let start = match initial {
-                None => lanes::run::Start::Prepare,
-                Some(p) => {
-                    let fit = lanes::recipe::fit(&cfg);
-                    lanes::run::Start::State(Box::new(lanes::io::initial_state(&p, &fit)?))
+            let (s, out) = match resume {
+                Some(dir) => match lanes::run::resume(&dir, !quiet)? {
+                    Some((s, at)) => {
+                        match at {
+                            Some(k) => print!("resumed from the checkpoint after step {k}: "),
+                            None => print!("no checkpoint yet, started again: "),
+                        }
+                        (s, dir)
+                    }
+                    None => {
+                        println!(
+                            "the run in {} is complete (summary.json): nothing to resume",
+                            dir.display()
+                        );
+                        return Ok(());
+                    }
+                },
+                None => {
+                    let cfg = Config::load(config.as_deref(), &set)?;
+                    let start = match initial {
+                        None => lanes::run::Start::Prepare,
+                        Some(p) => lanes::run::Start::File(p),
+                    };
+                    let opts = lanes::run::RunOptions {
+                        out_dir: out.clone(),
+                        progress: !quiet,
+                        replace: force,
+                    };
+                    (lanes::run::execute(&cfg, start, &opts)?, out)
                 }
             };
-            let opts = lanes::run::RunOptions {
-                out_dir: out.clone(),
-                progress: !quiet,
-            };
-            let s = lanes::run::execute(&cfg, start, &opts)?;
             println!(
                 "{} disks, {} steps to strain {:.1}: delta {:.4} -> {:.4}, zeta = {:.3} (paper convention {:.3}), {:.0} s, {:.3e} particle-steps/s; outputs in {}",
                 s.n_particles,

@@ -178,6 +178,21 @@ pub fn simulation<'o>(config: &Config, mut sys: System, stage: Stage) -> Simulat
     Simulation::new(sys, d, integrator(config.integrator.kind))
 }
 
+/// The production a checkpoint (read from `path`) holds, made from `config` and continued
+/// from where the checkpoint was written (see [`Simulation::restored`]).
+pub fn restored<'o>(
+    config: &Config,
+    body: &crate::checkpoint::Body,
+    path: &std::path::Path,
+) -> Result<Simulation<'o>> {
+    let mut state = body.system(path)?;
+    let cell = state.cell.clone();
+    let d = dynamics(config, &mut state, Stage::production(config, body.steps));
+    // The cell as the checkpoint holds it (the schedule made above sets its tilt rate anew).
+    state.cell = cell;
+    Simulation::restored(state, body, path, d, integrator(config.integrator.kind))
+}
+
 /// The production of `config` from `sys`, as long as the config's run.
 pub fn production<'o>(config: &Config, sys: System) -> Simulation<'o> {
     simulation(

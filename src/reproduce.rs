@@ -96,6 +96,7 @@ pub fn reproduce(o: &ReproduceOptions) -> Result<String> {
             let opts = RunOptions {
                 out_dir: o.out_dir.join(&j.name),
                 progress: false,
+                replace: true,
             };
             run::execute(&j.config, Start::Prepare, &opts)
         })

@@ -3,20 +3,23 @@
 //! Files are written under temporary names and renamed when complete, so an interrupted or
 //! failed run never leaves a half-written file under a final name. A run that blows up writes
 //! what it had (time series, trajectory frames) and the last good state, then reports the step
-//! and the particles involved.
+//! and the particles involved. One run per folder: a folder holding another run's outputs is
+//! refused unless replaced (`--force`, removing only the files of [`OUTPUTS`]) or continued
+//! ([`resume`]: from the last checkpoint, byte for byte the run that was not interrupted).
 
 use crate::analysis;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::flow::Flow;
-use crate::io::{AtomicFile, write_atomic};
+use crate::io::write_atomic;
 use crate::observe::{
-    Checkpoints, FluidRecorder, FluidSummary, Health, LastGood, ProfileAccumulator, Sampler,
-    Snapshots, Trajectory, Trigger,
+    FluidRecorder, FluidSummary, Health, LastGood, ProfileAccumulator, Sampler, Snapshots,
+    Trajectory, Trigger,
 };
 use crate::recipe::{self, Stage};
+use crate::simulation::CheckpointPlan;
 use crate::system::System;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -24,7 +27,11 @@ use std::time::Instant;
 pub enum Start {
     /// The paper's preparation from random positions.
     Prepare,
-    /// A given state (from `--initial`): no preparation, velocities kept.
+    /// The state in a file (`--initial`: a data file, a dump, or a state lanes wrote): no
+    /// preparation, velocities kept.
+    File(PathBuf),
+    /// A given state: no preparation, velocities kept (a run started so can be resumed only
+    /// from a checkpoint).
     State(Box<System>),
 }
 
@@ -45,6 +52,8 @@ pub struct Summary {
     pub zeta: f64,
     /// The same with mu in units of the small disk's mass (the paper's Fig. 5 convention).
     pub zeta_paper: f64,
+    /// Timing of the process that finished the run (a resumed run: the preparation 0, the wall
+    /// time and rate of the resumed part).
     pub preparation_seconds: f64,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
@@ -61,80 +70,304 @@ pub struct Summary {
 pub struct RunOptions {
     pub out_dir: PathBuf,
     pub progress: bool,
+    /// Replace the outputs of an earlier run in the folder (`--force`); else such a folder is
+    /// refused.
+    pub replace: bool,
+}
+
+/// The files `lanes run` writes into its folder (`--force` removes these and no other).
+pub const OUTPUTS: crate::io::Outputs = crate::io::Outputs {
+    program: "lanes run",
+    names: &[
+        "run.json",
+        "config.toml",
+        "summary.json",
+        "timeseries.csv",
+        "trajectory.lammpstrj",
+        "checkpoint.json",
+        "checkpoint.data",
+        "final_state.json",
+        "final_state.data",
+        "last_good_state.json",
+        "last_good_state.data",
+        "profiles.csv",
+        "fluid_timeseries.csv",
+        "fluid_profile.csv",
+        "delta.png",
+        "profiles.png",
+        "velocity.png",
+        "fluid_profile.png",
+        "snapshot_initial.png",
+        "snapshot_final.png",
+        "snapshot_fluid.png",
+    ],
+    patterns: &[("snapshot_strain_", ".png")],
+};
+
+/// The files a run appends to, continued by a resumed run.
+const APPENDED: [&str; 3] = [
+    "timeseries.csv",
+    "trajectory.lammpstrj",
+    "fluid_timeseries.csv",
+];
+
+/// `run.json`, written into a run's folder before anything but its config.toml: what `--resume` needs to start the run
+/// again when it was killed before its first checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: String,
+    pub version: u32,
+    /// The initial state's file and its CRC-32 (none: the preparation, or a state given in
+    /// memory when `in_memory`).
+    pub initial: Option<InitialFile>,
+    #[serde(default)]
+    pub in_memory: bool,
+}
+
+/// An initial state's file, by absolute path and CRC-32.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InitialFile {
+    pub path: PathBuf,
+    pub crc32: u32,
+}
+
+/// The format name of run.json.
+const MANIFEST: &str = "lanes run";
+
+/// `lanes run`'s own record in its checkpoints: what it measured of the start state (no
+/// timing, so that the checkpoints of a resumed run are those of an uninterrupted one).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct Record {
+    /// A blow-up is an overlap deeper than this (see [`Health`]).
+    overlap_limit: Option<f64>,
+    /// The |v_x| the snapshots draw black.
+    v_scale: f64,
 }
 
 /// Execute a whole run into `opts.out_dir` (with the thread pool kept awake for a system large
-/// enough for its parallel phases, see [`crate::parallel::keep_awake`]).
+/// enough for its parallel phases, see [`crate::parallel::keep_awake`]). The folder must not
+/// hold an earlier run's outputs unless `opts.replace`.
 pub fn execute(config: &Config, start: Start, opts: &RunOptions) -> Result<Summary> {
+    let dir = &opts.out_dir;
+    let (initial, in_memory) = match &start {
+        Start::File(p) => (Some(initial_file(p)?), false),
+        Start::State(_) => (None, true),
+        Start::Prepare => (None, false),
+    };
+    let start = match start {
+        Start::File(p) => Start::State(Box::new(crate::io::initial_state(
+            &p,
+            &recipe::fit(config),
+        )?)),
+        other => other,
+    };
+    OUTPUTS.claim(dir, opts.replace)?;
+    let manifest = Manifest {
+        format: MANIFEST.into(),
+        version: 1,
+        initial,
+        in_memory,
+    };
+    // config.toml first: a folder with run.json holds both.
+    write_atomic(&dir.join("config.toml"), config.to_toml().as_bytes())?;
+    let json = serde_json::to_string_pretty(&manifest).map_err(|e| Error::io(dir, e))?;
+    write_atomic(&dir.join("run.json"), json.as_bytes())?;
     let n = match &start {
-        Start::Prepare => config.species_counts().iter().sum(),
         Start::State(s) => s.len(),
+        _ => config.species_counts().iter().sum(),
     };
     let tuning = crate::params::Tuning::default();
-    crate::parallel::keep_awake(n, &tuning, || execute_here(config, start, opts))
+    crate::parallel::keep_awake(n, &tuning, || produce(config, From::Start(start), opts))
 }
 
-/// [`execute`] on the calling thread: the preparation (or the given state), then the
-/// production as a [`crate::simulation::Simulation`] with its observers (health check, time
-/// series, last good state, trajectory, checkpoints, snapshots), then the final files.
-fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summary> {
-    let dir = &opts.out_dir;
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    write_atomic(&dir.join("config.toml"), config.to_toml().as_bytes())?;
-    let t0 = Instant::now();
-    let sys = match start {
-        Start::Prepare => recipe::prepare(config)?,
-        Start::State(s) => *s,
+/// Continue the run in `dir` that was killed: from its last checkpoint, its files cut back to
+/// what the checkpoint recorded and continued, so that the finished folder is the one an
+/// uninterrupted run writes (the timing fields of summary.json aside); without a checkpoint,
+/// from its start again. `None` when the run is complete (its summary.json written); else the
+/// summary and the step of the checkpoint it continued from (none: started again).
+pub fn resume(dir: &Path, progress: bool) -> Result<Option<(Summary, Option<u64>)>> {
+    let manifest_path = dir.join("run.json");
+    let text = std::fs::read_to_string(&manifest_path).map_err(|e| {
+        Error::io(
+            &manifest_path,
+            format!(
+                "{e}: the folder holds no run to resume (a run killed before it wrote run.json \
+                 starts again with --force)"
+            ),
+        )
+    })?;
+    let manifest: Manifest = serde_json::from_str(&text)
+        .ok()
+        .filter(|m: &Manifest| m.format == MANIFEST && m.version == 1)
+        .ok_or_else(|| Error::parse(&manifest_path, 1, "not a lanes run manifest (version 1)"))?;
+    if dir.join("summary.json").exists() {
+        return Ok(None);
+    }
+    let config_path = dir.join("config.toml");
+    let config_text =
+        std::fs::read_to_string(&config_path).map_err(|e| Error::io(&config_path, e))?;
+    let config = Config::load(Some(&config_path), &[])?;
+    let opts = RunOptions {
+        out_dir: dir.to_path_buf(),
+        progress,
+        replace: false,
     };
-    let prep_seconds = t0.elapsed().as_secs_f64();
+    // Temporaries of the killed process that nothing continues (a checkpoint or a picture being
+    // written); the appended files' temporaries are continued from the checkpoint's marks.
+    for f in OUTPUTS.found(dir)? {
+        let name = f
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .to_string();
+        let appended = APPENDED
+            .iter()
+            .any(|a| crate::io::temp_name(Path::new(a)).as_os_str() == name.as_str());
+        if name.ends_with(".partial") && !appended {
+            std::fs::remove_file(&f).map_err(|e| Error::io(&f, e))?;
+        }
+    }
+    let checkpoint = dir.join("checkpoint.json");
+    let from = if checkpoint.exists() {
+        let body = crate::checkpoint::read(&checkpoint)?;
+        if body.config != config_text {
+            return Err(Error::io(
+                &config_path,
+                "differs from the config the checkpoint was written with",
+            ));
+        }
+        From::Checkpoint(Box::new(body))
+    } else {
+        match (manifest.initial, manifest.in_memory) {
+            (_, true) => {
+                return Err(Error::io(
+                    dir,
+                    "the run started from a state given in memory and was stopped before its first checkpoint: it cannot be resumed",
+                ));
+            }
+            (Some(f), _) => {
+                let now = initial_file(&f.path)?;
+                if now.crc32 != f.crc32 {
+                    return Err(Error::io(
+                        &f.path,
+                        "changed since the run started from it (CRC-32)",
+                    ));
+                }
+                let sys = crate::io::initial_state(&f.path, &recipe::fit(&config))?;
+                From::Start(Start::State(Box::new(sys)))
+            }
+            (None, _) => From::Start(Start::Prepare),
+        }
+    };
+    let at = match &from {
+        From::Checkpoint(b) => Some(b.step),
+        From::Start(_) => None,
+    };
+    // (The production keeps the pool awake itself: Simulation::run and resume.)
+    Ok(Some((produce(&config, from, &opts)?, at)))
+}
+
+/// The absolute path and CRC-32 of an initial state's file.
+fn initial_file(path: &Path) -> Result<InitialFile> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let path = std::path::absolute(path).map_err(|e| Error::io(path, e))?;
+    Ok(InitialFile {
+        path,
+        crc32: crc32fast::hash(&bytes),
+    })
+}
+
+/// Where the production starts: the start of the run, or a checkpoint.
+enum From {
+    Start(Start),
+    Checkpoint(Box<crate::checkpoint::Body>),
+}
+
+/// The preparation (or the given state, or the checkpoint's), then the production as a
+/// [`crate::simulation::Simulation`] with its observers (health check, time series, last good
+/// state, trajectory, snapshots, a solved fluid's record) and checkpoints, then the final
+/// files, on the calling thread.
+fn produce(config: &Config, from: From, opts: &RunOptions) -> Result<Summary> {
+    let dir = &opts.out_dir;
+    let t0 = Instant::now();
     let steps = config.production_steps();
     let gdot = config.fluid.shear_rate;
-    let mut sim = recipe::simulation(config, sys, Stage::production(config, steps));
-    let (sys, d) = (&sim.state, &sim.dynamics);
-    // A blow-up is an overlap deeper than the smaller radius, or than the deepest overlap of the
-    // starting state if that is deeper (the elastic preparation stage can leave a few).
-    let overlap_limit = Some(d.forces.stats.max_overlap_ratio.max(1.0));
+    let checkpoint_path = dir.join("checkpoint.json");
+    let (mut sim, record, k0, preparation_seconds) = match &from {
+        From::Start(start) => {
+            let sys = match start {
+                Start::Prepare => recipe::prepare(config)?,
+                Start::State(s) => (**s).clone(),
+                Start::File(_) => unreachable!("read by execute"),
+            };
+            let preparation_seconds = t0.elapsed().as_secs_f64();
+            let sim = recipe::simulation(config, sys, Stage::production(config, steps));
+            let (sys, d) = (&sim.state, &sim.dynamics);
+            // A blow-up is an overlap deeper than the smaller radius, or than the deepest
+            // overlap of the starting state if that is deeper (the elastic preparation stage
+            // can leave a few).
+            let overlap_limit = Some(d.forces.stats.max_overlap_ratio.max(1.0));
+            let v_scale = (0..sys.len())
+                .map(|i| crate::flow::velocity_x(d.forces.flow.as_ref(), sys.pos[i].y).abs())
+                .fold(0.0, f64::max)
+                .max(1e-12);
+            let record = Record {
+                overlap_limit,
+                v_scale,
+            };
+            (sim, record, 0, preparation_seconds)
+        }
+        From::Checkpoint(body) => {
+            if body.steps != steps {
+                return Err(crate::checkpoint::bad(
+                    &checkpoint_path,
+                    format!("a run of {} steps, the config's has {steps}", body.steps),
+                ));
+            }
+            let record: Record = crate::checkpoint::from_json(body.record.get())
+                .map_err(|e| crate::checkpoint::bad(&checkpoint_path, e))?;
+            let sim = recipe::restored(config, body, &checkpoint_path)?;
+            // The preparation was another process's.
+            (sim, record, body.step, 0.0)
+        }
+    };
     let out = &config.output;
     let window_start = steps - ((steps as f64 * out.profile_window) as u64).min(steps);
-    let v_scale = (0..sys.len())
-        .map(|i| crate::flow::velocity_x(d.forces.flow.as_ref(), sys.pos[i].y).abs())
-        .fold(0.0, f64::max)
-        .max(1e-12);
-    let mut health = Health::new(overlap_limit);
-    let series = AtomicFile::create(dir.join("timeseries.csv"))?;
+    let mut health = Health::new(record.overlap_limit);
     let mut sampler = Sampler::new(
-        series,
+        dir.join("timeseries.csv"),
         gdot,
         window_start,
         progress_bar(opts.progress, steps),
     );
-    let mut last_good = LastGood::new(sys);
-    let mut trajectory = Trajectory::new(AtomicFile::create(dir.join("trajectory.lammpstrj"))?);
-    let mut checkpoints = Checkpoints {
-        path: dir.join("checkpoint.json"),
-    };
-    let mut snapshots = Snapshots::new(dir.clone(), gdot, v_scale);
-    let solved = d.forces.flow.is_solved();
-    let mut fluid = match solved {
-        true => Some(FluidRecorder::new(
-            AtomicFile::create(dir.join("fluid_timeseries.csv"))?,
-            steps / 2,
-        )),
-        false => None,
-    };
+    let mut last_good = LastGood::new(&sim.state);
+    let mut trajectory = Trajectory::new(dir.join("trajectory.lammpstrj"));
+    let mut snapshots = Snapshots::new(dir.clone(), gdot, record.v_scale);
+    let solved = sim.dynamics.forces.flow.is_solved();
+    let mut fluid = solved.then(|| FluidRecorder::new(dir.join("fluid_timeseries.csv"), steps / 2));
     sim.observe(Trigger::Always, &mut health);
     sim.observe(Trigger::EveryAndLast(out.sample_every), &mut sampler);
     sim.observe(Trigger::EveryAndLast(out.sample_every), &mut last_good);
     sim.observe(Trigger::EveryAndLast(out.trajectory_every), &mut trajectory);
-    sim.observe(Trigger::Every(out.checkpoint_every), &mut checkpoints);
     if out.pictures {
         sim.observe(Trigger::Always, &mut snapshots);
     }
     if let Some(f) = fluid.as_mut() {
         sim.observe(Trigger::EveryAndLast(out.sample_every), f);
     }
+    if out.checkpoint_every > 0 {
+        sim.checkpoint(CheckpointPlan {
+            trigger: Trigger::Every(out.checkpoint_every),
+            path: checkpoint_path.clone(),
+            config: config.to_toml(),
+            record: serde_json::to_string(&record).map_err(|e| Error::io(dir, e))?,
+        });
+    }
     let t_run = Instant::now();
-    let outcome = sim.run(steps);
+    let outcome = match &from {
+        From::Start(_) => sim.run(steps),
+        From::Checkpoint(body) => sim.resume(body, &checkpoint_path),
+    };
     let run_seconds = t_run.elapsed().as_secs_f64();
     let sim = sim.detach();
     if let Err(e) = outcome {
@@ -219,10 +452,10 @@ fn execute_here(config: &Config, start: Start, opts: &RunOptions) -> Result<Summ
         },
         zeta,
         zeta_paper,
-        preparation_seconds: prep_seconds,
+        preparation_seconds,
         wall_seconds: t0.elapsed().as_secs_f64(),
         particle_steps_per_second: if run_seconds > 0.0 {
-            sys.len() as f64 * steps as f64 / run_seconds
+            sys.len() as f64 * (steps - k0) as f64 / run_seconds
         } else {
             0.0
         },

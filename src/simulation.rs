@@ -21,10 +21,24 @@
 //! println!("delta = {:.4}", lanes::analysis::delta(&sim.state));
 //! ```
 
+use crate::checkpoint::{Body, Part};
 use crate::error::Result;
 use crate::integrate::{Dynamics, Integrator};
 use crate::observe::{Observer, Trigger, View};
 use crate::system::System;
+use std::path::{Path, PathBuf};
+
+/// Where and when a simulation writes its checkpoints ([`crate::checkpoint`]), with what the
+/// program that runs it keeps there (its config and its own record).
+#[derive(Debug, Clone)]
+pub struct CheckpointPlan {
+    /// After which steps (and, for a run from its start, before the first).
+    pub trigger: Trigger,
+    pub path: PathBuf,
+    pub config: String,
+    /// JSON.
+    pub record: String,
+}
 
 /// State, dynamics, integrator and observers.
 pub struct Simulation<'o> {
@@ -35,6 +49,7 @@ pub struct Simulation<'o> {
     /// The integrator (set up for `state` and `dynamics`).
     pub integrator: Box<dyn Integrator>,
     observers: Vec<(Trigger, &'o mut dyn Observer)>,
+    checkpoints: Option<CheckpointPlan>,
 }
 
 impl<'o> Simulation<'o> {
@@ -51,7 +66,45 @@ impl<'o> Simulation<'o> {
             dynamics,
             integrator,
             observers: vec![],
+            checkpoints: None,
         }
+    }
+
+    /// The simulation a checkpoint holds (read from `path`): its `state` ([`Body::system`]),
+    /// and `dynamics` and `integrator` (made from the run's config) given the checkpoint's
+    /// evolving state, so that the next step is the one the checkpointed run would have taken.
+    /// The observers are added as for the checkpointed run, then [`resume`](Self::resume) runs
+    /// the rest.
+    pub fn restored(
+        state: System,
+        body: &Body,
+        path: &Path,
+        mut dynamics: Dynamics,
+        mut integrator: Box<dyn Integrator>,
+    ) -> Result<Simulation<'o>> {
+        let bad = |e: String| crate::checkpoint::bad(path, e);
+        dynamics.restore(body.dynamics.get(), &state).map_err(bad)?;
+        if body.integrator.name != integrator.name() {
+            return Err(bad(format!(
+                "written by the integrator {}, the config asks for {}",
+                body.integrator.name,
+                integrator.name()
+            )));
+        }
+        let json = body.integrator.json().unwrap_or("null");
+        integrator.restore(json).map_err(bad)?;
+        Ok(Simulation {
+            state,
+            dynamics,
+            integrator,
+            observers: vec![],
+            checkpoints: None,
+        })
+    }
+
+    /// Write checkpoints as `plan` says.
+    pub fn checkpoint(&mut self, plan: CheckpointPlan) {
+        self.checkpoints = Some(plan);
     }
 
     /// Call `observer` after the steps `trigger` names, in the order observers were added.
@@ -66,28 +119,101 @@ impl<'o> Simulation<'o> {
     /// all the same (so that their files are complete up to it), and the error is returned.
     /// Between steps no observer reads, the integrator may fold its work (see
     /// [`Integrator::advance_by`]).
+    /// With a [`CheckpointPlan`], a checkpoint is written before the first step and after the
+    /// steps its trigger names, after the observers of the step.
     pub fn run(&mut self, steps: u64) -> Result<()> {
         let tuning = self.dynamics.forces.tuning;
-        crate::parallel::keep_awake(self.state.len(), &tuning, || self.run_here(steps))
+        crate::parallel::keep_awake(self.state.len(), &tuning, || {
+            for (_, o) in self.observers.iter_mut() {
+                let view = View {
+                    state: &self.state,
+                    dynamics: &self.dynamics,
+                    step: 0,
+                    steps,
+                };
+                o.begin(&view)?;
+            }
+            if self.checkpoints.is_some() {
+                self.write_checkpoint(0, steps)?;
+            }
+            self.run_here(0, steps)
+        })
     }
 
-    /// [`run`](Self::run) on the calling thread.
-    fn run_here(&mut self, steps: u64) -> Result<()> {
-        let mut outcome = Ok(());
+    /// Run the rest of the run a checkpoint holds (this simulation made by
+    /// [`restored`](Self::restored) from it, with the same observers in the same order as the
+    /// checkpointed run): each observer takes back what it had gathered, then the steps after the
+    /// checkpoint's run as [`run`](Self::run) would have.
+    pub fn resume(&mut self, body: &Body, path: &Path) -> Result<()> {
+        let bad = |e: String| crate::checkpoint::bad(path, e);
+        let names: Vec<&str> = self.observers.iter().map(|(_, o)| o.name()).collect();
+        let saved: Vec<&str> = body.observers.iter().map(|p| p.name.as_str()).collect();
+        if names != saved {
+            return Err(bad(format!(
+                "written with the observers {saved:?}, resumed with {names:?}"
+            )));
+        }
+        for ((_, o), part) in self.observers.iter_mut().zip(&body.observers) {
+            let view = View {
+                state: &self.state,
+                dynamics: &self.dynamics,
+                step: body.step,
+                steps: body.steps,
+            };
+            o.resume(part.json(), &view).map_err(|e| match e {
+                // An observer's state that does not fit: the error names the checkpoint.
+                crate::Error::Io { path: p, message } if p.as_os_str() == "checkpoint" => {
+                    crate::checkpoint::bad(path, message)
+                }
+                e => e,
+            })?;
+        }
+        let tuning = self.dynamics.forces.tuning;
+        crate::parallel::keep_awake(self.state.len(), &tuning, || {
+            self.run_here(body.step, body.steps)
+        })
+    }
+
+    /// The checkpoint after step `k` of a run of `steps`, written where the plan says.
+    fn write_checkpoint(&mut self, k: u64, steps: u64) -> Result<()> {
+        let Some(plan) = self.checkpoints.as_ref() else {
+            return Ok(());
+        };
+        let mut observers = vec![];
         for (_, o) in self.observers.iter_mut() {
             let view = View {
                 state: &self.state,
                 dynamics: &self.dynamics,
-                step: 0,
+                step: k,
                 steps,
             };
-            o.begin(&view)?;
+            let saved = o.save(&view)?;
+            observers.push(Part::new(o.name(), saved)?);
         }
-        let mut k = 0;
+        use crate::checkpoint::{raw, to_json};
+        let body = Body {
+            config: plan.config.clone(),
+            record: raw(plan.record.clone())?,
+            step: k,
+            steps,
+            state: raw(to_json(&self.state)?)?,
+            force: raw(to_json(&self.state.force)?)?,
+            integrator: Part::new(self.integrator.name(), Some(self.integrator.save()?))?,
+            dynamics: raw(self.dynamics.save()?)?,
+            observers,
+        };
+        crate::checkpoint::write(&plan.path, &body, &self.state)
+    }
+
+    /// Steps `k0 + 1..=steps` of a run with its observers begun, on the calling thread.
+    fn run_here(&mut self, k0: u64, steps: u64) -> Result<()> {
+        let mut outcome = Ok(());
+        let mut k = k0;
+        let checkpoint = self.checkpoints.as_ref().map(|p| p.trigger);
         while k < steps && outcome.is_ok() {
-            // The next step some observer reads.
-            let next = (self.observers.iter())
-                .filter_map(|(t, _)| t.next_after(k, steps))
+            // The next step some observer reads (or a checkpoint is written after).
+            let next = (self.observers.iter().map(|(t, _)| t).chain(&checkpoint))
+                .filter_map(|t| t.next_after(k, steps))
                 .min()
                 .unwrap_or(steps)
                 .min(steps);
@@ -119,6 +245,9 @@ impl<'o> Simulation<'o> {
                     outcome = Err(e);
                     break;
                 }
+            }
+            if outcome.is_ok() && checkpoint.is_some_and(|t| t.fires(k, steps)) {
+                outcome = self.write_checkpoint(k, steps);
             }
         }
         for (_, o) in self.observers.iter_mut() {
@@ -153,6 +282,7 @@ impl<'o> Simulation<'o> {
             dynamics: self.dynamics,
             integrator: self.integrator,
             observers: vec![],
+            checkpoints: self.checkpoints,
         }
     }
 }

@@ -137,3 +137,50 @@ fn contact_ages_do_not_depend_on_the_thread_count() {
     assert!(a.2 > 10_000, "ages sum to {}", a.2);
     assert!(a == b, "the thread count changed positions or contact ages");
 }
+
+/// The contacts' history goes into a checkpoint and comes back: a run resumed from the
+/// checkpoint after step 100 ends at step 150 with the uninterrupted run's positions,
+/// velocities and contact ages, bit for bit.
+#[test]
+fn contact_ages_survive_a_checkpoint_and_resume() {
+    let (mut cfg, sys0) = common::dense(30.0, 30.0, 0.6, 4, BoundaryKind::LeesEdwards);
+    cfg.integrator.kind = IntegratorKind::Verlet;
+    cfg.integrator.sort_every = 7;
+    cfg.fluid.shear_rate = 0.05;
+    let aging = |d: &mut lanes::integrate::Dynamics, sys: &System| {
+        d.forces.contacts = Box::new(Contacts::new(Aging(LinearDamped::paper(0.8)), &sys.species));
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("checkpoint.json");
+    let mut sys = sys0.clone();
+    let mut d = lanes::recipe::dynamics(&cfg, &mut sys, common::production(&cfg, 150));
+    aging(&mut d, &sys);
+    let mut sim =
+        lanes::simulation::Simulation::new(sys, d, lanes::recipe::integrator(cfg.integrator.kind));
+    sim.checkpoint(lanes::simulation::CheckpointPlan {
+        trigger: lanes::observe::Trigger::Every(100),
+        path: path.clone(),
+        config: String::new(),
+        record: "null".into(),
+    });
+    sim.run(150).unwrap();
+    let body = lanes::checkpoint::read(&path).unwrap();
+    assert_eq!(body.step, 100);
+    let mut state = body.system(&path).unwrap();
+    let cell = state.cell.clone();
+    let mut d = lanes::recipe::dynamics(&cfg, &mut state, common::production(&cfg, 150));
+    state.cell = cell;
+    aging(&mut d, &state);
+    let integ = lanes::recipe::integrator(cfg.integrator.kind);
+    let mut resumed =
+        lanes::simulation::Simulation::restored(state, &body, &path, d, integ).unwrap();
+    resumed.resume(&body, &path).unwrap();
+    assert_eq!(resumed.state.step, 150);
+    let ages = |s: &lanes::simulation::Simulation| history_of(&s.dynamics).history.values.clone();
+    assert!(
+        ages(&sim).iter().any(|&a| a > 30),
+        "no long contact to carry"
+    );
+    assert!(resumed.state == sim.state, "the resumed state differs");
+    assert_eq!(ages(&resumed), ages(&sim));
+}

@@ -214,6 +214,7 @@ fn small_run(dir: &std::path::Path, extra: &[&str]) -> lanes::Result<lanes::run:
     let opts = lanes::run::RunOptions {
         out_dir: dir.to_path_buf(),
         progress: false,
+        replace: false,
     };
     lanes::run::execute(&cfg, lanes::run::Start::Prepare, &opts)
 }
@@ -469,6 +470,7 @@ fn a_run_continues_from_its_checkpoint() {
     let opts = lanes::run::RunOptions {
         out_dir: b.path().to_path_buf(),
         progress: false,
+        replace: false,
     };
     lanes::run::execute(
         &cfg,

@@ -73,8 +73,8 @@ fn list_forces_equal_all_pairs_with_lees_edwards_offsets() {
                 crossing += 1;
             }
         }
-        for i in 0..sys.len() {
-            let diff = (list_forces[i] - brute.force[i]).norm();
+        for (i, (f, b)) in list_forces.iter().zip(&brute.force).enumerate() {
+            let diff = (f - b).norm();
             assert!(
                 diff < 1e-12,
                 "seed {seed} particle {i}: list vs brute force differ by {diff:e}"

@@ -274,9 +274,9 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
             .collect();
         species_names = species.iter().map(|s| s.name.clone()).collect();
         let mut sys = System::new(f.cell.clone(), species);
-        for i in 0..f.pos.len() {
+        for (i, &r) in radius.iter().enumerate().take(f.pos.len()) {
             sys.push(f.kind[i], f.pos[i], Default::default());
-            sys.radius[i] = radius[i];
+            sys.radius[i] = r;
         }
         let strips = Strips::measure(&sys, 1.0);
         let (big, small) = sys.big_and_small();

@@ -218,6 +218,18 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
         let _ = dt;
         Ok(())
     }
+
+    /// A solved fluid's state (its fields and their history) as JSON, for a checkpoint; `None`
+    /// for a prescribed flow, which is a function of position and time alone.
+    fn save(&self) -> crate::error::Result<Option<String>> {
+        Ok(None)
+    }
+
+    /// Take back the state [`save`](Self::save) gave.
+    fn restore(&mut self, json: &str) -> Result<(), String> {
+        let _ = json;
+        Err(format!("the flow {} keeps no state", self.name()))
+    }
 }
 
 /// Boxed copies of flows (every `Flow + Clone` has one), and the flow as `Any` (to reach a

@@ -263,6 +263,14 @@ impl SolvedFluid {
 }
 
 impl Flow for SolvedFluid {
+    fn save(&self) -> crate::error::Result<Option<String>> {
+        crate::checkpoint::to_json(&self.ns).map(Some)
+    }
+
+    fn restore(&mut self, json: &str) -> std::result::Result<(), String> {
+        self.ns.restore(crate::checkpoint::from_json(json)?)
+    }
+
     fn name(&self) -> &'static str {
         match self.kind {
             Kind::Channel => CHANNEL.name,

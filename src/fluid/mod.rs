@@ -241,6 +241,45 @@ impl NavierStokes {
         self.refresh_nodes();
     }
 
+    /// Take the state of `saved` (a fluid read back from a checkpoint: its fields, the
+    /// Adams-Bashforth history, the point forces, time and steps), keeping this fluid's solvers;
+    /// the parameters must be the same.
+    pub fn restore(&mut self, saved: NavierStokes) -> Result<(), String> {
+        if saved.params != self.params {
+            return Err(format!(
+                "the checkpoint's fluid has parameters {:?}, the config's {:?}",
+                saved.params, self.params
+            ));
+        }
+        let sizes = |f: &NavierStokes| [f.u.len(), f.v.len(), f.p.len(), f.f_u.len(), f.f_v.len()];
+        if sizes(&saved) != sizes(self) {
+            return Err("the checkpoint's fluid fields have other sizes than the grid's".into());
+        }
+        let history = saved.n_u.len();
+        if !(history == 0 || (history == self.u.len() && saved.n_v.len() == self.v.len())) {
+            return Err(
+                "the checkpoint's advection history has other sizes than the grid's".into(),
+            );
+        }
+        let finite = |a: &[f64]| a.iter().all(|x| x.is_finite());
+        if ![
+            &saved.u, &saved.v, &saved.p, &saved.n_u, &saved.n_v, &saved.f_u, &saved.f_v,
+        ]
+        .iter()
+        .all(|a| finite(a))
+        {
+            return Err("the checkpoint's fluid holds a non-finite value".into());
+        }
+        let (solvers, work) = (self.solvers.take(), std::mem::take(&mut self.work));
+        *self = NavierStokes {
+            solvers,
+            work,
+            ..saved
+        };
+        self.refresh_nodes();
+        Ok(())
+    }
+
     /// Rebuild [`Self::u_nodes`] from u and the walls (and the other caches a field read from a
     /// file lacks).
     pub fn refresh_nodes(&mut self) {

@@ -54,6 +54,9 @@ fn y_operator(bc: Rows, rows: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The column FFTs (forward, inverse) of a periodic-rows solver and the operator's eigenvalues.
+type Columns = (Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>, Vec<f64>);
+
 /// A factorised solver of (alpha I + beta L) x = r for fields of `rows` rows of `nx` values.
 pub struct Spectral {
     nx: usize,
@@ -63,7 +66,7 @@ pub struct Spectral {
     inverse: Arc<dyn ComplexToReal<f64>>,
     /// Periodic rows: the column FFTs and the full operator's eigenvalues (k-major); a zero
     /// eigenvalue (the mean of a Poisson problem) gives zero.
-    columns: Option<(Arc<dyn Fft<f64>>, Arc<dyn Fft<f64>>, Vec<f64>)>,
+    columns: Option<Columns>,
     /// Walls: per wavenumber the Thomas factors of each row, (c'_m, 1 / denominator_m), and the
     /// lower coefficients.
     thomas: Vec<Vec<[f64; 3]>>,

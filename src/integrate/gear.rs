@@ -75,6 +75,8 @@ impl Integrator for Gear {
         d.schedule.end_of_step(sys, n);
     }
 
+    super::state_is_self!();
+
     fn name(&self) -> &'static str {
         "gear"
     }

@@ -23,6 +23,8 @@ impl Integrator for LammpsVerlet {
     fn step_then(&mut self, sys: &mut System, d: &mut Dynamics, sync: bool) {
         self.0.step_then(sys, d, sync)
     }
+    super::state_is_self!();
+
     fn name(&self) -> &'static str {
         "lammps_verlet"
     }

@@ -49,6 +49,45 @@ impl Dynamics {
     }
 }
 
+/// The evolving part of [`Dynamics`] in a checkpoint.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SavedDynamics {
+    schedule: TiltSchedule,
+    dt: f64,
+    sort_every: u64,
+    forces: Box<serde_json::value::RawValue>,
+}
+
+impl Dynamics {
+    /// The tilt schedule, the force field's evolving state ([`ForceField::save`]), and the time
+    /// step and sort interval (which a resumed run checks against its config), as JSON.
+    pub fn save(&self) -> crate::error::Result<String> {
+        crate::checkpoint::to_json(&SavedDynamics {
+            schedule: self.schedule.clone(),
+            dt: self.dt,
+            sort_every: self.sort_every,
+            forces: crate::checkpoint::raw(self.forces.save()?)?,
+        })
+    }
+
+    /// Take back what [`save`](Self::save) gave, for the checkpoint's state `sys`.
+    pub fn restore(&mut self, json: &str, sys: &System) -> Result<(), String> {
+        let saved: SavedDynamics = crate::checkpoint::from_json(json)?;
+        if (saved.dt, saved.sort_every) != (self.dt, self.sort_every) {
+            return Err(format!(
+                "dt {} and sort_every {} differ from the config's {} and {}",
+                saved.dt, saved.sort_every, self.dt, self.sort_every
+            ));
+        }
+        if std::mem::discriminant(&saved.schedule) != std::mem::discriminant(&self.schedule) {
+            return Err("the boundary's tilt schedule is of another kind than the config's".into());
+        }
+        self.forces.restore(saved.forces.get(), sys)?;
+        self.schedule = saved.schedule;
+        Ok(())
+    }
+}
+
 /// A time integrator.
 pub trait Integrator: Send {
     /// Prepare for stepping from the current state (computes the initial forces).
@@ -65,6 +104,13 @@ pub trait Integrator: Send {
     fn name(&self) -> &'static str;
     /// Move the integrator's per-particle state as [`System::reorder`] moves the particles.
     fn reorder(&mut self, order: &[u32], tuning: &Tuning);
+
+    /// Its own state between steps (per-disk derivatives, a kick left to the next step) as
+    /// JSON, for a checkpoint.
+    fn save(&self) -> crate::error::Result<String>;
+
+    /// Take back the state [`save`](Self::save) gave (the error says why it does not fit).
+    fn restore(&mut self, json: &str) -> Result<(), String>;
 
     /// The clock of a Lees-Edwards boundary sheared at rate `gdot` over a run of `steps` steps
     /// of `dt` from the current state (sets `sys.cell.tilt_rate`): the exact offset unless the
@@ -100,6 +146,20 @@ pub trait Integrator: Send {
         })
     }
 }
+
+/// [`Integrator::save`] and [`Integrator::restore`] for an integrator that is its own state.
+macro_rules! state_is_self {
+    () => {
+        fn save(&self) -> crate::error::Result<String> {
+            crate::checkpoint::to_json(self)
+        }
+        fn restore(&mut self, json: &str) -> Result<(), String> {
+            *self = crate::checkpoint::from_json(json)?;
+            Ok(())
+        }
+    };
+}
+pub(crate) use state_is_self;
 
 /// Reflect every disk whose surface passed a wall (centre beyond r_i from y = 0 or y = ly) as
 /// LAMMPS's `fix wall/reflect` with one wall per species at ylo + r and yhi - r:

@@ -177,6 +177,8 @@ impl Integrator for VelocityVerlet {
         d.schedule.end_of_step(sys, n);
     }
 
+    super::state_is_self!();
+
     fn name(&self) -> &'static str {
         "verlet"
     }

@@ -131,7 +131,9 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
             ));
         }
     };
-    let mut rows: Vec<Option<(usize, f64, f64, Vec2, [i32; 2])>> = vec![None; natoms];
+    // Per atom: type index, radius, mass, position, image.
+    type Row = (usize, f64, f64, Vec2, [i32; 2]);
+    let mut rows: Vec<Option<Row>> = vec![None; natoms];
     let mut vels: Vec<Vec2> = vec![Vec2::zeros(); natoms];
     let mut seen_atoms = false;
     // Sections.
@@ -160,16 +162,16 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
             }
         };
         if name == "Atoms" {
-            if let Some(st) = style {
-                if st != "sphere" {
-                    return Err(Error::parse(
-                        path,
-                        ln,
-                        format!(
-                            "unsupported atom style `{st}`: lanes reads `atom_style sphere` data files"
-                        ),
-                    ));
-                }
+            if let Some(st) = style
+                && st != "sphere"
+            {
+                return Err(Error::parse(
+                    path,
+                    ln,
+                    format!(
+                        "unsupported atom style `{st}`: lanes reads `atom_style sphere` data files"
+                    ),
+                ));
             }
             seen_atoms = true;
         }

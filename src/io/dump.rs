@@ -218,8 +218,9 @@ pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
         let crad = col("radius");
         let cmass = col("mass");
         let cimg = col("ix").zip(col("iy"));
-        let mut rows: Vec<(u64, usize, Vec2, Vec2, f64, f64, [i32; 2])> =
-            Vec::with_capacity(natoms);
+        // Per atom: id, type index, position, velocity, radius, mass, image.
+        type Row = (u64, usize, Vec2, Vec2, f64, f64, [i32; 2]);
+        let mut rows: Vec<Row> = Vec::with_capacity(natoms);
         for _ in 0..natoms {
             let (n, l) = next("an atom line")?;
             let t: Vec<&str> = l.split_whitespace().collect();

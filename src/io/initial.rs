@@ -28,55 +28,25 @@ pub fn is_data_file(path: &Path) -> Result<bool> {
     Ok(!text.trim_start().starts_with("ITEM:"))
 }
 
-/// A checkpoint written by `lanes run` (checkpoint.json, final_state.json, last_good_state.json):
-/// the exact state, with its own species table, time, step and Lees-Edwards offset.
+/// A state written by `lanes run`: a checkpoint (`checkpoint.json`, any version) or a state
+/// file (`final_state.json`, `last_good_state.json`): the exact state, with its own species
+/// table, time, step and Lees-Edwards offset, its disks put in id order.
 pub fn read_checkpoint(path: &Path, boundary: BoundaryKind) -> Result<System> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let mut sys: System =
-        serde_json::from_str(&text).map_err(|e| Error::parse(path, e.line(), e.to_string()))?;
-    let n = sys.pos.len();
-    if [
-        sys.kind.len(),
-        sys.radius.len(),
-        sys.mass.len(),
-        sys.vel.len(),
-        sys.image.len(),
-    ]
-    .iter()
-    .any(|&l| l != n)
-    {
-        return Err(Error::parse(
-            path,
-            1,
-            "per-particle arrays of different lengths",
-        ));
-    }
-    // Checkpoints list the particles in id order; older ones carry no ids.
-    if sys.id.is_empty() {
-        sys.id = (0..n as u32).collect();
-    }
-    if !sys.in_id_order() {
-        return Err(Error::parse(
-            path,
-            1,
-            format!("the ids must be 0..{n} in order (the checkpoint writer's order)"),
-        ));
-    }
-    if let Some(i) = sys
-        .kind
-        .iter()
-        .position(|&k| k as usize >= sys.species.len())
-    {
-        return Err(Error::parse(
-            path,
-            1,
-            format!(
-                "particle {i} has species {} of {}",
-                sys.kind[i],
-                sys.species.len()
-            ),
-        ));
-    }
+    let mut sys = if crate::checkpoint::is_checkpoint(&text) {
+        crate::checkpoint::parse(path, &text)?.system(path)?
+    } else {
+        let mut sys: System =
+            serde_json::from_str(&text).map_err(|e| Error::parse(path, e.line(), e.to_string()))?;
+        // State files list the particles in id order; older ones carry no ids.
+        if sys.id.is_empty() {
+            sys.id = (0..sys.pos.len() as u32).collect();
+        }
+        sys
+    };
+    sys.check().map_err(|e| Error::parse(path, 1, e))?;
+    sys.clear_forces(&Tuning::default());
+    sys.put_in_id_order();
     if sys.cell.kind() != boundary {
         return Err(Error::config(
             "system.boundary",
@@ -164,10 +134,10 @@ pub fn initial_state(path: &Path, fit: &Fit) -> Result<System> {
     let mut sys = System::new(c, species);
     for i in 0..kind.len() {
         sys.push(kind[i], pos[i], vel[i]);
-        if fit.fixed_mass[kind[i]].is_none() {
-            if let Some(m) = mass[i] {
-                sys.mass[i] = m;
-            }
+        if fit.fixed_mass[kind[i]].is_none()
+            && let Some(m) = mass[i]
+        {
+            sys.mass[i] = m;
         }
         sys.image[i] = image[i];
     }

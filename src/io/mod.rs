@@ -4,8 +4,10 @@
 
 pub mod data;
 pub mod dump;
+pub mod folder;
 pub mod initial;
 
+pub use folder::Outputs;
 pub use initial::initial_state;
 
 use crate::error::{Error, Result};
@@ -55,33 +57,163 @@ fn strip_zeros(s: &str) -> &str {
 
 /// A file written under a temporary name in its folder ([`temp_name`]) and renamed to its own
 /// when complete, so that an interrupted or failed run never leaves a half-written file under a
-/// final name.
+/// final name. It keeps the length and CRC-32 of what it has written, so that a checkpoint can
+/// record them ([`mark`](Self::mark)) and a resumed run continue the file from exactly there
+/// ([`resume`](Self::resume)).
 pub struct AtomicFile {
     path: std::path::PathBuf,
     tmp: std::path::PathBuf,
-    out: Option<std::io::BufWriter<std::fs::File>>,
+    state: FileState,
     sink: std::io::Sink,
 }
 
+enum FileState {
+    /// Not opened yet ([`AtomicFile::new`]).
+    Closed,
+    Open(Tracked),
+    /// Renamed to its name; later writes are discarded.
+    Finished,
+}
+
+/// The open file with the length and CRC-32 of everything written to it.
+struct Tracked {
+    out: std::io::BufWriter<std::fs::File>,
+    crc: crc32fast::Hasher,
+    bytes: u64,
+}
+
+impl std::io::Write for Tracked {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.out.write(buf)?;
+        self.crc.update(&buf[..n]);
+        self.bytes += n as u64;
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// How much of a file a checkpoint holds: its name in the run folder, its length and the
+/// CRC-32 of those bytes.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct FileMark {
+    pub file: String,
+    pub bytes: u64,
+    pub crc32: u32,
+}
+
 impl AtomicFile {
-    /// Start writing `path`.
-    pub fn create(path: impl Into<std::path::PathBuf>) -> Result<AtomicFile> {
+    /// A file to be written at `path`, opened by [`start`](Self::start) or
+    /// [`resume`](Self::resume).
+    pub fn new(path: impl Into<std::path::PathBuf>) -> AtomicFile {
         let path = path.into();
-        let tmp = temp_name(&path);
-        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-        Ok(AtomicFile {
+        AtomicFile {
+            tmp: temp_name(&path),
             path,
-            tmp,
-            out: Some(std::io::BufWriter::new(f)),
+            state: FileState::Closed,
             sink: std::io::sink(),
+        }
+    }
+
+    /// Start writing `path` (from empty).
+    pub fn create(path: impl Into<std::path::PathBuf>) -> Result<AtomicFile> {
+        let mut f = AtomicFile::new(path);
+        f.start()?;
+        Ok(f)
+    }
+
+    /// Open the temporary file empty.
+    pub fn start(&mut self) -> Result<()> {
+        let f = std::fs::File::create(&self.tmp).map_err(|e| Error::io(&self.tmp, e))?;
+        self.state = FileState::Open(Tracked {
+            out: std::io::BufWriter::new(f),
+            crc: crc32fast::Hasher::new(),
+            bytes: 0,
+        });
+        Ok(())
+    }
+
+    /// Continue the file from a checkpoint's `mark`: the temporary file (or, when the run had
+    /// already given the file its name, the named one, taken back) must begin with the marked
+    /// bytes; what follows them (written after the checkpoint) is cut off.
+    pub fn resume(&mut self, mark: &FileMark) -> Result<()> {
+        use std::io::{Read, Seek};
+        if !self.tmp.exists() && self.path.exists() {
+            std::fs::rename(&self.path, &self.tmp).map_err(|e| Error::io(&self.path, e))?;
+        }
+        let tmp = &self.tmp;
+        let mut f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(tmp)
+            .map_err(|e| Error::io(tmp, e))?;
+        let len = f.metadata().map_err(|e| Error::io(tmp, e))?.len();
+        if len < mark.bytes {
+            return Err(Error::io(
+                tmp,
+                format!(
+                    "holds {len} bytes, fewer than the {} the checkpoint recorded",
+                    mark.bytes
+                ),
+            ));
+        }
+        let mut crc = crc32fast::Hasher::new();
+        let mut rest = mark.bytes;
+        let mut buf = vec![0u8; 1 << 20];
+        while rest > 0 {
+            let n = rest.min(buf.len() as u64) as usize;
+            f.read_exact(&mut buf[..n]).map_err(|e| Error::io(tmp, e))?;
+            crc.update(&buf[..n]);
+            rest -= n as u64;
+        }
+        if crc.clone().finalize() != mark.crc32 {
+            return Err(Error::io(
+                tmp,
+                format!(
+                    "its first {} bytes differ from those the checkpoint recorded (CRC-32)",
+                    mark.bytes
+                ),
+            ));
+        }
+        f.set_len(mark.bytes).map_err(|e| Error::io(tmp, e))?;
+        f.seek(std::io::SeekFrom::Start(mark.bytes))
+            .map_err(|e| Error::io(tmp, e))?;
+        self.state = FileState::Open(Tracked {
+            out: std::io::BufWriter::new(f),
+            crc,
+            bytes: mark.bytes,
+        });
+        Ok(())
+    }
+
+    /// Flush the file to the disk and return its mark (for a checkpoint).
+    pub fn mark(&mut self) -> Result<FileMark> {
+        use std::io::Write;
+        let file = (self.path.file_name())
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_default();
+        let FileState::Open(t) = &mut self.state else {
+            return Err(Error::io(&self.path, "marked while not open"));
+        };
+        t.out.flush().map_err(|e| Error::io(&self.tmp, e))?;
+        t.out
+            .get_ref()
+            .sync_data()
+            .map_err(|e| Error::io(&self.tmp, e))?;
+        Ok(FileMark {
+            file,
+            bytes: t.bytes,
+            crc32: t.crc.clone().finalize(),
         })
     }
 
-    /// The writer (until [`finish`](Self::finish); after it, a sink that discards).
+    /// The writer (a sink that discards before the file is opened and after
+    /// [`finish`](Self::finish)).
     pub fn writer(&mut self) -> &mut dyn std::io::Write {
-        match self.out.as_mut() {
-            Some(w) => w,
-            None => &mut self.sink,
+        match &mut self.state {
+            FileState::Open(t) => t,
+            _ => &mut self.sink,
         }
     }
 
@@ -93,11 +225,11 @@ impl AtomicFile {
     /// Flush and give the file its name (once; later calls do nothing).
     pub fn finish(&mut self) -> Result<()> {
         use std::io::Write;
-        let Some(mut out) = self.out.take() else {
+        let FileState::Open(mut t) = std::mem::replace(&mut self.state, FileState::Finished) else {
             return Ok(());
         };
-        out.flush().map_err(|e| Error::io(&self.tmp, e))?;
-        drop(out);
+        t.out.flush().map_err(|e| Error::io(&self.tmp, e))?;
+        drop(t);
         std::fs::rename(&self.tmp, &self.path).map_err(|e| Error::io(&self.path, e))
     }
 }
@@ -117,6 +249,18 @@ pub fn write_state(sys: &crate::system::System, json: &Path) -> Result<()> {
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     let tmp = temp_name(path);
     std::fs::write(&tmp, contents).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// [`write_atomic`], the contents flushed to the disk before the rename (a checkpoint's files:
+/// after a crash of the machine the name holds the old contents or the new, whole).
+pub fn write_durable(path: &Path, contents: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let tmp = temp_name(path);
+    let mut f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+    f.write_all(contents).map_err(|e| Error::io(&tmp, e))?;
+    f.sync_data().map_err(|e| Error::io(&tmp, e))?;
+    drop(f);
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 

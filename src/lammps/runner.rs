@@ -88,10 +88,11 @@ pub fn thermo_rows(log: &Path) -> Result<Vec<(u64, f64, f64)>> {
             inside = false;
             continue;
         }
-        if inside && t.len() == 3 {
-            if let (Ok(s), Ok(k), Ok(p)) = (t[0].parse(), t[1].parse(), t[2].parse()) {
-                rows.push((s, k, p));
-            }
+        if inside
+            && t.len() == 3
+            && let (Ok(s), Ok(k), Ok(p)) = (t[0].parse(), t[1].parse(), t[2].parse())
+        {
+            rows.push((s, k, p));
         }
     }
     Ok(rows)

@@ -247,6 +247,8 @@ pub fn run_engine(case: &Case, dir: &Path) -> Result<()> {
     let opts = crate::run::RunOptions {
         out_dir: dir.to_path_buf(),
         progress: false,
+        // The verification's own working folder, written afresh by each check.
+        replace: true,
     };
     let start = crate::run::Start::State(Box::new(case.state.clone()));
     crate::run::execute(&case.config, start, &opts).map(|_| ())
@@ -343,13 +345,13 @@ fn compare_atoms(
         bad("radii differ".into());
     }
     let masses = (e.mass.as_deref(), l.mass.as_deref());
-    if let (Some(a), Some(b)) = masses {
-        if let Some(i) = (0..a.len()).find(|&i| (a[i] - b[i]).abs() > 1e-15 * a[i].abs()) {
-            bad(format!(
-                "masses differ (atom {}: {} and {})",
-                e.id[i], a[i], b[i]
-            ));
-        }
+    if let (Some(a), Some(b)) = masses
+        && let Some(i) = (0..a.len()).find(|&i| (a[i] - b[i]).abs() > 1e-15 * a[i].abs())
+    {
+        bad(format!(
+            "masses differ (atom {}: {} and {})",
+            e.id[i], a[i], b[i]
+        ));
     }
     if e_img != l_img {
         bad("image counts differ".into());
@@ -905,7 +907,7 @@ pub fn gear_vs_lammps(case: &Case, dts: &[f64], dir: &Path) -> Result<Vec<OrderR
         run_lammps(&c, &ldir, 1)?;
         let lf = dump::read_frames(&ldir.join(TRAJECTORY))?
             .pop()
-            .ok_or_else(|| Error::parse(&ldir.join(TRAJECTORY), 0, "no frame"))?;
+            .ok_or_else(|| Error::parse(ldir.join(TRAJECTORY), 0, "no frame"))?;
         let (mut sys, mut d, mut g) = c.stepper(IntegratorKind::Gear);
         for _ in 0..c.steps() {
             g.step(&mut sys, &mut d);

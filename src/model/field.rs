@@ -38,6 +38,12 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug {
     /// The `pair_coeff` lines of every species pair, or why LAMMPS cannot express the law.
     fn lammps_pair_coeffs(&self) -> Result<String, String>;
 
+    /// The contacts' history as JSON, for a checkpoint (`None` for a law without history).
+    fn save(&self) -> crate::error::Result<Option<String>>;
+
+    /// Take back the history [`save`](Self::save) gave.
+    fn restore(&mut self, json: &str) -> Result<(), String>;
+
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn ContactModel>;
 
@@ -107,6 +113,18 @@ impl<L: ContactLaw> ContactModel for Contacts<L> {
         pairs::contact_forces(&self.table, pairs, sys)
     }
 
+    fn save(&self) -> crate::error::Result<Option<String>> {
+        match std::mem::size_of::<L::History>() {
+            0 => Ok(None),
+            _ => crate::checkpoint::to_json(&self.history).map(Some),
+        }
+    }
+
+    fn restore(&mut self, json: &str) -> Result<(), String> {
+        self.history = crate::checkpoint::from_json(json)?;
+        Ok(())
+    }
+
     fn lammps_pair_coeffs(&self) -> Result<String, String> {
         let n = self.table.len();
         let mut s = String::new();
@@ -158,7 +176,85 @@ pub struct ForceField {
     per_atom_mass: Option<bool>,
 }
 
+/// The evolving part of a [`ForceField`] in a checkpoint (the terms and the law's coefficients
+/// come from the config).
+#[derive(serde::Serialize)]
+struct SavedRef<'a> {
+    list: &'a VerletList,
+    stats: &'a ContactStats,
+    full_stats: bool,
+    per_atom_mass: Option<bool>,
+    contacts: Option<Box<serde_json::value::RawValue>>,
+    flow: Option<Box<serde_json::value::RawValue>>,
+}
+
+/// [`SavedRef`] read back.
+#[derive(serde::Deserialize)]
+struct Saved {
+    list: VerletList,
+    stats: ContactStats,
+    full_stats: bool,
+    per_atom_mass: Option<bool>,
+    contacts: Option<Box<serde_json::value::RawValue>>,
+    flow: Option<Box<serde_json::value::RawValue>>,
+}
+
 impl ForceField {
+    /// What changes from step to step (the neighbour list whole, the statistics, the contacts'
+    /// history, a solved fluid's state) as JSON, for a checkpoint.
+    pub fn save(&self) -> crate::error::Result<String> {
+        let raw = |s: Option<String>| s.map(crate::checkpoint::raw).transpose();
+        crate::checkpoint::to_json(&SavedRef {
+            list: &self.list,
+            stats: &self.stats,
+            full_stats: self.full_stats,
+            per_atom_mass: self.per_atom_mass,
+            contacts: raw(self.contacts.save()?)?,
+            flow: raw(self.flow.save()?)?,
+        })
+    }
+
+    /// Take back what [`save`](Self::save) gave, for `sys` (the checkpoint's state).
+    pub fn restore(&mut self, json: &str, sys: &System) -> Result<(), String> {
+        let saved: Saved = crate::checkpoint::from_json(json)?;
+        if !saved.list.same_kind(&self.list) {
+            return Err(
+                "the neighbour list's skin or rebuild rule differs from the config's".into(),
+            );
+        }
+        saved.list.check(sys)?;
+        let mut list = saved.list;
+        list.tuning = self.tuning;
+        self.list = list;
+        self.stats = saved.stats;
+        self.full_stats = saved.full_stats;
+        self.per_atom_mass = saved.per_atom_mass;
+        match (
+            saved.contacts,
+            self.contacts.save().map_err(|e| e.to_string())?,
+        ) {
+            (Some(h), Some(_)) => self.contacts.restore(h.get())?,
+            (None, None) => {}
+            _ => {
+                return Err(format!(
+                    "the contact law {} keeps another history",
+                    self.contacts.name()
+                ));
+            }
+        }
+        match saved.flow {
+            Some(f) => self.flow.restore(f.get())?,
+            None if self.flow.is_solved() => {
+                return Err(format!(
+                    "the flow {} needs its fluid's state",
+                    self.flow.name()
+                ));
+            }
+            None => {}
+        }
+        Ok(())
+    }
+
     /// A force field; the list is built on first use.
     pub fn new(
         terms: Vec<Box<dyn ForceTerm>>,

@@ -281,6 +281,53 @@ impl VerletList {
         }
     }
 
+    /// Whether a list read back from a checkpoint fits `sys` (indices within the disks, one
+    /// image code per pair, a grid whose entries point at disks and cells), else why not: a
+    /// list that does not is never walked.
+    pub fn check(&self, sys: &System) -> Result<(), String> {
+        let n = sys.len();
+        let bad = |what: &str| {
+            Err(format!(
+                "the neighbour list's {what} does not fit the state"
+            ))
+        };
+        if self.pairs.iter().flatten().any(|&i| i as usize >= n) {
+            return bad("pairs");
+        }
+        if !(self.codes.is_empty() || self.codes.len() == self.pairs.len()) {
+            return bad("image codes");
+        }
+        let chunk = self.tuning.pair_chunk.max(1);
+        if !self.contacts.is_empty()
+            && (self.contacts.len() != self.pairs.len().div_ceil(chunk)
+                || (self.contacts.iter().enumerate())
+                    .any(|(c, &k)| k as usize > chunk || c * chunk + k as usize > self.pairs.len()))
+        {
+            return bad("contact counts");
+        }
+        if self.built && self.ref_pos.len() != n {
+            return bad("reference positions");
+        }
+        let g = &self.grid;
+        let cells = g.nx * g.ny;
+        let sound = g.items.len() == g.binned.len()
+            && g.periods.len() == g.binned.len()
+            && (g.items.iter()).all(|&i| (i as usize) < n)
+            && (g.cell_of.iter()).all(|&c| (c as usize) < cells.max(1))
+            && (cells == 0 || g.start.len() == cells + 1)
+            && g.start.windows(2).all(|w| w[0] <= w[1])
+            && g.start.last().is_none_or(|&e| e as usize <= g.items.len());
+        if !sound {
+            return bad("cell grid");
+        }
+        Ok(())
+    }
+
+    /// Whether two lists are made the same way (skin and rebuild rule).
+    pub fn same_kind(&self, other: &VerletList) -> bool {
+        self.skin == other.skin && self.rule == other.rule
+    }
+
     /// Force a rebuild at the next `update`.
     pub fn invalidate(&mut self) {
         self.built = false;

@@ -6,7 +6,7 @@
 use super::{Observer, View};
 use crate::error::Result;
 use crate::flow::navier_stokes::SolvedFluid;
-use crate::io::AtomicFile;
+use crate::io::{AtomicFile, FileMark};
 use serde::Serialize;
 
 /// What a run reports of its solved fluid.
@@ -59,10 +59,10 @@ fn fluid<'a>(v: &View<'a>) -> Option<&'a SolvedFluid> {
 }
 
 impl FluidRecorder {
-    /// A recorder writing `out`, averaging the profile from `window_start` on.
-    pub fn new(out: AtomicFile, window_start: u64) -> FluidRecorder {
+    /// A recorder writing the file `out`, averaging the profile from `window_start` on.
+    pub fn new(out: impl Into<std::path::PathBuf>, window_start: u64) -> FluidRecorder {
         FluidRecorder {
-            out,
+            out: AtomicFile::new(out),
             window_start,
             flow_rates: vec![],
             sum: vec![],
@@ -185,6 +185,7 @@ pub fn parabola(y: &[f64], u: &[f64]) -> [f64; 3] {
         }
     }
     // Gaussian elimination of the 3 x 3 system.
+    #[allow(clippy::needless_range_loop)]
     for k in 0..3 {
         let piv = a[k][k];
         if piv == 0.0 {
@@ -211,8 +212,47 @@ pub fn parabola(y: &[f64], u: &[f64]) -> [f64; 3] {
     ]
 }
 
+/// What a [`FluidRecorder`] keeps in a checkpoint.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RecorderState {
+    file: FileMark,
+    flow_rates: Vec<(u64, f64, f64)>,
+    sum: Vec<f64>,
+    sum2: Vec<f64>,
+    count: usize,
+    max_div: f64,
+}
+
 impl Observer for FluidRecorder {
+    fn name(&self) -> &'static str {
+        "fluid recorder"
+    }
+
+    fn save(&mut self, _v: &View) -> Result<Option<String>> {
+        crate::checkpoint::to_json(&RecorderState {
+            file: self.out.mark()?,
+            flow_rates: self.flow_rates.clone(),
+            sum: self.sum.clone(),
+            sum2: self.sum2.clone(),
+            count: self.count,
+            max_div: self.max_div,
+        })
+        .map(Some)
+    }
+
+    fn resume(&mut self, saved: Option<&str>, _v: &View) -> Result<()> {
+        let s: RecorderState = super::saved_state(self.name(), saved)?;
+        self.out.resume(&s.file)?;
+        self.flow_rates = s.flow_rates;
+        self.sum = s.sum;
+        self.sum2 = s.sum2;
+        self.count = s.count;
+        self.max_div = s.max_div;
+        Ok(())
+    }
+
     fn begin(&mut self, v: &View) -> Result<()> {
+        self.out.start()?;
         writeln!(self.out.writer(), "step,t,flow_rate").map_err(|e| self.out.err(e))?;
         self.sample(v)
     }

@@ -84,6 +84,19 @@ impl Health {
 }
 
 impl Observer for Health {
+    fn name(&self) -> &'static str {
+        "health"
+    }
+
+    fn save(&mut self, _v: &View) -> Result<Option<String>> {
+        crate::checkpoint::to_json(&(self.overlap_limit, self.max_overlap)).map(Some)
+    }
+
+    fn resume(&mut self, saved: Option<&str>, _v: &View) -> Result<()> {
+        (self.overlap_limit, self.max_overlap) = super::saved_state(self.name(), saved)?;
+        Ok(())
+    }
+
     fn observe(&mut self, v: &View) -> Result<()> {
         check_health(v.state, v.dynamics, self.overlap_limit)?;
         self.max_overlap = self
@@ -110,6 +123,31 @@ impl LastGood {
 }
 
 impl Observer for LastGood {
+    fn name(&self) -> &'static str {
+        "last good state"
+    }
+
+    /// The state it holds (`held`), none when that is the checkpoint's own state.
+    fn save(&mut self, v: &View) -> Result<Option<String>> {
+        let same = self.state == *v.state;
+        #[derive(serde::Serialize)]
+        struct Saved<'a> {
+            held: Option<&'a System>,
+        }
+        let held = (!same).then_some(&self.state);
+        crate::checkpoint::to_json(&Saved { held }).map(Some)
+    }
+
+    fn resume(&mut self, saved: Option<&str>, v: &View) -> Result<()> {
+        #[derive(serde::Deserialize)]
+        struct Saved {
+            held: Option<System>,
+        }
+        let saved: Saved = super::saved_state(self.name(), saved)?;
+        self.state = saved.held.unwrap_or_else(|| v.state.clone());
+        Ok(())
+    }
+
     fn observe(&mut self, v: &View) -> Result<()> {
         self.state.clone_from(v.state);
         Ok(())

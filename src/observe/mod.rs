@@ -1,17 +1,18 @@
 //! Observers of a [`crate::simulation::Simulation`], each called after the steps its
 //! [`Trigger`] names: the health check ([`Health`], every step), the last good state
 //! ([`LastGood`]), the time series and profiles ([`Sampler`]), the trajectory
-//! ([`Trajectory`]), checkpoints ([`Checkpoints`]) and snapshots ([`Snapshots`]). An observer
-//! reads; it never changes the state.
+//! ([`Trajectory`]), snapshots ([`Snapshots`]) and the solved fluid's record
+//! ([`FluidRecorder`]). An observer reads; it never changes the state. What it has gathered
+//! (sums, the bytes of its files) goes into a checkpoint ([`Observer::save`]) and comes back
+//! when the run is resumed ([`Observer::resume`]), so that the resumed run's files are those of
+//! an uninterrupted one.
 
-mod checkpoint;
 mod fluid;
 mod health;
 mod sampler;
 mod snapshots;
 mod trajectory;
 
-pub use checkpoint::Checkpoints;
 pub use fluid::{FluidRecorder, FluidSummary};
 pub use health::{Health, LastGood, check_health};
 pub use sampler::{ProfileAccumulator, Sample, Sampler};
@@ -21,6 +22,14 @@ pub use trajectory::Trajectory;
 use crate::error::Result;
 use crate::integrate::Dynamics;
 use crate::system::System;
+
+/// An observer's state read back from a checkpoint.
+fn saved_state<T: serde::de::DeserializeOwned>(name: &str, saved: Option<&str>) -> Result<T> {
+    let text = saved
+        .ok_or_else(|| crate::Error::io("checkpoint", format!("holds no state of the {name}")))?;
+    crate::checkpoint::from_json(text)
+        .map_err(|e| crate::Error::io("checkpoint", format!("the {name}'s state: {e}")))
+}
 
 /// Which steps of a run (1..=steps) an observer is called after.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,8 +47,8 @@ impl Trigger {
     pub fn fires(&self, k: u64, steps: u64) -> bool {
         match *self {
             Trigger::Always => true,
-            Trigger::Every(n) => n > 0 && k % n == 0,
-            Trigger::EveryAndLast(n) => (n > 0 && k % n == 0) || k == steps,
+            Trigger::Every(n) => n > 0 && k.is_multiple_of(n),
+            Trigger::EveryAndLast(n) => (n > 0 && k.is_multiple_of(n)) || k == steps,
         }
     }
 
@@ -79,6 +88,26 @@ pub trait Observer: Send {
     /// Called once at the end of the run, also after an error (to complete files).
     fn end(&mut self, view: &View) -> Result<()> {
         let _ = view;
+        Ok(())
+    }
+
+    /// Its name in a checkpoint (which checks that a resumed run has the same observers).
+    fn name(&self) -> &'static str {
+        std::any::type_name::<Self>()
+    }
+
+    /// What it has gathered up to the checkpoint after step `view.step`, as JSON, with its
+    /// files flushed to the disk and marked ([`crate::io::FileMark`]); `None` when it keeps
+    /// nothing.
+    fn save(&mut self, view: &View) -> Result<Option<String>> {
+        let _ = view;
+        Ok(None)
+    }
+
+    /// Continue from a checkpoint, instead of [`begin`](Self::begin): `saved` is what
+    /// [`save`](Self::save) returned, `view` the checkpoint's state.
+    fn resume(&mut self, saved: Option<&str>, view: &View) -> Result<()> {
+        let _ = (saved, view);
         Ok(())
     }
 

@@ -6,12 +6,12 @@ use crate::analysis::{self, Strips};
 use crate::error::Result;
 use crate::flow::Flow;
 use crate::integrate::Dynamics;
-use crate::io::AtomicFile;
+use crate::io::{AtomicFile, FileMark};
 use crate::system::System;
 use std::time::Instant;
 
 /// One row of the time series.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sample {
     pub step: u64,
     pub time: f64,
@@ -71,7 +71,7 @@ impl Sample {
 }
 
 /// Time-averaged strip profiles.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct ProfileAccumulator {
     pub samples: usize,
     pub area_fraction: Vec<Vec<f64>>,
@@ -158,10 +158,15 @@ pub struct Sampler {
 }
 
 impl Sampler {
-    /// A sampler writing `out`, reporting on `bar`.
-    pub fn new(out: AtomicFile, gdot: f64, window_start: u64, bar: indicatif::ProgressBar) -> Self {
+    /// A sampler writing the file `out`, reporting on `bar`.
+    pub fn new(
+        out: impl Into<std::path::PathBuf>,
+        gdot: f64,
+        window_start: u64,
+        bar: indicatif::ProgressBar,
+    ) -> Self {
         Sampler {
-            out,
+            out: AtomicFile::new(out),
             gdot,
             window_start,
             first: None,
@@ -180,8 +185,46 @@ impl Sampler {
     }
 }
 
+/// What a [`Sampler`] keeps in a checkpoint.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SamplerState {
+    file: FileMark,
+    first: Option<Sample>,
+    delta_series: Vec<(f64, f64)>,
+    window_deltas: Vec<f64>,
+    profiles: ProfileAccumulator,
+}
+
 impl Observer for Sampler {
+    fn name(&self) -> &'static str {
+        "sampler"
+    }
+
+    fn save(&mut self, _v: &View) -> Result<Option<String>> {
+        crate::checkpoint::to_json(&SamplerState {
+            file: self.out.mark()?,
+            first: self.first,
+            delta_series: self.delta_series.clone(),
+            window_deltas: self.window_deltas.clone(),
+            profiles: self.profiles.clone(),
+        })
+        .map(Some)
+    }
+
+    fn resume(&mut self, saved: Option<&str>, v: &View) -> Result<()> {
+        let s: SamplerState = super::saved_state(self.name(), saved)?;
+        self.out.resume(&s.file)?;
+        self.first = s.first;
+        self.delta_series = s.delta_series;
+        self.window_deltas = s.window_deltas;
+        self.profiles = s.profiles;
+        self.started = Instant::now();
+        self.bar.set_position(v.step);
+        Ok(())
+    }
+
     fn begin(&mut self, v: &View) -> Result<()> {
+        self.out.start()?;
         writeln!(self.out.writer(), "{}", Sample::HEADER).map_err(|e| self.out.err(e))?;
         let s = Sample::measure(v.state, v.dynamics, self.gdot);
         self.first = Some(s);

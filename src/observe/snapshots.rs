@@ -43,6 +43,19 @@ impl Snapshots {
 }
 
 impl Observer for Snapshots {
+    fn name(&self) -> &'static str {
+        "snapshots"
+    }
+
+    fn save(&mut self, _v: &View) -> Result<Option<String>> {
+        crate::checkpoint::to_json(&self.next).map(Some)
+    }
+
+    fn resume(&mut self, saved: Option<&str>, _v: &View) -> Result<()> {
+        self.next = super::saved_state(self.name(), saved)?;
+        Ok(())
+    }
+
     fn begin(&mut self, v: &View) -> Result<()> {
         let strain = self.gdot * v.state.time;
         while self.next < self.strains.len() && self.strains[self.next] <= strain + 1e-9 {

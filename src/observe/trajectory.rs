@@ -3,7 +3,7 @@
 
 use super::{Observer, View};
 use crate::error::Result;
-use crate::io::{AtomicFile, dump};
+use crate::io::{AtomicFile, FileMark, dump};
 
 /// Appends a frame at the start and at the steps it observes; the file gets its name at the end.
 pub struct Trajectory {
@@ -11,9 +11,11 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// Write into `out` (renamed at the end).
-    pub fn new(out: AtomicFile) -> Trajectory {
-        Trajectory { out }
+    /// Write the file `out` (under a temporary name until the end).
+    pub fn new(out: impl Into<std::path::PathBuf>) -> Trajectory {
+        Trajectory {
+            out: AtomicFile::new(out),
+        }
     }
 
     fn frame(&mut self, v: &View) -> Result<()> {
@@ -25,8 +27,19 @@ impl Trajectory {
 }
 
 impl Observer for Trajectory {
+    fn name(&self) -> &'static str {
+        "trajectory"
+    }
     fn begin(&mut self, v: &View) -> Result<()> {
+        self.out.start()?;
         self.frame(v)
+    }
+    fn save(&mut self, _v: &View) -> Result<Option<String>> {
+        crate::checkpoint::to_json(&self.out.mark()?).map(Some)
+    }
+    fn resume(&mut self, saved: Option<&str>, _v: &View) -> Result<()> {
+        let mark: FileMark = super::saved_state(self.name(), saved)?;
+        self.out.resume(&mark)
     }
     fn observe(&mut self, v: &View) -> Result<()> {
         self.frame(v)

@@ -193,6 +193,83 @@ impl System {
             permute(&mut self.force, order, tuning);
         }
     }
+    /// Check a state read from a file: its arrays of one length, ids a permutation of 0..n,
+    /// species indices within the table, radii and masses positive and finite, the cell's
+    /// sides positive and finite and its offsets finite, positions and velocities finite, time
+    /// finite. The error names the particle (by its id, 1-based as in LAMMPS) and the value.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        let n = self.pos.len();
+        let lens = [
+            ("id", self.id.len()),
+            ("kind", self.kind.len()),
+            ("radius", self.radius.len()),
+            ("mass", self.mass.len()),
+            ("vel", self.vel.len()),
+            ("image", self.image.len()),
+        ];
+        if let Some((name, l)) = lens.iter().find(|(_, l)| *l != n) {
+            return Err(format!("{name} lists {l} particles, pos lists {n}"));
+        }
+        let c = &self.cell;
+        for (name, v) in [("lx", c.lx), ("ly", c.ly)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "box side {name} = {v} (must be positive and finite)"
+                ));
+            }
+        }
+        for (name, v) in [
+            ("tilt", c.tilt),
+            ("tilt_rate", c.tilt_rate),
+            ("tilt_total", c.tilt_total),
+            ("time", self.time),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{name} = {v} (must be finite)"));
+            }
+        }
+        if c.tilt.abs() > c.lx {
+            return Err(format!(
+                "tilt {} beyond the box width {} (LAMMPS keeps |xy| <= lx/2)",
+                c.tilt, c.lx
+            ));
+        }
+        let mut seen = vec![false; n];
+        for (k, &id) in self.id.iter().enumerate() {
+            let ok = (id as usize) < n && !std::mem::replace(&mut seen[id as usize], true);
+            if !ok {
+                return Err(format!(
+                    "particle {k} has id {} (ids must be 1..{n}, each once)",
+                    id as u64 + 1
+                ));
+            }
+        }
+        for i in 0..n {
+            let who = self.id[i] + 1;
+            if self.kind[i] as usize >= self.species.len() {
+                return Err(format!(
+                    "particle {who} has species {} of {}",
+                    self.kind[i] as u32 + 1,
+                    self.species.len()
+                ));
+            }
+            for (name, v) in [("radius", self.radius[i]), ("mass", self.mass[i])] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(format!(
+                        "particle {who} has {name} {v} (must be positive and finite)"
+                    ));
+                }
+            }
+            let (x, v) = (self.pos[i], self.vel[i]);
+            if !(x.x.is_finite() && x.y.is_finite() && v.x.is_finite() && v.y.is_finite()) {
+                return Err(format!(
+                    "particle {who} has position ({}, {}) and velocity ({}, {}) (must be finite)",
+                    x.x, x.y, v.x, v.y
+                ));
+            }
+        }
+        Ok(())
+    }
 
     /// True when every particle sits at the index of its id.
     pub fn in_id_order(&self) -> bool {

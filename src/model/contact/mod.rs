@@ -83,7 +83,14 @@ pub trait ContactLaw: Clone + std::fmt::Debug + Send + Sync + 'static {
     type Coeffs<R: Real>: Copy + std::fmt::Debug + Send + Sync;
     /// What the law keeps per contact from step to step (`()` for none; a law with history is
     /// evaluated one pair at a time).
-    type History: Copy + Default + PartialEq + std::fmt::Debug + Send + Sync;
+    type History: Copy
+        + Default
+        + PartialEq
+        + std::fmt::Debug
+        + Send
+        + Sync
+        + serde::Serialize
+        + serde::de::DeserializeOwned;
 
     /// The name in configs (`contact.law`).
     fn name(&self) -> &'static str;
