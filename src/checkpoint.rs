@@ -121,14 +121,19 @@ pub fn raw(json: String) -> Result<Box<RawValue>> {
 pub fn write(path: &Path, body: &Body, sys: &System) -> Result<()> {
     let data = crate::io::data::to_data_string(&sys.by_id());
     crate::io::write_durable(&path.with_extension("data"), data.as_bytes())?;
-    let body = to_json(body)?;
+    crate::io::write_durable(path, seal(to_json(body)?)?.as_bytes())
+}
+
+/// The checkpoint file's text for a body's JSON text: the envelope with its format, version
+/// and the body's CRC-32.
+pub fn seal(body: String) -> Result<String> {
     let envelope = Envelope {
         format: FORMAT.into(),
         version: VERSION,
         crc32: crc32fast::hash(body.as_bytes()),
         body: raw(body)?,
     };
-    crate::io::write_durable(path, to_json(&envelope)?.as_bytes())
+    to_json(&envelope)
 }
 
 /// Whether the JSON text is a checkpoint of this format (any version), not a bare state.

@@ -324,15 +324,18 @@ impl Config {
     pub fn from_toml_str(text: &str, source_name: &str, overrides: &[String]) -> Result<Config> {
         // The file alone first, so that its errors carry a line number.
         let located = |e: toml::de::Error| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            let line = e.span().map(|s| {
+                (text.as_bytes().iter().take(s.start))
+                    .filter(|&&b| b == b'\n')
+                    .count()
+                    + 1
+            });
             Error::Toml {
                 source_name: match line {
                     Some(l) => format!("{source_name}:{l}"),
                     None => source_name.to_string(),
                 },
-                message: e.message().to_string(),
+                message: crate::error::one_line(e.message()),
             }
         };
         let mut value: toml::Table = toml::from_str(text).map_err(located)?;
@@ -343,8 +346,8 @@ impl Config {
             toml::Value::Table(value.clone())
                 .try_into::<Config>()
                 .map_err(|e: toml::de::Error| Error::Toml {
-                    source_name: format!("--set {ov}"),
-                    message: e.message().to_string(),
+                    source_name: crate::error::one_line(&format!("--set {ov}")),
+                    message: crate::error::one_line(e.message()),
                 })?;
         }
         let fluid = value.get("fluid").and_then(|f| f.as_table());
@@ -355,7 +358,7 @@ impl Config {
                 .try_into()
                 .map_err(|e: toml::de::Error| Error::Toml {
                     source_name: source_name.to_string(),
-                    message: e.message().to_string(),
+                    message: crate::error::one_line(e.message()),
                 })?;
         if both {
             return Err(Error::config(
@@ -612,6 +615,18 @@ impl Config {
                 ));
             }
         }
+        let n = self.disk_count();
+        if let Err(why) = crate::system::memory_for(n) {
+            return Err(Error::config(
+                "system.box",
+                format!(
+                    "[{}, {}]",
+                    crate::error::num(self.system.box_size[0]),
+                    crate::error::num(self.system.box_size[1])
+                ),
+                format!("at area fraction {c} holds {n:.3e} disks: {why}"),
+            ));
+        }
         let counts = self.species_counts();
         if counts.iter().sum::<usize>() == 0 && !pure_fluid {
             return Err(Error::config(
@@ -619,6 +634,9 @@ impl Config {
                 c,
                 "places no disk in this box; raise it or enlarge the box",
             ));
+        }
+        if !pure_fluid {
+            crate::recipe::check_config_time_steps(self)?;
         }
         Ok(())
     }
@@ -647,21 +665,24 @@ impl Config {
             .collect()
     }
 
-    /// Number of disks of each species: N = round(c Lx Ly / (pi <r^2>)), split by the number
-    /// ratios (largest remainders last, so the total is N).
-    pub fn species_counts(&self) -> Vec<usize> {
+    /// c Lx Ly / (pi <r^2>), the number of disks before rounding (checked against the memory
+    /// before anything is allocated).
+    pub fn disk_count(&self) -> f64 {
         let radii = self.scaled_radii();
         let wsum: f64 = self.species.iter().map(|s| s.number_ratio).sum();
-        let r2: f64 = self
-            .species
-            .iter()
-            .zip(&radii)
+        let r2: f64 = (self.species.iter().zip(&radii))
             .map(|(s, r)| s.number_ratio * r * r)
             .sum::<f64>()
             / wsum;
         let area = self.system.box_size[0] * self.system.box_size[1];
-        let n_total =
-            (self.system.area_fraction * area / (std::f64::consts::PI * r2)).round() as usize;
+        self.system.area_fraction * area / (std::f64::consts::PI * r2)
+    }
+
+    /// Number of disks of each species: N = round(c Lx Ly / (pi <r^2>)), split by the number
+    /// ratios (largest remainders last, so the total is N).
+    pub fn species_counts(&self) -> Vec<usize> {
+        let wsum: f64 = self.species.iter().map(|s| s.number_ratio).sum();
+        let n_total = self.disk_count().round() as usize;
         let mut counts: Vec<usize> = self
             .species
             .iter()

@@ -6,8 +6,9 @@ use std::path::PathBuf;
 /// Every failure `lanes` reports to a user.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A configuration value outside its allowed range.
-    #[error("config key `{key}` = {value}: {allowed}")]
+    /// A configuration value (or a command-line argument: `--strain-scale`, `CASE`) outside
+    /// its allowed range.
+    #[error("{} `{key}` = {value}: {allowed}", key_kind(.key))]
     Config {
         key: String,
         value: String,
@@ -43,13 +44,74 @@ pub enum Error {
 /// Shorthand for results in this crate.
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// What a key of [`Error::Config`] is: a command-line argument (`--set`, `CASE`) or a config
+/// key (`fluid.viscosity`).
+fn key_kind(key: &str) -> &'static str {
+    let upper = !key.is_empty() && key.chars().all(|c| c.is_ascii_uppercase() || c == '_');
+    if key.starts_with('-') || upper {
+        "argument"
+    } else {
+        "config key"
+    }
+}
+
+/// A number for a message: as Rust writes it, or in exponent form when that is long.
+pub fn num(x: f64) -> String {
+    let s = x.to_string();
+    if s.len() > 16 { format!("{x:e}") } else { s }
+}
+
+/// Text for a one-line message: control characters (a newline inside a value, a tab, a
+/// carriage return) written as escapes, `\n`, `\t`, `\r`, `\u{1b}`.
+pub fn one_line(text: &str) -> String {
+    if !text.chars().any(char::is_control) {
+        return text.to_string();
+    }
+    text.chars()
+        .map(|c| match c {
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
+}
+
+/// A message with every number written out longer than 24 characters (1e300 in full is 301
+/// digits) shown in exponent form instead.
+pub fn compact(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut token = String::new();
+    let flush = |token: &mut String, out: &mut String| {
+        match token.parse::<f64>() {
+            Ok(x) if token.len() > 24 => out.push_str(&format!("{x:e}")),
+            _ => out.push_str(token),
+        }
+        token.clear();
+    };
+    for c in message.chars() {
+        if c.is_ascii_digit() || c == '.' || (c == '-' && token.is_empty()) {
+            token.push(c);
+        } else {
+            flush(&mut token, &mut out);
+            out.push(c);
+        }
+    }
+    flush(&mut token, &mut out);
+    out
+}
+
 impl Error {
     /// A config error for `key` holding `value`, with the allowed range in words.
     pub fn config(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
+        let value = one_line(&value.to_string());
+        // A number Display writes out in full (1e300 as 301 digits) is shown in exponent form.
+        let value = match value.parse::<f64>() {
+            Ok(x) if value.len() > 16 => num(x),
+            _ => value,
+        };
         Error::Config {
-            key: key.to_string(),
-            value: value.to_string(),
-            allowed: allowed.into(),
+            key: one_line(key),
+            value,
+            allowed: one_line(&allowed.into()),
         }
     }
 
@@ -57,7 +119,7 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, err: impl std::fmt::Display) -> Self {
         Error::Io {
             path: path.into(),
-            message: err.to_string(),
+            message: one_line(&err.to_string()),
         }
     }
 
@@ -66,7 +128,34 @@ impl Error {
         Error::Parse {
             path: path.into(),
             line,
-            message: message.into(),
+            message: one_line(&compact(&message.into())),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_numbers_in_messages_are_shown_in_exponent_form() {
+        let huge = format!(
+            "atom 1 at ({}, -{}) and {}",
+            1e300, 1e40, 0.272_837_045_300_392
+        );
+        assert_eq!(
+            compact(&huge),
+            "atom 1 at (1e300, -1e40) and 0.272837045300392"
+        );
+        assert_eq!(compact("line 12: `58 1 1.75`"), "line 12: `58 1 1.75`");
+        let e = Error::config(
+            "contact.law",
+            "\"\near\"",
+            "must be one of \"linear\", \"hertz\"",
+        );
+        assert_eq!(
+            e.to_string(),
+            "config key `contact.law` = \"\\near\": must be one of \"linear\", \"hertz\""
+        );
     }
 }

@@ -7,6 +7,26 @@
 //! the neighbour list, with the clock of the boundary), one [`integrate::Integrator`], and
 //! [`observe`]rs with their triggers. [`recipe`] builds one from a [`config::Config`]; [`run`]
 //! is `lanes run`. The layout and one step's data flow are in docs/architecture.md.
+//!
+//! Driving a simulation from Rust: a small sheared box, prepared as the paper prepares it,
+//! then sheared for 200 steps with the delta of the final state:
+//!
+//! ```
+//! use lanes::config::Config;
+//!
+//! let set = ["system.box=[20.0,20.0]", "preparation.elastic_until=30.0"].map(String::from);
+//! let config = Config::load(None, &set)?; // the embedded default with overrides
+//! let state = lanes::recipe::prepare(&config)?; // random start, damped and elastic relaxation
+//! let before = lanes::analysis::delta(&state);
+//! let mut health = lanes::observe::Health::new(None); // stops a run that blows up
+//! let mut sim = lanes::recipe::production(&config, state);
+//! sim.observe(lanes::observe::Trigger::Always, &mut health);
+//! sim.run(200)?;
+//! let after = lanes::analysis::delta(&sim.state);
+//! assert!(before.is_finite() && after.is_finite());
+//! println!("{} disks: delta {before:.3} -> {after:.3}", sim.state.len());
+//! # Ok::<(), lanes::Error>(())
+//! ```
 
 pub mod analysis;
 pub mod bench;
@@ -16,6 +36,7 @@ pub mod config;
 pub mod error;
 pub mod flow;
 pub mod fluid;
+pub mod fuzzing;
 pub mod integrate;
 pub mod io;
 pub mod lammps;

@@ -10,6 +10,10 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Stop a LAMMPS run (lanes lammps, bench) after this many seconds (default 3600, or
+    /// LANES_LMP_TIME_LIMIT).
+    #[arg(long, global = true, value_name = "SECONDS", value_parser = positive_number)]
+    lammps_time_limit: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -24,7 +28,11 @@ enum Command {
         /// Override one key, e.g. --set fluid.viscosity=0.001 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Start from this state (LAMMPS data file or dump) instead of the preparation.
+        /// Start from this state instead of the preparation: a LAMMPS data file (atom_style
+        /// sphere, with Velocities), a LAMMPS dump (its last frame), or a state lanes wrote
+        /// (checkpoint.json, final_state.json, last_good_state.json, continued with their time,
+        /// step and Lees-Edwards offset). The run then goes on for run.strain (or run.steps)
+        /// more.
         #[arg(long)]
         initial: Option<PathBuf>,
         /// No progress bar.
@@ -102,6 +110,9 @@ enum Command {
         /// Box side instead of 100 (for a quick look).
         #[arg(long = "box")]
         box_size: Option<f64>,
+        /// Replace an earlier reproduction in the output folder (only its own files).
+        #[arg(long)]
+        force: bool,
     },
     /// delta(t) and profiles from any LAMMPS dump (ours or LAMMPS's).
     Analyze {
@@ -132,12 +143,16 @@ enum LammpsCommand {
     },
     /// Run LAMMPS and the engine from identical states and compare; non-zero exit on failure.
     Verify {
-        /// A case name or `all`.
+        /// A case name or `all`: collisions, relaxation, lees_edwards, dense, three_species,
+        /// channel, crossing, hertz, couette, dense_long.
         #[arg(default_value = "all")]
         case: String,
         /// Working directory for the LAMMPS runs.
         #[arg(short, long, default_value = "lanes-verify")]
         out: PathBuf,
+        /// Replace an earlier verification's files in the folder (only its own files).
+        #[arg(long)]
+        force: bool,
     },
     /// The paper's Gear integrator against LAMMPS's velocity Verlet at dt = 0.15 and smaller:
     /// differences and convergence order on cases 1 and 2.
@@ -150,6 +165,9 @@ enum LammpsCommand {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(s) = cli.lammps_time_limit {
+        lanes::lammps::runner::set_time_limit(std::time::Duration::from_secs_f64(s.min(1e9)));
+    }
     match dispatch(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -202,7 +220,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 }
             };
             println!(
-                "{} disks, {} steps to strain {:.1}: delta {:.4} -> {:.4}, zeta = {:.3} (paper convention {:.3}), {:.0} s, {:.3e} particle-steps/s; outputs in {}",
+                "{} disks, {} steps to strain {:.1}: delta {:.4} -> {:.4}, zeta = {:.3} (paper convention {:.3}), {}, {:.3e} particle-steps/s; outputs in {}",
                 s.n_particles,
                 s.steps,
                 s.strain,
@@ -210,7 +228,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 s.delta_final,
                 s.zeta,
                 s.zeta_paper,
-                s.wall_seconds,
+                seconds(s.wall_seconds),
                 s.particle_steps_per_second,
                 out.display()
             );
@@ -229,6 +247,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             out,
             strain_scale,
             box_size,
+            force,
         } => {
             if !(strain_scale > 0.0 && strain_scale <= 1.0) {
                 return Err(Error::config(
@@ -241,6 +260,7 @@ fn dispatch(cmd: Command) -> Result<()> {
                 out_dir: out.clone(),
                 strain_scale,
                 box_size,
+                replace: force,
             })?;
             print!("{report}");
             println!("figures and runs in {}", out.display());
@@ -326,6 +346,14 @@ fn dispatch(cmd: Command) -> Result<()> {
         }
         Command::Analyze { trajectory, out } => {
             let report = lanes::analysis::analyze_dump(&trajectory)?;
+            if report.frames.len() < 5 {
+                eprintln!(
+                    "warning: {} has {} frames; the profiles average only the last {}",
+                    trajectory.display(),
+                    report.frames.len(),
+                    report.profile_frames
+                );
+            }
             match out {
                 None => print!("{}", report.delta_csv()),
                 Some(dir) => {
@@ -335,15 +363,71 @@ fn dispatch(cmd: Command) -> Result<()> {
                         &dir.join("profiles.csv"),
                         report.profiles_csv().as_bytes(),
                     )?;
+                    analyze_pictures(&report, &dir)?;
                     println!(
-                        "{} frames analysed; delta.csv and profiles.csv in {}",
+                        "{} frames analysed (profiles over the last {}); delta.csv, profiles.csv, delta.png and profiles.png in {}",
                         report.frames.len(),
+                        report.profile_frames,
                         dir.display()
                     );
                 }
             }
             Ok(())
         }
+    }
+}
+
+/// `lanes analyze -o DIR`'s pictures: delta against the timestep, and the area-fraction
+/// profiles of each type and in total.
+fn analyze_pictures(r: &lanes::analysis::DumpReport, dir: &std::path::Path) -> Result<()> {
+    use lanes::plot::{Series, lines};
+    let delta: Vec<(f64, f64)> = r.frames.iter().map(|&(t, d)| (t as f64, d)).collect();
+    let one = [Series {
+        label: String::new(),
+        points: &delta,
+    }];
+    lines(
+        &dir.join("delta.png"),
+        "segregation parameter",
+        "timestep",
+        "delta",
+        &one,
+    )?;
+    let y = |k: usize| (k as f64 + 0.5) * r.strip_height;
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = (r.species.iter().zip(&r.profiles))
+        .map(|(n, p)| {
+            (
+                format!("a_{n}"),
+                p.iter().enumerate().map(|(k, &a)| (y(k), a)).collect(),
+            )
+        })
+        .collect();
+    let strips = r.profiles.first().map_or(0, |p| p.len());
+    let total = (0..strips)
+        .map(|k| (y(k), r.profiles.iter().map(|p| p[k]).sum()))
+        .collect();
+    curves.push(("c (all)".into(), total));
+    let series: Vec<Series> = (curves.iter())
+        .map(|(l, p)| Series {
+            label: l.clone(),
+            points: p,
+        })
+        .collect();
+    lines(
+        &dir.join("profiles.png"),
+        "area fraction profiles (last fifth of the frames)",
+        "y",
+        "area fraction",
+        &series,
+    )
+}
+
+/// A duration for people: 0.42 s, 8.3 s, 143 s.
+fn seconds(s: f64) -> String {
+    match s {
+        s if s < 10.0 => format!("{s:.2} s"),
+        s if s < 60.0 => format!("{s:.1} s"),
+        s => format!("{s:.0} s"),
     }
 }
 
@@ -478,12 +562,16 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
             }
             Ok(())
         }
-        LammpsCommand::Verify { case, out } => {
+        LammpsCommand::Verify { case, out, force } => {
             let names: Vec<&str> = if case == "all" {
                 verify::CASES.to_vec()
             } else {
                 vec![case.as_str()]
             };
+            for name in &names {
+                verify::case(name)?;
+            }
+            verify::OUTPUTS.claim(&out, force)?;
             let mut failed = vec![];
             for name in names {
                 let c = verify::case(name)?;

@@ -11,7 +11,7 @@ use crate::integrate::{self, Dynamics, Integrator, TiltSchedule};
 use crate::model::contact::{hertz, linear};
 use crate::model::{ContactModel, Contacts, Drag, ForceField, ForceTerm};
 use crate::neighbor::{RebuildRule, VerletList};
-use crate::observe::{Health, Trigger};
+use crate::observe::{Health, LastGood, Trigger};
 use crate::params::Tuning;
 use crate::simulation::Simulation;
 use crate::system::{Species, System};
@@ -202,16 +202,148 @@ pub fn production<'o>(config: &Config, sys: System) -> Simulation<'o> {
     )
 }
 
-/// Run `stage` of `config` on `sys`, checking the state after every step (a blow-up is an
-/// error).
+/// The fewest time steps a contact must last: below, the restitution and the overlaps are
+/// wrong by tens of percent, and below about 2 per contact (velocity Verlet's limit
+/// omega dt < 2) the integration is unstable. The paper's dt = 0.15 gives 21.
+pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
+
+/// Whether the time step `dt` (the config key `key`) resolves what the stage's dynamics `d`
+/// holds for `sys`: the shortest contact ([`MIN_STEPS_PER_CONTACT`] steps; a speed-dependent
+/// law at impact speed max(1, twice the flow's largest speed)), and the drag's relaxation time
+/// m / (6 pi r eta) of the lightest disk for its size (the explicit drag overshoots beyond it,
+/// and is unstable beyond twice it).
+pub fn check_time_step(key: &str, dt: f64, sys: &System, d: &Dynamics, eta: f64) -> Result<()> {
+    let flow = d.forces.flow.as_ref();
+    let u_max = (0..=16)
+        .map(|k| flow::velocity_x(flow, sys.cell.ly * k as f64 / 16.0).abs())
+        .fold(0.0, f64::max);
+    let r_min = sys.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    if u_max * dt > r_min {
+        return Err(Error::config(
+            key,
+            dt,
+            format!(
+                "moves a disk carried by the flow's largest speed {u_max:.4e} by {:.4e} per step, more than the smallest radius {r_min:.4}; lower the time step or the flow's speed",
+                u_max * dt
+            ),
+        ));
+    }
+    let speed = 2.0 * u_max.max(0.5);
+    let (tc, [a, b]) = d.forces.contacts.shortest_contact(speed);
+    if tc.is_finite() && dt > tc / MIN_STEPS_PER_CONTACT {
+        let (sa, sb) = (&sys.species[a].name, &sys.species[b].name);
+        return Err(Error::config(
+            key,
+            dt,
+            format!(
+                "resolves the {sa}-{sb} contact (it lasts {tc:.4}) with {:.1} steps; at most {:.4} (t_c / {MIN_STEPS_PER_CONTACT}) is allowed",
+                tc / dt,
+                tc / MIN_STEPS_PER_CONTACT
+            ),
+        ));
+    }
+    if eta > 0.0 {
+        let tau = |i: usize| sys.mass[i] / (6.0 * std::f64::consts::PI * sys.radius[i] * eta);
+        if let Some(i) = (0..sys.len()).min_by(|&i, &j| tau(i).total_cmp(&tau(j)))
+            && dt > tau(i)
+        {
+            return Err(Error::config(
+                key,
+                dt,
+                format!(
+                    "exceeds the drag's relaxation time m / (6 pi r eta) = {:.4e} of a {} disk (id {}); lower the time step or fluid.viscosity",
+                    tau(i),
+                    sys.species[sys.kind[i] as usize].name,
+                    sys.id[i] + 1
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// [`check_time_step`] for the production and the preparation stages of `config`, on one disk
+/// of each species with its species' mass (a state read from a file, whose masses may differ,
+/// is checked again when the run starts).
+pub fn check_config_time_steps(config: &Config) -> Result<()> {
+    let mut sys = System::new(cell(config), species(config));
+    let (lx, ly) = (sys.cell.lx, sys.cell.ly);
+    for k in 0..sys.species.len() {
+        sys.push(
+            k,
+            Vec2::new(lx * (k as f64 + 0.5) / 256.0, 0.5 * ly),
+            Vec2::zeros(),
+        );
+    }
+    let mut production = sys.clone();
+    let d = dynamics(config, &mut production, Stage::production(config, 1));
+    let (dt, eta) = (config.integrator.dt, config.fluid.viscosity);
+    check_time_step("integrator.dt", dt, &production, &d, eta)?;
+    let p = &config.preparation;
+    if p.enabled {
+        let mut prep = config.clone();
+        prep.integrator.dt = p.dt;
+        for restitution in [p.damped_restitution, 1.0] {
+            let stage = Stage {
+                restitution,
+                fluid: false,
+                steps: 1,
+            };
+            let mut s = sys.clone();
+            let d = dynamics(&prep, &mut s, stage);
+            check_time_step("preparation.dt", p.dt, &s, &d, 0.0)?;
+        }
+    }
+    Ok(())
+}
+
+/// Run `stage` of `config` on `sys`, checking the time step first ([`check_time_step`]; a
+/// stage without fluid is a preparation stage, its key `preparation.dt`) and the state after
+/// every step (a blow-up is an error).
 pub fn run_stage(config: &Config, sys: &mut System, stage: Stage) -> Result<()> {
+    run_stage_keeping(config, sys, stage, None)
+}
+
+/// [`run_stage`], keeping the state of every 100th step; on a blow-up that state is written
+/// to `last_good` (a state file, with its LAMMPS data file beside it) and the error names it.
+pub fn run_stage_keeping(
+    config: &Config,
+    sys: &mut System,
+    stage: Stage,
+    last_good: Option<&std::path::Path>,
+) -> Result<()> {
     let state = std::mem::replace(sys, System::new(sys.cell.clone(), vec![]));
     let mut sim = simulation(config, state, stage);
+    let (key, eta) = match stage.fluid {
+        true => ("integrator.dt", config.fluid.viscosity),
+        false => ("preparation.dt", 0.0),
+    };
+    if let Err(e) = check_time_step(key, config.integrator.dt, &sim.state, &sim.dynamics, eta) {
+        *sys = sim.detach().state;
+        return Err(e);
+    }
     let mut health = Health::new(None);
+    let mut kept = LastGood::new(&sim.state);
     sim.observe(Trigger::Always, &mut health);
+    if last_good.is_some() {
+        sim.observe(Trigger::Every(100), &mut kept);
+    }
     let outcome = sim.run(stage.steps);
     *sys = sim.detach().state;
-    outcome
+    match (outcome, last_good) {
+        (Err(Error::BlowUp { step, message }), Some(path)) => {
+            crate::io::write_state(&kept.state, path)?;
+            Err(Error::BlowUp {
+                step,
+                message: format!(
+                    "{message} (in the preparation); last good state (step {}) written to {}",
+                    kept.state.step,
+                    path.display()
+                ),
+            })
+        }
+        (outcome, _) => outcome,
+    }
 }
 
 /// The paper's preparation: random positions (overlaps allowed) in a box without fluid,
@@ -220,6 +352,12 @@ pub fn run_stage(config: &Config, sys: &mut System, stage: Stage) -> Result<()> 
 /// prepared state, its disks in id order (as every file lists them; the stages may have
 /// renumbered them in memory).
 pub fn prepare(config: &Config) -> Result<System> {
+    prepare_keeping(config, None)
+}
+
+/// [`prepare`], writing the last good state to `last_good` on a blow-up
+/// ([`run_stage_keeping`]).
+pub fn prepare_keeping(config: &Config, last_good: Option<&std::path::Path>) -> Result<System> {
     let mut sys = random_state(config);
     let p = &config.preparation;
     let dt = p.dt;
@@ -234,13 +372,13 @@ pub fn prepare(config: &Config) -> Result<System> {
             fluid: false,
             steps: n1,
         };
-        run_stage(config, &mut sys, damped)?;
+        run_stage_keeping(config, &mut sys, damped, last_good)?;
         let elastic = Stage {
             restitution: 1.0,
             fluid: false,
             steps: n2,
         };
-        run_stage(config, &mut sys, elastic)?;
+        run_stage_keeping(config, &mut sys, elastic, last_good)?;
     }
     start_flow(config, &mut sys)?;
     sys.put_in_id_order();

@@ -26,7 +26,23 @@ pub struct ReproduceOptions {
     pub out_dir: PathBuf,
     pub strain_scale: f64,
     pub box_size: Option<f64>,
+    /// Replace an earlier reproduction's outputs in the folder (`--force`).
+    pub replace: bool,
 }
+
+/// The files `lanes reproduce` writes: its report and figures, and a `lanes run` folder per
+/// run (`fig5_*`, `fig6_*`, `fig7_*`).
+pub const OUTPUTS: crate::io::Outputs = crate::io::Outputs {
+    program: "lanes reproduce",
+    names: &[
+        "report.md",
+        "fig5_delta_t.png",
+        "fig6_collapse.csv",
+        "fig6_collapse.png",
+    ],
+    patterns: &[("fig7_", ".png")],
+    folders: &[("fig", "", &run::OUTPUTS)],
+};
 
 fn shear(eta: f64, gdot: f64, o: &ReproduceOptions) -> Config {
     let mut c = Config::default();
@@ -88,7 +104,7 @@ fn read_series(path: &Path, col: usize) -> Result<Vec<(f64, f64)>> {
 
 /// Run everything into `o.out_dir`; returns the report text.
 pub fn reproduce(o: &ReproduceOptions) -> Result<String> {
-    std::fs::create_dir_all(&o.out_dir).map_err(|e| Error::io(&o.out_dir, e))?;
+    OUTPUTS.claim(&o.out_dir, o.replace)?;
     let jobs = jobs(o);
     let results: Vec<Result<Summary>> = jobs
         .par_iter()

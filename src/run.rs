@@ -102,6 +102,7 @@ pub const OUTPUTS: crate::io::Outputs = crate::io::Outputs {
         "snapshot_fluid.png",
     ],
     patterns: &[("snapshot_strain_", ".png")],
+    folders: &[],
 };
 
 /// The files a run appends to, continued by a resumed run.
@@ -296,12 +297,17 @@ fn produce(config: &Config, from: From, opts: &RunOptions) -> Result<Summary> {
     let (mut sim, record, k0, preparation_seconds) = match &from {
         From::Start(start) => {
             let sys = match start {
-                Start::Prepare => recipe::prepare(config)?,
+                Start::Prepare => {
+                    recipe::prepare_keeping(config, Some(&dir.join("last_good_state.json")))?
+                }
                 Start::State(s) => (**s).clone(),
                 Start::File(_) => unreachable!("read by execute"),
             };
             let preparation_seconds = t0.elapsed().as_secs_f64();
             let sim = recipe::simulation(config, sys, Stage::production(config, steps));
+            let eta = config.fluid.viscosity;
+            let dt = config.integrator.dt;
+            recipe::check_time_step("integrator.dt", dt, &sim.state, &sim.dynamics, eta)?;
             let (sys, d) = (&sim.state, &sim.dynamics);
             // A blow-up is an overlap deeper than the smaller radius, or than the deepest
             // overlap of the starting state if that is deeper (the elastic preparation stage

@@ -8,9 +8,16 @@ use lanes::recipe::Stage;
 
 /// Run a head-on collision; returns (measured restitution, contact duration).
 fn collide(kind: IntegratorKind, dt: f64, a: usize, b: usize, e: f64) -> (f64, f64) {
-    let cfg = common::config(kind, dt);
+    collide_at(kind, dt, a, b, e, 1.0)
+}
+
+/// [`collide`] at stiffness scale `s`.
+fn collide_at(kind: IntegratorKind, dt: f64, a: usize, b: usize, e: f64, s: f64) -> (f64, f64) {
+    let mut cfg = common::config(kind, dt);
+    cfg.contact.stiffness = s;
     let mut sys = common::binary(&cfg, a, b, 0.0);
-    let steps = (12.0 / dt) as u64;
+    // Long enough for the approach and a contact of pi/sqrt(s (1 - kappa^2)).
+    let steps = (12.0 / s.sqrt().min(1.0) / dt) as u64;
     let (mut d, mut integ) = common::stepper(
         &cfg,
         &mut sys,
@@ -45,6 +52,25 @@ fn restitution_and_duration_are_exact_at_small_dt() {
             assert!(
                 (tc - contact_time(0.8)).abs() < 2.0 * dt,
                 "{kind:?} pair {a}{b}: t_c = {tc}"
+            );
+        }
+    }
+}
+
+/// A stiffer linear law keeps the restitution e and shortens the contact as 1/sqrt(s).
+#[test]
+fn restitution_is_e_at_every_stiffness() {
+    use lanes::model::contact::linear::contact_time_at;
+    // (A softer law lets disks meeting at the test's speed pass through each other.)
+    for s in [2.0f64, 4.0, 100.0] {
+        for (a, b) in [(0, 0), (0, 1)] {
+            let dt = 0.0005 / s.sqrt();
+            let (e, tc) = collide_at(IntegratorKind::Verlet, dt, a, b, 0.8, s);
+            assert!((e - 0.8).abs() < 2e-3, "s = {s} pair {a}{b}: e = {e}");
+            let want = contact_time_at(0.8, s);
+            assert!(
+                (tc - want).abs() < 2.0 * dt,
+                "s = {s} pair {a}{b}: t_c = {tc}, not {want}"
             );
         }
     }

@@ -40,6 +40,9 @@ impl ContactLaw for Aging {
     fn elastic_energy(c: &Self::Coeffs<f64>, delta: f64) -> f64 {
         LinearDamped::elastic_energy(c, delta)
     }
+    fn contact_time(c: &Self::Coeffs<f64>, meff: f64, speed: f64) -> f64 {
+        LinearDamped::contact_time(c, meff, speed)
+    }
     fn lammps_pair_coeff(&self, _c: &Self::Coeffs<f64>) -> Result<String, String> {
         Err("a test law".into())
     }

@@ -269,16 +269,33 @@ fn same_config_and_seed_give_identical_files() {
 #[test]
 fn blow_up_stops_with_step_particles_and_last_good_state() {
     let dir = tempfile::tempdir().unwrap();
-    // A time step of 3 contact times cannot resolve collisions.
-    let e = small_run(
-        dir.path(),
-        &[
-            "integrator.dt=2.5",
-            "integrator.kind=\"verlet\"",
-            "fluid.shear_rate=0.2",
-        ],
-    )
-    .unwrap_err();
+    // Two disks meeting at ten times the contact's speed scale overlap by far more than their
+    // radii (a time step too coarse for the contact is refused up front, so the state is the
+    // cause here).
+    let set = [
+        "system.box=[30.0,30.0]",
+        "run.steps=300",
+        "output.trajectory_every=100",
+        "output.pictures=false",
+    ]
+    .map(String::from);
+    let cfg = Config::load(None, &set).unwrap();
+    let mut sys =
+        lanes::system::System::new(lanes::recipe::cell(&cfg), lanes::recipe::species(&cfg));
+    for k in 0..40 {
+        let (x, y) = (3.0 + 6.0 * (k % 4) as f64, 3.0 + 3.0 * (k / 4) as f64);
+        sys.push(
+            k % 2,
+            Vec2::new(x, y),
+            Vec2::new(if k % 2 == 0 { 5.0 } else { -5.0 }, 0.0),
+        );
+    }
+    let opts = lanes::run::RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+        replace: false,
+    };
+    let e = lanes::run::execute(&cfg, lanes::run::Start::State(Box::new(sys)), &opts).unwrap_err();
     let msg = e.to_string();
     assert!(msg.starts_with("simulation blew up at step "), "{msg}");
     assert!(
@@ -507,4 +524,101 @@ fn a_run_continues_from_its_checkpoint() {
         e.contains("system.boundary") && e.contains("final_state.json"),
         "{e}"
     );
+}
+
+/// Every file a run writes is read back: the dumps and data files by lanes and by chemfiles, the
+/// states by `--initial`, the tables and JSON files as numbers. The start holds velocities of
+/// the size that once came out as subnormals (-7.4e-323), which chemfiles refuses ("out of
+/// range for double"): they are written as signed zeros.
+#[test]
+fn every_file_a_run_writes_reads_back_by_lanes_and_chemfiles() {
+    let mut sys = sheared_state();
+    sys.vel[0] = Vec2::new(-7.4e-323, f64::MIN_POSITIVE / 4.0);
+    sys.vel[1] = Vec2::new(5e-324, -1e-310);
+    let dir = tempfile::tempdir().unwrap();
+    let set: Vec<String> = [
+        "system.box=[24.0,24.0]",
+        "run.steps=40",
+        "output.sample_every=10",
+        "output.trajectory_every=10",
+        "output.checkpoint_every=20",
+        "output.pictures=false",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let cfg = Config::load(None, &set).unwrap();
+    let opts = lanes::run::RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        progress: false,
+        replace: false,
+    };
+    lanes::run::execute(&cfg, lanes::run::Start::State(Box::new(sys)), &opts).unwrap();
+    let fit = lanes::recipe::fit(&cfg);
+    let mut seen = vec![];
+    for entry in std::fs::read_dir(dir.path()).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            !text.contains("e-32") || name.ends_with(".json"),
+            "{name} holds a subnormal"
+        );
+        match path.extension().and_then(|e| e.to_str()).unwrap_or("") {
+            "lammpstrj" => {
+                let own = dump::read_frames(&path).unwrap();
+                let n = dump::frame_count_chemfiles(&path).unwrap();
+                assert_eq!(n, own.len(), "{name}");
+                for (k, f) in own.iter().enumerate() {
+                    let c = dump::read_frame_chemfiles(&path, k).unwrap();
+                    assert_eq!(c.id.len(), f.id.len(), "{name} frame {k}");
+                }
+                lanes::io::initial_state(&path, &fit).unwrap();
+                lanes::analysis::analyze_dump(&path).unwrap();
+            }
+            "data" => {
+                data::read_data(&path).unwrap();
+                lanes::io::initial_state(&path, &fit).unwrap();
+                let mut t = chemfiles::Trajectory::open_with_format(&path, 'r', "LAMMPS Data")
+                    .unwrap_or_else(|e| panic!("{name}: {e}"));
+                let mut frame = chemfiles::Frame::new();
+                t.read(&mut frame).unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert!(frame.size() > 0);
+            }
+            "json" => {
+                let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+                assert!(v.is_object(), "{name}");
+                if name.starts_with("final_state") || name.starts_with("checkpoint") {
+                    lanes::io::initial_state(&path, &fit).unwrap();
+                }
+            }
+            "csv" => {
+                let mut lines = text.lines();
+                let header = lines.next().unwrap().split(',').count();
+                for l in lines {
+                    let cells: Vec<&str> = l.split(',').collect();
+                    assert_eq!(cells.len(), header, "{name}: {l}");
+                    for c in cells {
+                        let x: f64 = c.parse().unwrap_or_else(|_| panic!("{name}: `{c}`"));
+                        assert!(x.is_finite() && !x.is_subnormal(), "{name}: {c}");
+                    }
+                }
+            }
+            "toml" => drop(Config::load(Some(&path), &[]).unwrap()),
+            _ => {}
+        }
+        seen.push(name);
+    }
+    seen.sort();
+    for must in [
+        "trajectory.lammpstrj",
+        "final_state.data",
+        "checkpoint.data",
+        "timeseries.csv",
+    ] {
+        assert!(
+            seen.iter().any(|s| s == must),
+            "{must} not written: {seen:?}"
+        );
+    }
 }

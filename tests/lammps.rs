@@ -6,16 +6,14 @@ use lanes::config::BoundaryKind;
 use lanes::lammps::{runner, verify};
 use std::path::Path;
 
-/// True when LAMMPS can be run; with CI set a missing lmp is a failure.
-fn lmp() -> bool {
-    if runner::lmp_available() {
-        return true;
-    }
-    if std::env::var_os("CI").is_some() {
+/// The live tests run LAMMPS. They are `#[ignore]`d, so that a plain `cargo test` without
+/// `lmp` reports them as ignored rather than passed; scripts/test runs them
+/// (`--include-ignored`) whenever `lmp` is there, and always when CI is set. Run, they need it.
+/// LAMMPS, which a live test needs: a missing `lmp` fails it.
+fn require_lmp() {
+    if !runner::lmp_available() {
         panic!("{}", runner::missing_lmp());
     }
-    eprintln!("skipping live LAMMPS test: {}", runner::missing_lmp());
-    false
 }
 
 fn golden(name: &str) -> std::path::PathBuf {
@@ -71,10 +69,9 @@ fn golden_inputs_are_what_the_exporter_writes_today() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_few_disk_cases_agree_to_1e10() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     let tmp = tempfile::tempdir().unwrap();
     for name in GOLDEN {
         let case = verify::case(name).unwrap();
@@ -85,10 +82,9 @@ fn live_few_disk_cases_agree_to_1e10() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_dense_case_agrees_and_analyze_reproduces_delta() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     let tmp = tempfile::tempdir().unwrap();
     let case = verify::case("dense").unwrap();
     let r = verify::run_case_on(&case, tmp.path(), 1).unwrap();
@@ -110,10 +106,9 @@ fn live_dense_case_agrees_and_analyze_reproduces_delta() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_disks_crossing_between_builds_are_where_lammps_has_them() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     let tmp = tempfile::tempdir().unwrap();
     let case = verify::case("crossing").unwrap();
     let r = verify::run_case(&case, tmp.path()).unwrap();
@@ -126,10 +121,9 @@ fn live_disks_crossing_between_builds_are_where_lammps_has_them() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_final_state_continued_by_lammps_continues_the_engine() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     // A run of the dense case writes final_state.{json,data}; LAMMPS reads the data file and the
     // engine the checkpoint, and both continue: the same trajectory to rounding.
     let tmp = tempfile::tempdir().unwrap();
@@ -156,10 +150,9 @@ fn live_final_state_continued_by_lammps_continues_the_engine() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_dense_long_time_averages_agree() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     let tmp = tempfile::tempdir().unwrap();
     let case = verify::case("dense_long").unwrap();
     let r = verify::run_case(&case, tmp.path()).unwrap();
@@ -169,10 +162,9 @@ fn live_dense_long_time_averages_agree() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_two_mpi_ranks_agree_to_rounding() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     let tmp = tempfile::tempdir().unwrap();
     let case = verify::case("dense").unwrap();
     let r = verify::run_case_on(&case, tmp.path(), 2).unwrap();
@@ -181,10 +173,9 @@ fn live_two_mpi_ranks_agree_to_rounding() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_exported_deck_runs_with_preparation_serial_and_mpi() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     let cfg = lanes::config::Config::load(
         None,
         &[
@@ -236,10 +227,9 @@ fn live_exported_deck_runs_with_preparation_serial_and_mpi() {
 }
 
 #[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_gear_against_lammps_converges_at_first_order() {
-    if !lmp() {
-        return;
-    }
+    require_lmp();
     // LAMMPS's velocity Verlet feeds the half-step velocity into the drag: first order, which
     // dominates the difference to the Gear integrator.
     let tmp = tempfile::tempdir().unwrap();
@@ -252,19 +242,134 @@ fn live_gear_against_lammps_converges_at_first_order() {
     }
 }
 
+/// A fake `lmp`: a shell script that answers `-h` at once and runs `body` for a deck.
+fn fake_lmp(dir: &Path, body: &str) -> std::path::PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let p = dir.join("fake-lmp");
+    std::fs::write(
+        &p,
+        format!("#!/bin/sh\nif [ \"$1\" = -h ]; then echo usage; exit 0; fi\n{body}\n"),
+    )
+    .unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    p
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie is dead (its parent has not reaped it yet).
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .is_ok_and(|s| s.split_whitespace().nth(2).is_none_or(|st| st != "Z"))
+}
+
+fn pid_in(path: &Path) -> u32 {
+    for _ in 0..500 {
+        if let Some(pid) = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|s| s.trim().parse().ok())
+        {
+            return pid;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("{} never written", path.display());
+}
+
 #[test]
-fn missing_lmp_and_failing_decks_explain_themselves() {
+fn missing_crashing_and_hanging_lmp_explain_themselves() {
     let tmp = tempfile::tempdir().unwrap();
-    // SAFETY of the environment change: this test alone reads LANES_LMP.
-    unsafe { std::env::set_var("LANES_LMP", "/nonexistent/lmp") };
-    let e = runner::run_deck(tmp.path(), "in.lanes", 1)
+    let missing = runner::Lmp::new("/nonexistent/lmp");
+    assert!(!missing.available());
+    let e = missing
+        .run_deck(tmp.path(), "in.lanes", 1)
         .unwrap_err()
         .to_string();
-    unsafe { std::env::remove_var("LANES_LMP") };
-    assert!(e.contains("apt-get install -y lammps"), "{e}");
-    if !lmp() {
-        return;
+    assert!(
+        e.contains("apt-get install -y lammps") && e.contains("/nonexistent/lmp"),
+        "{e}"
+    );
+
+    // A crash before any log: the message says so and names no log file.
+    let crash = runner::Lmp::new(fake_lmp(
+        tmp.path(),
+        "echo 'Segmentation fault' >&2; kill -SEGV $$",
+    ));
+    let e = crash
+        .run_deck(tmp.path(), "in.lanes", 1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("wrote no log") && !e.contains("log.lammps"),
+        "{e}"
+    );
+    assert!(!e.contains('\n'), "{e}");
+
+    // A run past its time limit is stopped, with its child (the shell's `sleep`) gone.
+    let pidfile = tmp.path().join("pid");
+    let mut hang = runner::Lmp::new(fake_lmp(
+        tmp.path(),
+        &format!("sleep 1000 & echo $! > {}; wait", pidfile.display()),
+    ));
+    hang.time_limit = std::time::Duration::from_millis(300);
+    let t0 = std::time::Instant::now();
+    let e = hang
+        .run_deck(tmp.path(), "in.lanes", 1)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("time limit"), "{e}");
+    assert!(t0.elapsed().as_secs_f64() < 10.0);
+    let grandchild = pid_in(&pidfile);
+    std::thread::sleep(std::time::Duration::from_millis(100));
+    assert!(
+        !alive(grandchild),
+        "the run's process group outlived its time limit"
+    );
+
+    // A binary whose `-h` never answers is reported missing within the probe's limit, not
+    // waited for.
+    let p = tmp.path().join("mute-lmp");
+    std::fs::write(&p, "#!/bin/sh\nexec sleep 1000\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let t0 = std::time::Instant::now();
+    assert!(!runner::Lmp::new(&p).available());
+    assert!(t0.elapsed() <= runner::PROBE_LIMIT + std::time::Duration::from_secs(5));
+}
+
+/// `lanes lammps verify` killed with SIGKILL while LAMMPS runs leaves no LAMMPS behind.
+#[test]
+fn lammps_dies_with_the_lanes_that_started_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let pidfile = tmp.path().join("pid");
+    let fake = fake_lmp(
+        tmp.path(),
+        &format!("echo $$ > {}; exec sleep 1000", pidfile.display()),
+    );
+    let mut lanes = std::process::Command::new(env!("CARGO_BIN_EXE_lanes"))
+        .args(["lammps", "verify", "collisions", "-o"])
+        .arg(tmp.path().join("out"))
+        .env("LANES_LMP", &fake)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lmp = pid_in(&pidfile);
+    assert!(alive(lmp));
+    lanes.kill().unwrap();
+    lanes.wait().unwrap();
+    for _ in 0..200 {
+        if !alive(lmp) {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
     }
+    panic!("lmp (pid {lmp}) outlived the lanes that started it");
+}
+
+#[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
+fn live_failing_deck_quotes_its_error_and_log() {
+    require_lmp();
+    let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("in.bad"), "units lj\nbogus_command 1 2 3\n").unwrap();
     let e = runner::run_deck(tmp.path(), "in.bad", 1)
         .unwrap_err()
@@ -298,4 +403,17 @@ fn lees_edwards_case_has_contacts_across_the_boundary_and_flips() {
         "only {across} contact-steps across the sheared boundary"
     );
     eprintln!("lees_edwards case: {flips} flips, {across} contact-steps across the boundary");
+}
+
+/// `lanes lammps verify --help` names every case there is.
+#[test]
+fn verify_help_lists_every_case() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lanes"))
+        .args(["lammps", "verify", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&out.stdout);
+    for case in verify::CASES {
+        assert!(help.contains(case), "`{case}` missing from:\n{help}");
+    }
 }

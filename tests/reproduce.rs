@@ -7,8 +7,15 @@ fn reproduce_writes_figures_tables_and_report() {
         out_dir: dir.path().to_path_buf(),
         strain_scale: 0.02,
         box_size: Some(40.0),
+        replace: false,
     };
     let report = lanes::reproduce::reproduce(&o).unwrap();
+    // A second reproduction into the same folder is refused, naming --force.
+    let e = lanes::reproduce::reproduce(&o).unwrap_err().to_string();
+    assert!(
+        e.contains("lanes reproduce") && e.contains("--force"),
+        "{e}"
+    );
     for section in ["## Fig. 5", "## Fig. 6", "## Fig. 7"] {
         assert!(report.contains(section), "report lacks {section}");
     }

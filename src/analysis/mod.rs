@@ -25,7 +25,7 @@ pub fn disk_area_below(r: f64, d: f64) -> f64 {
 pub struct Strips {
     /// Strip height (ly / count).
     pub height: f64,
-    /// area_fraction[k][s]: area of species k inside strip s divided by the strip area.
+    /// `area_fraction[k][s]`: area of species k inside strip s divided by the strip area.
     pub area_fraction: Vec<Vec<f64>>,
     /// Mean v_x of the disks whose centres lie in each strip (NaN when empty).
     pub mean_vx: Vec<f64>,
@@ -197,6 +197,23 @@ pub struct DumpReport {
     pub profiles: Vec<Vec<f64>>,
     /// Strip height.
     pub strip_height: f64,
+    /// The frames the profiles average: the last fifth, at least the last one.
+    pub profile_frames: usize,
+}
+
+/// The names of a dump's atom types for the columns: with two types of different radii those
+/// of the run's default species, `small` and `big` (so that `a_small`, `a_big` match the
+/// run's `profiles.csv`); else `type1`, `type2`, ...
+pub fn type_names(radii: &[f64]) -> Vec<String> {
+    match radii {
+        [a, b] if a != b => {
+            let small = if a < b { 0 } else { 1 };
+            (0..2)
+                .map(|k| if k == small { "small" } else { "big" }.to_string())
+                .collect()
+        }
+        _ => (1..=radii.len()).map(|k| format!("type{k}")).collect(),
+    }
 }
 
 impl DumpReport {
@@ -229,16 +246,21 @@ impl DumpReport {
 }
 
 /// Analyse every frame of a LAMMPS dump read through chemfiles (cell corrected). Needs a
-/// `radius` column; types become species type1, type2, ...
+/// `radius` column; types are named by [`type_names`].
 pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
     use crate::error::Error;
     use crate::system::{Species, System};
+    let needs = crate::io::dump::Needs {
+        radius: true,
+        velocity: false,
+    };
+    crate::io::dump::check(path, needs)?;
     let n = crate::io::dump::frame_count_chemfiles(path)?;
     let mut frames = vec![];
     let mut profiles: Vec<Vec<f64>> = vec![];
     let mut species_names = vec![];
     let mut height = 1.0;
-    let window = n - n / 5;
+    let window = n - (n / 5).max(1);
     let mut counted = 0usize;
     for index in 0..n {
         let f = crate::io::dump::read_frame_chemfiles(path, index)?;
@@ -260,15 +282,17 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
                 ),
             ));
         }
-        let species: Vec<Species> = (0..ntypes)
-            .map(|k| Species {
-                name: format!("type{}", k + 1),
-                radius: f
-                    .kind
-                    .iter()
-                    .position(|&t| t == k)
+        let radii: Vec<f64> = (0..ntypes)
+            .map(|k| {
+                (f.kind.iter().position(|&t| t == k))
                     .map(|i| radius[i])
-                    .unwrap_or(0.0),
+                    .unwrap_or(0.0)
+            })
+            .collect();
+        let species: Vec<Species> = (type_names(&radii).into_iter().zip(&radii))
+            .map(|(name, &radius)| Species {
+                name,
+                radius,
                 mass: 1.0,
             })
             .collect();
@@ -304,5 +328,6 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
         species: species_names,
         profiles,
         strip_height: height,
+        profile_frames: counted,
     })
 }

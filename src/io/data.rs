@@ -96,10 +96,21 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
             continue;
         }
         let t: Vec<&str> = l.split_whitespace().collect();
+        let count = |what: &str, max: usize| -> Result<usize> {
+            match t[0].parse::<usize>() {
+                Ok(n) if n >= 1 && n <= max => Ok(n),
+                _ => Err(Error::parse(
+                    path,
+                    ln,
+                    format!("{what} `{}` (must be a whole number from 1 to {max})", t[0]),
+                )),
+            }
+        };
         if t.len() >= 2 && t[1] == "atoms" {
-            natoms = Some(num(t[0], ln)? as usize);
+            // Each atom needs a line of its own in the file.
+            natoms = Some(count("atom count", lines.len())?);
         } else if t.len() >= 3 && t[1] == "atom" && t[2] == "types" {
-            ntypes = Some(num(t[0], ln)? as usize);
+            ntypes = Some(count("atom type count", crate::system::MAX_SPECIES)?);
         } else if t.len() >= 4 && t[2] == "xlo" {
             lx = Some(num(t[1], ln)? - num(t[0], ln)?);
         } else if t.len() >= 4 && t[2] == "ylo" {
@@ -136,6 +147,7 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
     let mut rows: Vec<Option<Row>> = vec![None; natoms];
     let mut vels: Vec<Vec2> = vec![Vec2::zeros(); natoms];
     let mut seen_atoms = false;
+    let mut previous: Option<(&str, usize)> = None;
     // Sections.
     while i < lines.len() {
         let full = lines[i];
@@ -147,6 +159,15 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
             continue;
         }
         i += 1;
+        if let Some((section, n)) =
+            previous.filter(|_| name.starts_with(|c: char| c.is_ascii_digit() || c == '-'))
+        {
+            return Err(Error::parse(
+                path,
+                ln,
+                format!("section `{section}` holds more lines than the header's {n} (`{name}`)"),
+            ));
+        }
         // Skip the blank line after the section name, then read natoms-sized blocks.
         let count = match name {
             "Atoms" | "Velocities" => natoms,
@@ -192,6 +213,7 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
             }
             let t: Vec<&str> = l.split_whitespace().collect();
             got += 1;
+            previous = Some((name, count));
             match name {
                 "Masses" => {}
                 "Atoms" => {
@@ -229,6 +251,9 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
                     } else {
                         [0, 0]
                     };
+                    if rows[id - 1].is_some() {
+                        return Err(Error::parse(path, ln, format!("atom id {id} listed twice")));
+                    }
                     rows[id - 1] = Some((ty - 1, r, lammps_sphere_mass(r, density), x, im));
                 }
                 _ => {

@@ -93,26 +93,157 @@ pub struct Frame {
 
 /// Read every frame of a LAMMPS text dump.
 pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
+    let mut frames = vec![];
+    for_each_frame(path, |f, _| {
+        frames.push(f);
+        Ok(())
+    })?;
+    Ok(frames)
+}
+
+/// The columns a reader of a dump needs besides `id`, `type`, `x` and `y`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Needs {
+    pub radius: bool,
+    pub velocity: bool,
+}
+
+/// Check every frame of a dump ([`check_frame`]) before it is read through chemfiles (which
+/// trusts its input: an atom id of 999999999 makes it allocate that many atoms, a non-UTF-8
+/// byte makes it panic); returns the number of frames.
+pub fn check(path: &Path, needs: Needs) -> Result<usize> {
+    let mut frames = 0;
+    for_each_frame(path, |f, line| {
+        frames += 1;
+        check_frame(&f, needs).map_err(|e| {
+            Error::parse(
+                path,
+                line,
+                format!("frame {} (timestep {}): {e}", frames, f.timestep),
+            )
+        })
+    })?;
+    Ok(frames)
+}
+
+/// Whether a frame is a state lanes can use: the box's sides positive and finite and its tilt
+/// within its width; ids 1..N, each once; types from 1 to [`crate::system::MAX_SPECIES`];
+/// positions and velocities finite, positions within 1000 box lengths of the box; radii and
+/// masses (when given) positive and finite, radii below half the box's shorter side; the
+/// columns `needs` names present.
+pub fn check_frame(f: &Frame, needs: Needs) -> std::result::Result<(), String> {
+    let c = &f.cell;
+    if !(c.lx.is_finite() && c.lx > 0.0 && c.ly.is_finite() && c.ly > 0.0) {
+        return Err(format!(
+            "box sides {} x {} (must be positive and finite)",
+            c.lx, c.ly
+        ));
+    }
+    if !(c.tilt.is_finite() && c.tilt.abs() <= c.lx) {
+        return Err(format!(
+            "tilt xy = {} (must be finite, at most the box width {})",
+            c.tilt, c.lx
+        ));
+    }
+    if needs.radius && f.radius.is_none() {
+        return Err("no `radius` column (lanes needs the disks' radii)".into());
+    }
+    if needs.velocity && f.vel.is_none() {
+        return Err("no `vx vy` columns (a state to continue needs velocities)".into());
+    }
+    let n = f.id.len();
+    for (k, &id) in f.id.iter().enumerate() {
+        // Sorted by id: 1..N each once is id k + 1 at k.
+        if id != k as u64 + 1 {
+            return Err(format!(
+                "atom ids must be 1..{n}, each once; found {id} (or a repeat) at rank {}",
+                k + 1
+            ));
+        }
+    }
+    let reach = 1000.0 * c.lx.max(c.ly);
+    for i in 0..n {
+        let id = f.id[i];
+        if f.kind[i] >= crate::system::MAX_SPECIES {
+            return Err(format!(
+                "atom {id} has type {} (at most {})",
+                f.kind[i] + 1,
+                crate::system::MAX_SPECIES
+            ));
+        }
+        let p = f.pos[i];
+        if !(p.x.is_finite() && p.y.is_finite() && p.x.abs() <= reach && p.y.abs() <= reach) {
+            return Err(format!(
+                "atom {id} at ({}, {}) (must be finite, within 1000 box lengths)",
+                p.x, p.y
+            ));
+        }
+        if let Some(v) = f.vel.as_ref().map(|v| v[i])
+            && !(v.x.is_finite() && v.y.is_finite())
+        {
+            return Err(format!(
+                "atom {id} has velocity ({}, {}) (must be finite)",
+                v.x, v.y
+            ));
+        }
+        if let Some(r) = f.radius.as_ref().map(|r| r[i])
+            && !(r.is_finite() && r > 0.0 && r < 0.5 * c.lx.min(c.ly))
+        {
+            return Err(format!(
+                "atom {id} has radius {r} (must be positive, below half the box's shorter side)"
+            ));
+        }
+        if let Some(m) = f.mass.as_ref().map(|m| m[i])
+            && !(m.is_finite() && m > 0.0)
+        {
+            return Err(format!(
+                "atom {id} has mass {m} (must be positive and finite)"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Read the frames of a LAMMPS text dump one by one, calling `visit` with each and the line
+/// its `ITEM: TIMESTEP` is on.
+pub fn for_each_frame(
+    path: &Path,
+    mut visit: impl FnMut(Frame, usize) -> Result<()>,
+) -> Result<()> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut lines = std::io::BufReader::new(file).lines().enumerate();
-    let mut frames = vec![];
-    let mut next = |what: &str| -> Result<(usize, String)> {
+    let mut frames = 0usize;
+    let mut last = 0;
+    let mut next = |what: &str| -> Result<Option<(usize, String)>> {
         match lines.next() {
-            Some((n, Ok(l))) => Ok((n + 1, l)),
+            Some((n, Ok(l))) => {
+                last = n + 1;
+                Ok(Some((n + 1, l)))
+            }
             Some((n, Err(e))) => Err(Error::parse(path, n + 1, e.to_string())),
+            None if what.is_empty() => Ok(None),
             None => Err(Error::parse(
                 path,
-                0,
-                format!("file ends where {what} was expected (truncated?)"),
+                last,
+                format!("the file ends where {what} was expected (truncated?)"),
             )),
         }
     };
-    loop {
-        let (n, head) = match next("ITEM: TIMESTEP") {
-            Ok(x) => x,
-            Err(_) if !frames.is_empty() => break,
-            Err(e) => return Err(e),
+    // Any line but the first of a frame: its end is an error.
+    macro_rules! next {
+        ($what:expr) => {
+            next($what)?.expect("an error at the end")
         };
+    }
+    loop {
+        // The end of the file is allowed only between frames.
+        let Some((n, head)) = next("")? else {
+            if frames == 0 {
+                return Err(Error::parse(path, last, "no frame (an empty dump)"));
+            }
+            break;
+        };
+        let frame_line = n;
         if head.trim().is_empty() {
             continue;
         }
@@ -120,33 +251,47 @@ pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
             return Err(Error::parse(
                 path,
                 n,
-                format!("expected `ITEM: TIMESTEP`, found `{head}`"),
+                if head.starts_with("LAMMPS data file") {
+                    "this is a LAMMPS data file, not a dump (`ITEM: TIMESTEP` expected)".to_string()
+                } else {
+                    format!("expected `ITEM: TIMESTEP`, found `{}`", shown(head))
+                },
             ));
         }
-        let (n, ts) = next("the timestep")?;
+        let (n, ts) = next!("the timestep");
         let timestep: u64 = ts
             .trim()
             .parse()
-            .map_err(|_| Error::parse(path, n, format!("bad timestep `{ts}`")))?;
-        let (n, h) = next("ITEM: NUMBER OF ATOMS")?;
+            .map_err(|_| Error::parse(path, n, format!("bad timestep `{}`", shown(ts))))?;
+        let (n, h) = next!("ITEM: NUMBER OF ATOMS");
         if h.trim() != "ITEM: NUMBER OF ATOMS" {
             return Err(Error::parse(
                 path,
                 n,
-                format!("expected `ITEM: NUMBER OF ATOMS`, found `{h}`"),
+                format!("expected `ITEM: NUMBER OF ATOMS`, found `{}`", shown(h)),
             ));
         }
-        let (n, na) = next("the number of atoms")?;
+        let (n, na) = next!("the number of atoms");
         let natoms: usize = na
             .trim()
             .parse()
-            .map_err(|_| Error::parse(path, n, format!("bad atom count `{na}`")))?;
-        let (n, bb) = next("ITEM: BOX BOUNDS")?;
+            .map_err(|_| Error::parse(path, n, format!("bad atom count `{}`", shown(na))))?;
+        if natoms == 0 {
+            return Err(Error::parse(
+                path,
+                n,
+                format!(
+                    "frame {} (timestep {timestep}) has no atoms (lanes needs at least one disk)",
+                    frames + 1
+                ),
+            ));
+        }
+        let (n, bb) = next!("ITEM: BOX BOUNDS");
         let Some(rest) = bb.trim().strip_prefix("ITEM: BOX BOUNDS") else {
             return Err(Error::parse(
                 path,
                 n,
-                format!("expected `ITEM: BOX BOUNDS`, found `{bb}`"),
+                format!("expected `ITEM: BOX BOUNDS`, found `{}`", shown(bb)),
             ));
         };
         let flags: Vec<&str> = rest.split_whitespace().collect();
@@ -159,12 +304,12 @@ pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
         let y_periodic = bflags.get(1).map(|f| *f == "pp").unwrap_or(true);
         let mut bounds = [[0.0f64; 3]; 3];
         for row in bounds.iter_mut() {
-            let (n, l) = next("box bounds")?;
+            let (n, l) = next!("box bounds");
             let vals: Vec<f64> = l
                 .split_whitespace()
                 .map(|t| t.parse::<f64>())
                 .collect::<std::result::Result<_, _>>()
-                .map_err(|_| Error::parse(path, n, format!("bad box bounds `{l}`")))?;
+                .map_err(|_| Error::parse(path, n, format!("bad box bounds `{}`", shown(&l))))?;
             if vals.len() < if triclinic { 3 } else { 2 } {
                 return Err(Error::parse(
                     path,
@@ -190,12 +335,12 @@ pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
             y_periodic,
             triclinic,
         };
-        let (n, ah) = next("ITEM: ATOMS")?;
+        let (n, ah) = next!("ITEM: ATOMS");
         let Some(cols) = ah.trim().strip_prefix("ITEM: ATOMS") else {
             return Err(Error::parse(
                 path,
                 n,
-                format!("expected `ITEM: ATOMS`, found `{ah}`"),
+                format!("expected `ITEM: ATOMS`, found `{}`", shown(ah)),
             ));
         };
         let cols: Vec<&str> = cols.split_whitespace().collect();
@@ -220,9 +365,10 @@ pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
         let cimg = col("ix").zip(col("iy"));
         // Per atom: id, type index, position, velocity, radius, mass, image.
         type Row = (u64, usize, Vec2, Vec2, f64, f64, [i32; 2]);
-        let mut rows: Vec<Row> = Vec::with_capacity(natoms);
+        // (Grown as the lines come: the count is the file's claim.)
+        let mut rows: Vec<Row> = Vec::with_capacity(natoms.min(1 << 16));
         for _ in 0..natoms {
-            let (n, l) = next("an atom line")?;
+            let (n, l) = next!("an atom line");
             let t: Vec<&str> = l.split_whitespace().collect();
             if t.len() != cols.len() {
                 return Err(Error::parse(
@@ -272,26 +418,48 @@ pub fn read_frames(path: &Path) -> Result<Vec<Frame>> {
             rows.push((id, ty - 1, Vec2::new(f(cx)?, f(cy)?), v, r, m, im));
         }
         rows.sort_by_key(|r| r.0);
-        frames.push(Frame {
-            timestep,
-            cell,
-            id: rows.iter().map(|r| r.0).collect(),
-            kind: rows.iter().map(|r| r.1).collect(),
-            pos: rows.iter().map(|r| r.2).collect(),
-            vel: cvel.map(|_| rows.iter().map(|r| r.3).collect()),
-            radius: crad.map(|_| rows.iter().map(|r| r.4).collect()),
-            mass: cmass.map(|_| rows.iter().map(|r| r.5).collect()),
-            image: cimg.map(|_| rows.iter().map(|r| r.6).collect()),
-        });
+        frames += 1;
+        visit(
+            Frame {
+                timestep,
+                cell,
+                id: rows.iter().map(|r| r.0).collect(),
+                kind: rows.iter().map(|r| r.1).collect(),
+                pos: rows.iter().map(|r| r.2).collect(),
+                vel: cvel.map(|_| rows.iter().map(|r| r.3).collect()),
+                radius: crad.map(|_| rows.iter().map(|r| r.4).collect()),
+                mass: cmass.map(|_| rows.iter().map(|r| r.5).collect()),
+                image: cimg.map(|_| rows.iter().map(|r| r.6).collect()),
+            },
+            frame_line,
+        )?;
     }
-    Ok(frames)
+    Ok(())
+}
+
+/// Open a dump with chemfiles, its warnings (one per atom for a missing column) silenced and
+/// its errors made one line. Check the dump first ([`check`]): chemfiles trusts its input.
+fn open_chemfiles(path: &Path) -> Result<chemfiles::Trajectory> {
+    static QUIET: std::sync::Once = std::sync::Once::new();
+    QUIET.call_once(|| chemfiles::set_warning_callback(|_| {}));
+    chemfiles::Trajectory::open_with_format(path, 'r', "LAMMPS")
+        .map_err(|e| chemfiles_error(path, e))
+}
+
+/// A chemfiles error as one line naming the file.
+fn chemfiles_error(path: &Path, e: chemfiles::Error) -> Error {
+    let one_line: Vec<&str> = e
+        .message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    Error::io(path, format!("chemfiles: {}", one_line.join("; ")))
 }
 
 /// Number of frames of a LAMMPS dump, as chemfiles counts them.
 pub fn frame_count_chemfiles(path: &Path) -> Result<usize> {
-    Ok(chemfiles::Trajectory::open_with_format(path, 'r', "LAMMPS")
-        .map_err(|e| Error::io(path, e.message))?
-        .nsteps())
+    Ok(open_chemfiles(path)?.nsteps())
 }
 
 /// Read frame `index` of a LAMMPS dump through chemfiles, correcting what chemfiles 0.10 gets
@@ -301,11 +469,10 @@ pub fn frame_count_chemfiles(path: &Path) -> Result<usize> {
 /// origin is read from the file's first BOX BOUNDS). chemfiles' number parser is not always
 /// correctly rounded: values can be a few ulps off (measured in tests/interop.rs).
 pub fn read_frame_chemfiles(path: &Path, index: usize) -> Result<Frame> {
-    let mut traj = chemfiles::Trajectory::open_with_format(path, 'r', "LAMMPS")
-        .map_err(|e| Error::io(path, e.message))?;
+    let mut traj = open_chemfiles(path)?;
     let mut frame = chemfiles::Frame::new();
     traj.read_step(index, &mut frame)
-        .map_err(|e| Error::io(path, e.message))?;
+        .map_err(|e| chemfiles_error(path, e))?;
     let m = frame.cell().matrix();
     // chemfiles' matrix: a = (xhi_bound - xlo_bound, 0, 0), b = (xy, yhi - ylo, 0).
     let tilt = m[0][1];
@@ -394,7 +561,9 @@ fn box_origin(path: &Path) -> Result<(f64, f64)> {
                 l.split_whitespace()
                     .map(|t| t.parse::<f64>())
                     .collect::<std::result::Result<Vec<_>, _>>()
-                    .map_err(|_| Error::parse(path, n + k, format!("bad box bounds `{l}`")))
+                    .map_err(|_| {
+                        Error::parse(path, n + k, format!("bad box bounds `{}`", shown(&l)))
+                    })
             };
             let x = row(1)?;
             let y = row(2)?;
@@ -403,4 +572,14 @@ fn box_origin(path: &Path) -> Result<(f64, f64)> {
         }
     }
     Err(Error::parse(path, n, "no ITEM: BOX BOUNDS"))
+}
+
+/// A line of a file as an error message shows it: at most 60 characters.
+fn shown(line: impl AsRef<str>) -> String {
+    let line = line.as_ref();
+    let line = line.trim();
+    match line.char_indices().nth(60) {
+        Some((i, _)) => format!("{}...", &line[..i]),
+        None => line.to_string(),
+    }
 }

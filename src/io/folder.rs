@@ -13,6 +13,14 @@ pub struct Outputs {
     pub program: &'static str,
     pub names: &'static [&'static str],
     pub patterns: &'static [(&'static str, &'static str)],
+    /// Sub-folders (name patterns as (prefix, suffix)) and the outputs each holds: the runs of
+    /// `lanes reproduce`, the LAMMPS and engine folders of `lanes lammps verify`.
+    pub folders: &'static [(&'static str, &'static str, &'static Outputs)],
+}
+
+/// Whether `name` matches the (prefix, suffix) pattern.
+fn matches(name: &str, (p, s): (&str, &str)) -> bool {
+    name.len() >= p.len() + s.len() && name.starts_with(p) && name.ends_with(s)
 }
 
 impl Outputs {
@@ -22,13 +30,11 @@ impl Outputs {
             .strip_prefix('.')
             .and_then(|n| n.strip_suffix(".partial"))
             .unwrap_or(name);
-        self.names.contains(&bare)
-            || (self.patterns.iter()).any(|(p, s)| {
-                bare.len() >= p.len() + s.len() && bare.starts_with(p) && bare.ends_with(s)
-            })
+        self.names.contains(&bare) || (self.patterns.iter()).any(|&(p, s)| matches(bare, (p, s)))
     }
 
-    /// The program's files in `dir`, sorted (none when `dir` does not exist).
+    /// The program's files in `dir` and in its sub-folders, sorted (none when `dir` does not
+    /// exist).
     pub fn found(&self, dir: &Path) -> Result<Vec<PathBuf>> {
         let entries = match std::fs::read_dir(dir) {
             Ok(e) => e,
@@ -38,9 +44,17 @@ impl Outputs {
         let mut found = vec![];
         for entry in entries {
             let entry = entry.map_err(|e| Error::io(dir, e))?;
-            let is_file = entry.file_type().map_err(|e| Error::io(dir, e))?.is_file();
-            if is_file && self.owns(&entry.file_name().to_string_lossy()) {
+            let kind = entry.file_type().map_err(|e| Error::io(dir, e))?;
+            let name = entry.file_name().to_string_lossy().to_string();
+            if kind.is_file() && self.owns(&name) {
                 found.push(entry.path());
+            } else if kind.is_dir() {
+                for &(p, s, inner) in self.folders {
+                    if matches(&name, (p, s)) {
+                        found.extend(inner.found(&entry.path())?);
+                        break;
+                    }
+                }
             }
         }
         found.sort();
@@ -70,15 +84,29 @@ impl Outputs {
             return Err(Error::io(
                 dir,
                 format!(
-                    "holds the outputs of an earlier {} ({}{more}); give another output folder, \
-                     --force to replace them, or --resume to continue that run",
+                    "holds the outputs of an earlier {} ({}{more}); give another output folder{}",
                     self.program,
-                    names.join(", ")
+                    names.join(", "),
+                    match self.program {
+                        "lanes run" =>
+                            ", --force to replace them, or --resume to continue that run",
+                        _ => " or --force to replace them",
+                    }
                 ),
             ));
         }
         for f in &found {
             std::fs::remove_file(f).map_err(|e| Error::io(f, e))?;
+        }
+        // Sub-folders left empty by the removal go too (a folder holding a file lanes did not
+        // write stays, with that file).
+        let mut parents: Vec<&Path> = found.iter().filter_map(|f| f.parent()).collect();
+        parents.sort_by_key(|p| std::cmp::Reverse(p.components().count()));
+        parents.dedup();
+        for p in parents {
+            if p != dir && p.starts_with(dir) {
+                let _ = std::fs::remove_dir(p);
+            }
         }
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
     }
@@ -92,6 +120,13 @@ mod tests {
         program: "test",
         names: &["summary.json", "a.csv"],
         patterns: &[("snap_", ".png")],
+        folders: &[("run_", "", &INNER)],
+    };
+    const INNER: Outputs = Outputs {
+        program: "test",
+        names: &["x.csv"],
+        patterns: &[],
+        folders: &[],
     };
 
     #[test]
@@ -129,5 +164,20 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(left, vec!["notes.txt"]);
+        // Sub-folders: their files count; --force empties them and removes them when empty.
+        for r in ["run_1", "run_2"] {
+            std::fs::create_dir_all(d.join(r)).unwrap();
+            std::fs::write(d.join(r).join("x.csv"), "1").unwrap();
+        }
+        std::fs::write(d.join("run_2").join("keep.txt"), "mine").unwrap();
+        let e = OUT.claim(&d, false).unwrap_err().to_string();
+        assert!(e.contains("x.csv"), "{e}");
+        OUT.claim(&d, true).unwrap();
+        assert!(!d.join("run_1").exists());
+        let left: Vec<_> = std::fs::read_dir(d.join("run_2"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, vec!["keep.txt"]);
     }
 }

@@ -72,6 +72,13 @@ pub fn initial_state(path: &Path, fit: &Fit) -> Result<System> {
         let m = d.mass.iter().map(|&m| Some(m)).collect::<Vec<_>>();
         (d.cell, d.kind, d.radius, m, d.pos, d.vel, d.image)
     } else {
+        dump::check(
+            path,
+            dump::Needs {
+                radius: true,
+                velocity: true,
+            },
+        )?;
         let n = dump::frame_count_chemfiles(path)?;
         if n == 0 {
             return Err(Error::parse(path, 1, "dump holds no frame"));
@@ -141,5 +148,9 @@ pub fn initial_state(path: &Path, fit: &Fit) -> Result<System> {
         }
         sys.image[i] = image[i];
     }
+    if sys.is_empty() {
+        return Err(Error::parse(path, 1, "holds no atom"));
+    }
+    sys.check().map_err(|e| Error::parse(path, 1, e))?;
     Ok(sys)
 }

@@ -239,6 +239,40 @@ impl CaseResult {
 
 /// The files both codes write into their folders.
 pub const TRAJECTORY: &str = "trajectory.lammpstrj";
+
+/// The files LAMMPS and the harness write into a LAMMPS folder of a verification.
+pub const LAMMPS_OUTPUTS: crate::io::Outputs = crate::io::Outputs {
+    program: "lanes lammps verify",
+    names: &[
+        "state.data",
+        "in.lanes",
+        "log.lammps",
+        TRAJECTORY,
+        FINAL_STATE,
+    ],
+    patterns: &[],
+    folders: &[],
+};
+
+/// A case's folder: its LAMMPS run, the engine's run, the Gear-order runs.
+pub const CASE_OUTPUTS: crate::io::Outputs = crate::io::Outputs {
+    program: "lanes lammps verify",
+    names: &[],
+    patterns: &[],
+    folders: &[
+        ("lammps", "", &LAMMPS_OUTPUTS),
+        ("engine", "", &crate::run::OUTPUTS),
+        ("dt", "", &LAMMPS_OUTPUTS),
+    ],
+};
+
+/// The `-o` folder of `lanes lammps verify`: a folder per case.
+pub const OUTPUTS: crate::io::Outputs = crate::io::Outputs {
+    program: "lanes lammps verify",
+    names: &[],
+    patterns: &[],
+    folders: &[("", "", &CASE_OUTPUTS)],
+};
 /// See [`TRAJECTORY`].
 pub const FINAL_STATE: &str = "final_state.data";
 

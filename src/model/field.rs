@@ -38,6 +38,10 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug {
     /// The `pair_coeff` lines of every species pair, or why LAMMPS cannot express the law.
     fn lammps_pair_coeffs(&self) -> Result<String, String>;
 
+    /// The shortest contact time over the species pairs of the table (reduced mass of the
+    /// species' masses) at impact speed `speed`, with the pair (a, b).
+    fn shortest_contact(&self, speed: f64) -> (f64, [usize; 2]);
+
     /// The contacts' history as JSON, for a checkpoint (`None` for a law without history).
     fn save(&self) -> crate::error::Result<Option<String>>;
 
@@ -111,6 +115,21 @@ impl<L: ContactLaw> ContactModel for Contacts<L> {
 
     fn pair_forces(&self, pairs: &[[u32; 2]], sys: &mut System) -> ContactStats {
         pairs::contact_forces(&self.table, pairs, sys)
+    }
+
+    fn shortest_contact(&self, speed: f64) -> (f64, [usize; 2]) {
+        let n = self.table.len();
+        let mut best = (f64::INFINITY, [0, 0]);
+        for a in 0..n {
+            for b in a..n {
+                let e = self.table.get(a, b);
+                let t = L::contact_time(&e.coeffs, e.meff, speed);
+                if t < best.0 {
+                    best = (t, [a, b]);
+                }
+            }
+        }
+        best
     }
 
     fn save(&self) -> crate::error::Result<Option<String>> {

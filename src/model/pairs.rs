@@ -702,7 +702,7 @@ pub fn contact_forces<L: ContactLaw>(
 }
 
 /// The listed pairs' forces, by the list's image codes when it has them: on one scatter below
-/// the large-system size, in two halves above (see [`scatter`]).
+/// the large-system size, in two halves above (see `scatter`).
 #[allow(clippy::too_many_arguments)]
 pub fn list_forces<L: ContactLaw>(
     full: bool,

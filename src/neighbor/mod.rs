@@ -673,8 +673,7 @@ impl VerletList {
         // Every pair is found from its larger disk: disk i searches reach 2 r_i + skin for the
         // disks no larger than itself, so cells are as large as the smallest reach.
         let target = 2.0 * r_min + self.skin;
-        let nx = (cell.lx / target).floor() as usize;
-        let ny = (cell.ly / target).floor() as usize;
+        let (nx, ny) = grid_shape(cell.lx / target, cell.ly / target, n);
         let g = &mut self.grid;
         (g.csx, g.csy) = (cell.lx / nx.max(1) as f64, cell.ly / ny.max(1) as f64);
         (g.lx, g.ly, g.tilt, g.y_periodic) = (cell.lx, cell.ly, cell.tilt, cell.y_periodic);
@@ -920,6 +919,34 @@ fn shrink(s: f64) -> f64 {
     h - h * h / (1.0 + (1.0 + h * h).sqrt())
 }
 
+/// At most this many cells per disk (plus [`CELLS_BASE`]) in the neighbour grid: a sparse or
+/// huge box gets coarser cells (more disks searched per cell, the same pairs) instead of a
+/// grid whose memory grows with its area rather than with its disks.
+pub const CELLS_PER_DISK: f64 = 64.0;
+/// The cells a grid may always have, whatever its number of disks.
+pub const CELLS_BASE: f64 = 1024.0;
+
+/// The columns and rows of the neighbour grid of a box `fx` x `fy` cells of the target size
+/// holding `n` disks: floor(fx) x floor(fy), coarsened by a common factor (and then along the
+/// longer side) to at most `CELLS_PER_DISK n + CELLS_BASE` cells. Computed in f64 so that no
+/// box side overflows it.
+fn grid_shape(fx: f64, fy: f64, n: usize) -> (usize, usize) {
+    let cap = CELLS_PER_DISK * n as f64 + CELLS_BASE;
+    let (mut nx, mut ny) = (fx.floor().max(0.0), fy.floor().max(0.0));
+    if nx * ny > cap {
+        let s = (nx * ny / cap).sqrt();
+        (nx, ny) = ((fx / s).floor().max(1.0), (fy / s).floor().max(1.0));
+        if nx * ny > cap {
+            if nx > ny {
+                nx = (cap / ny).floor();
+            } else {
+                ny = (cap / nx).floor();
+            }
+        }
+    }
+    (nx.min(cap) as usize, ny.min(cap) as usize)
+}
+
 /// Release a vector's capacity beyond an eighth over its length.
 fn trim<T>(v: &mut Vec<T>) {
     let keep = v.len() + v.len() / 8 + 64;
@@ -981,6 +1008,27 @@ mod tests {
                 "s {s}: bound {sigma} not tight ({least})"
             );
             assert!(shrink(s) <= 0.5 * s.abs());
+        }
+    }
+
+    /// The grid never holds more than 64 n + 1024 cells, whatever the box, and a box within
+    /// the cap keeps its floor(side / target) shape.
+    #[test]
+    fn grid_cells_are_bounded_by_the_disks() {
+        assert_eq!(grid_shape(50.3, 20.9, 1000), (50, 20));
+        assert_eq!(grid_shape(0.5, 3.0, 10), (0, 3));
+        for (fx, fy, n) in [
+            (1e300, 10.0, 58),
+            (10.0, 1e300, 58),
+            (1e300, 1e300, 2),
+            (1e6, 1e6, 100),
+            (f64::MAX, 0.5, 3),
+            (3000.0, 3000.0, 10_000),
+        ] {
+            let (nx, ny) = grid_shape(fx, fy, n);
+            let cap = CELLS_PER_DISK * n as f64 + CELLS_BASE;
+            assert!((nx * ny) as f64 <= cap, "{fx} x {fy}, {n}: {nx} x {ny}");
+            assert!(nx as f64 <= fx.floor() && ny as f64 <= fy.floor().max(1.0));
         }
     }
 }

@@ -103,7 +103,7 @@ impl ProfileAccumulator {
         }
     }
 
-    /// profiles.csv text: y, the area fraction of each species a_<name> and in total c, the mean
+    /// profiles.csv text: y, the area fraction of each species `a_<name>` and in total c, the mean
     /// particle velocity vx against the flow u, the local shear rate, the local viscous length
     /// (Eq. zeta-final with the local |du/dy|, both mass conventions) and centres per sample.
     pub fn csv(&self, sys: &System, flow: &dyn Flow, eta: f64) -> String {

@@ -53,6 +53,37 @@ impl Species {
     }
 }
 
+/// The most disk centres a state read from a file may have in one square of side 2 r_min
+/// ([`System::check`]).
+pub const MAX_PER_CELL: usize = 64;
+
+/// The memory a disk needs at most in a run, in bytes: its state, the integrator's, the
+/// neighbour list and cell grid, and a checkpoint's text while it is written (the engine holds
+/// 295 B per disk at 10^6 disks; a checkpoint about 480 B more).
+pub const BYTES_PER_DISK: f64 = 1024.0;
+
+/// Whether `n` disks fit in the memory this machine has available (`MemAvailable` of
+/// /proc/meminfo; no limit where that cannot be read), else why not.
+pub fn memory_for(n: f64) -> std::result::Result<(), String> {
+    if !(n.is_finite() && n < u32::MAX as f64) {
+        return Err(format!("at most {} disks (ids are 32-bit)", u32::MAX));
+    }
+    let need = n * BYTES_PER_DISK;
+    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        let line = m.lines().find(|l| l.starts_with("MemAvailable:"))?;
+        let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+        Some(kib * 1024.0)
+    });
+    match available {
+        Some(a) if need > a => Err(format!(
+            "about {:.1} GiB of memory ({BYTES_PER_DISK} B per disk), {:.1} GiB available",
+            need / 1073741824.0,
+            a / 1073741824.0
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Most species a system holds (species indices are one byte).
 pub const MAX_SPECIES: usize = 256;
 
@@ -194,9 +225,11 @@ impl System {
         }
     }
     /// Check a state read from a file: its arrays of one length, ids a permutation of 0..n,
-    /// species indices within the table, radii and masses positive and finite, the cell's
-    /// sides positive and finite and its offsets finite, positions and velocities finite, time
-    /// finite. The error names the particle (by its id, 1-based as in LAMMPS) and the value.
+    /// species indices within the table, radii and masses positive and finite, radii below
+    /// half the cell's shorter side, the cell's sides positive and finite and its offsets
+    /// finite, positions and velocities finite, positions within 1000 cell lengths of the cell
+    /// (and between the walls, for walls), time finite. The error names the particle (by its
+    /// id, 1-based as in LAMMPS) and the value.
     pub fn check(&self) -> std::result::Result<(), String> {
         let n = self.pos.len();
         let lens = [
@@ -260,11 +293,58 @@ impl System {
                     ));
                 }
             }
+            if self.radius[i] >= 0.5 * c.lx.min(c.ly) {
+                return Err(format!(
+                    "particle {who} has radius {} (must be below half the box's shorter side, {})",
+                    self.radius[i],
+                    0.5 * c.lx.min(c.ly)
+                ));
+            }
             let (x, v) = (self.pos[i], self.vel[i]);
             if !(x.x.is_finite() && x.y.is_finite() && v.x.is_finite() && v.y.is_finite()) {
                 return Err(format!(
                     "particle {who} has position ({}, {}) and velocity ({}, {}) (must be finite)",
                     x.x, x.y, v.x, v.y
+                ));
+            }
+            let reach = 1000.0 * c.lx.max(c.ly);
+            if x.x.abs() > reach || x.y.abs() > reach {
+                return Err(format!(
+                    "particle {who} at ({}, {}) is more than 1000 box lengths from the box",
+                    x.x, x.y
+                ));
+            }
+            if !c.y_periodic && !(0.0..=c.ly).contains(&x.y) {
+                return Err(format!(
+                    "particle {who} at y = {} is outside the walls at 0 and {}",
+                    x.y, c.ly
+                ));
+            }
+        }
+        self.check_crowding()
+    }
+
+    /// At most [`MAX_PER_CELL`] centres in any square of side 2 r_min (r_min the smallest
+    /// radius): a random start with overlaps has about one, and a state beyond it (disks piled
+    /// on one point) would have the neighbour list hold every pair of the pile.
+    fn check_crowding(&self) -> std::result::Result<(), String> {
+        if self.len() <= MAX_PER_CELL {
+            return Ok(());
+        }
+        let side = 2.0 * self.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let lx = self.cell.lx;
+        let mut count: std::collections::HashMap<(i64, i64), usize> =
+            std::collections::HashMap::with_capacity(self.len());
+        for p in &self.pos {
+            let x = p.x - (p.x / lx).floor() * lx;
+            let key = ((x / side).floor() as i64, (p.y / side).floor() as i64);
+            let k = count.entry(key).or_insert(0);
+            *k += 1;
+            if *k > MAX_PER_CELL {
+                return Err(format!(
+                    "more than {MAX_PER_CELL} disks have their centres in the square of side {side} at ({}, {}) (at most {MAX_PER_CELL}: the disks are piled up)",
+                    key.0 as f64 * side,
+                    key.1 as f64 * side
                 ));
             }
         }
@@ -413,5 +493,27 @@ mod tests {
         for ((x, y), z) in cases {
             assert_eq!(morton(x, y), z, "({x}, {y})");
         }
+    }
+
+    /// A pile of disks on one point is refused; the same disks spread out are not.
+    #[test]
+    fn piled_up_disks_are_refused() {
+        use super::{Species, System, Vec2};
+        use crate::boundary::Cell;
+        let species = vec![Species {
+            name: "small".into(),
+            radius: 0.5,
+            mass: 1.0,
+        }];
+        let mut pile = System::new(Cell::periodic(50.0, 50.0), species.clone());
+        let mut spread = System::new(Cell::periodic(50.0, 50.0), species);
+        for k in 0..200 {
+            pile.push(0, Vec2::new(10.0 + 1e-3 * k as f64, 10.0), Vec2::zeros());
+            let (x, y) = ((k % 20) as f64 * 2.5, (k / 20) as f64 * 2.5);
+            spread.push(0, Vec2::new(x + 0.1, y + 0.1), Vec2::zeros());
+        }
+        let e = pile.check().unwrap_err();
+        assert!(e.contains("piled up"), "{e}");
+        spread.check().unwrap();
     }
 }

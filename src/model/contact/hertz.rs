@@ -122,7 +122,7 @@ pub fn alpha_for(e: f64) -> f64 {
     a
 }
 
-/// LAMMPS's coefficient c in [0, 1] with [`tsuji_alpha`](c) closest to `alpha` (bisection on the
+/// LAMMPS's coefficient c in [0, 1] with `tsuji_alpha(c)` closest to `alpha` (bisection on the
 /// decreasing polynomial); None when alpha is outside its range [3.0e-4, 1.2728].
 pub fn tsuji_coefficient_for(alpha: f64) -> Option<f64> {
     if !(tsuji_alpha(1.0)..=tsuji_alpha(0.0)).contains(&alpha) {
@@ -197,6 +197,11 @@ impl ContactLaw for HertzTsuji {
 
     fn name(&self) -> &'static str {
         NAME
+    }
+
+    /// The elastic contact time at `speed` ([`elastic_contact_time`]; the damping lengthens it).
+    fn contact_time(c: &Coeffs<f64>, meff: f64, speed: f64) -> f64 {
+        elastic_contact_time(meff, c.k, c.r_eff, speed)
     }
 
     fn coeffs(&self, a: &Species, b: &Species) -> Coeffs<f64> {

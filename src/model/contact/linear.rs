@@ -1,9 +1,10 @@
 //! The paper's contact law: a linear spring with linear damping on the normal overlap,
-//! F = k delta - eta_n meff v_n (positive = repulsive), with k = s mu_ij and eta_n = 2 kappa,
-//! kappa = 1/sqrt(1 + (pi/ln e)^2), mu_ij the reduced mass of the species pair and s the
-//! `contact.stiffness` scale (1: the paper's units, where an elastic contact lasts pi). The
-//! restitution is then e for every pair, independent of mass and speed, and a contact lasts
-//! pi/sqrt(s (1 - kappa^2)).
+//! F = k delta - eta_n meff v_n (positive = repulsive), with k = s mu_ij and
+//! eta_n = 2 kappa sqrt(s), kappa = 1/sqrt(1 + (pi/ln e)^2), mu_ij the reduced mass of the
+//! species pair and s the `contact.stiffness` scale (1: the paper's units, where an elastic
+//! contact lasts pi). The overlap is then a damped oscillator of frequency
+//! sqrt(s (1 - kappa^2)) and decay rate kappa sqrt(s): the restitution is e for every pair and
+//! every s, independent of mass and speed, and a contact lasts pi/sqrt(s (1 - kappa^2)).
 //!
 //! LAMMPS: `pair_style granular`, `pair_coeff I J hooke K ETA damping mass_velocity
 //! tangential linear_nohistory 0 0` with K = k and ETA = eta_n (src/GRANULAR/pair_granular.cpp:
@@ -24,7 +25,12 @@ pub fn kappa(e: f64) -> f64 {
 
 /// Contact duration pi/sqrt(1 - kappa^2) of the law with s = 1 in the paper's units.
 pub fn contact_time(e: f64) -> f64 {
-    std::f64::consts::PI / (1.0 - kappa(e).powi(2)).sqrt()
+    contact_time_at(e, 1.0)
+}
+
+/// Contact duration pi/sqrt(s (1 - kappa^2)) at stiffness scale s.
+pub fn contact_time_at(e: f64, s: f64) -> f64 {
+    std::f64::consts::PI / (s * (1.0 - kappa(e).powi(2))).sqrt()
 }
 
 /// The damped linear law with constant restitution.
@@ -65,9 +71,17 @@ impl ContactLaw for LinearDamped {
         NAME
     }
 
+    /// pi / omega_d, omega_d^2 = k/meff - (eta_n/2)^2 (any speed; pi / sqrt(k/meff) for an
+    /// overdamped contact).
+    fn contact_time(c: &Coeffs<f64>, meff: f64, _speed: f64) -> f64 {
+        let w0 = c.stiffness / meff;
+        let wd = w0 - 0.25 * c.damping_ratio * c.damping_ratio;
+        std::f64::consts::PI / if wd > 0.0 { wd } else { w0 }.sqrt()
+    }
+
     fn coeffs(&self, a: &Species, b: &Species) -> Coeffs<f64> {
         let mu = reduced_mass(a.mass, b.mass);
-        let eta_n = 2.0 * kappa(self.restitution);
+        let eta_n = 2.0 * kappa(self.restitution) * self.stiffness.sqrt();
         Coeffs {
             stiffness: self.stiffness * mu,
             damping_ratio: eta_n,

@@ -113,6 +113,10 @@ pub trait ContactLaw: Clone + std::fmt::Debug + Send + Sync + 'static {
     /// The elastic energy stored at overlap `delta`.
     fn elastic_energy(c: &Self::Coeffs<f64>, delta: f64) -> f64;
 
+    /// How long a contact of the pair (coefficients `c`, reduced mass `meff`) lasts when the
+    /// disks meet at normal speed `speed`: the time step must resolve it.
+    fn contact_time(c: &Self::Coeffs<f64>, meff: f64, speed: f64) -> f64;
+
     /// The contact history seen from the other disk (the pair listed the other way round).
     fn reverse(h: Self::History) -> Self::History {
         h
