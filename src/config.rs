@@ -411,6 +411,28 @@ impl Config {
         toml::to_string(&v).expect("config serializes")
     }
 
+    /// The resolved config as the commented default (`lanes config --set ...`): every value of
+    /// the embedded default replaced by this config's, its comments and order kept; keys the
+    /// default does not write (a species' mass, fluid.max_velocity) added where they belong.
+    pub fn to_commented_toml(&self) -> String {
+        let resolved: toml_edit::DocumentMut = self.to_toml().parse().expect("own TOML parses");
+        let mut doc: toml_edit::DocumentMut = DEFAULT_TOML.parse().expect("default parses");
+        merge_kept(doc.as_table_mut(), resolved.as_table());
+        // A key the resolved config leaves out (the derived shear rate beside max_velocity).
+        if let (Some(f), Some(r)) = (doc.get_mut("fluid"), resolved.get("fluid"))
+            && let (Some(f), Some(r)) = (f.as_table_like_mut(), r.as_table_like())
+        {
+            let gone: Vec<String> = (f.iter())
+                .filter(|(k, _)| !r.contains_key(k))
+                .map(|(k, _)| k.to_string())
+                .collect();
+            for k in gone {
+                f.remove(&k);
+            }
+        }
+        doc.to_string()
+    }
+
     /// Check every range; the first violation is returned.
     pub fn validate(&self) -> Result<()> {
         let positive = |key: &str, v: f64| -> Result<()> {
@@ -787,4 +809,35 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Set every value of `from` into `into`, keeping `into`'s comments and order: tables and arrays
+/// of tables entry by entry, other values replaced with their decor kept; entries `from` has
+/// beyond `into` appended.
+fn merge_kept(into: &mut toml_edit::Table, from: &toml_edit::Table) {
+    use toml_edit::Item;
+    for (key, item) in from.iter() {
+        match (into.get_mut(key), item) {
+            (Some(Item::Table(t)), Item::Table(f)) => merge_kept(t, f),
+            (Some(Item::ArrayOfTables(a)), Item::ArrayOfTables(f)) => {
+                for (k, ft) in f.iter().enumerate() {
+                    match a.get_mut(k) {
+                        Some(t) => merge_kept(t, ft),
+                        None => a.push(ft.clone()),
+                    }
+                }
+                while a.len() > f.len() {
+                    a.remove(a.len() - 1);
+                }
+            }
+            (Some(Item::Value(v)), Item::Value(f)) => {
+                let decor = v.decor().clone();
+                *v = f.clone();
+                *v.decor_mut() = decor;
+            }
+            _ => {
+                into.insert(key, item.clone());
+            }
+        }
+    }
 }

@@ -24,9 +24,20 @@ fn scratch() -> &'static Path {
     })
 }
 
-/// `bytes` written to the scratch file `name`.
+/// This thread's folder inside [`scratch`] (tests call the targets on several threads).
+fn own() -> PathBuf {
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    thread_local! {
+        static K: usize = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+    let d = scratch().join(format!("thread{}", K.with(|k| *k)));
+    std::fs::create_dir_all(&d).expect("a temporary folder for fuzz inputs");
+    d
+}
+
+/// `bytes` written to this thread's scratch file `name`.
 fn input(name: &str, bytes: &[u8]) -> PathBuf {
-    let path = scratch().join(name);
+    let path = own().join(name);
     std::fs::write(&path, bytes).expect("the fuzz input written");
     path
 }
@@ -135,7 +146,7 @@ pub fn checkpoint(bytes: &[u8]) -> Result<()> {
     let Ok(sealed) = crate::checkpoint::seal(body) else {
         return Ok(());
     };
-    let dir = scratch().join("resume");
+    let dir = own().join("resume");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     for entry in std::fs::read_dir(template()).map_err(|e| Error::io(template(), e))? {

@@ -98,6 +98,11 @@ enum Command {
         /// else written; preparing 10^6 disks takes minutes).
         #[arg(long, value_name = "DIR")]
         states: Option<PathBuf>,
+        /// The solved fluid instead: a coupled step of the paper's Navier-Stokes channel against
+        /// a particle-only step of the same disks, and the solver alone from 80 x 40 to
+        /// 1024 x 512 cells (--steps per run, default 2000).
+        #[arg(long, conflicts_with_all = ["scaling", "particles", "threads"])]
+        fluid: bool,
     },
     /// The paper's figures (Figs. 5, 6, 7) and a report, into a folder, using all cores.
     Reproduce {
@@ -238,7 +243,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             if set.is_empty() {
                 print!("{DEFAULT_TOML}");
             } else {
-                print!("{}", Config::load(None, &set)?.to_toml());
+                print!("{}", Config::load(None, &set)?.to_commented_toml());
             }
             Ok(())
         }
@@ -277,7 +282,38 @@ fn dispatch(cmd: Command) -> Result<()> {
             scaling,
             particle_steps,
             states,
+            fluid,
         } => {
+            if fluid {
+                let r = lanes::bench::fluid::run(steps.unwrap_or(2000), repeat as usize)?;
+                if json {
+                    return print_json_line(&r);
+                }
+                println!(
+                    "{} disks on a {} x {} grid, {} steps a run; times the best of {} rounds, the ratio their median",
+                    r.disks, r.grid[0], r.grid[1], r.steps, r.repeat
+                );
+                println!(
+                    "  coupled step        {:>9.2} us\n  particle-only step  {:>9.2} us  (the coupled step costs {:.2}x)",
+                    r.coupled_step_seconds * 1e6,
+                    r.particle_step_seconds * 1e6,
+                    r.coupled_cost
+                );
+                println!("  solver alone:     grid   us/step   ns/cell   ns/(cell log2 cells)");
+                for g in &r.scaling {
+                    println!(
+                        "  {:>15} {:>9.1} {:>9.2} {:>9.3}",
+                        format!("{} x {}", g.nx, g.ny),
+                        g.step_seconds * 1e6,
+                        g.ns_per_cell,
+                        g.ns_per_cell_log
+                    );
+                }
+                if let Some(s) = r.stolen_seconds {
+                    println!("  {s:.1} s of CPU time taken by the host during the rounds");
+                }
+                return Ok(());
+            }
             let threads = threads.unwrap_or_else(|| {
                 std::thread::available_parallelism()
                     .map(|n| n.get())

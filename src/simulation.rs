@@ -92,7 +92,7 @@ impl<'o> Simulation<'o> {
             )));
         }
         let json = body.integrator.json().unwrap_or("null");
-        integrator.restore(json).map_err(bad)?;
+        integrator.restore(json, &state).map_err(bad)?;
         Ok(Simulation {
             state,
             dynamics,

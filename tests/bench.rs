@@ -151,3 +151,27 @@ fn bad_bench_flags_are_refused_by_name() {
         assert!(err.contains(flag) && err.contains(value), "{args:?}: {err}");
     }
 }
+
+/// `lanes bench --fluid` times the coupled and the particle-only step of the same disks on the
+/// channel's grid, and the solver on every grid of its scaling (no speed asserted: that is what
+/// the benchmark reports).
+#[test]
+fn fluid_bench_times_the_coupled_step_and_every_grid() {
+    let r = lanes::bench::fluid::run(20, 1).unwrap();
+    assert_eq!(r.grid, [22, 11]);
+    assert!(r.disks > 400, "{} disks", r.disks);
+    assert!(r.coupled_step_seconds > 0.0 && r.particle_step_seconds > 0.0);
+    assert!(
+        r.coupled_cost.is_finite() && r.coupled_cost > 0.0,
+        "{}",
+        r.coupled_cost
+    );
+    let grids: Vec<[usize; 2]> = r.scaling.iter().map(|g| [g.nx, g.ny]).collect();
+    assert_eq!(grids, lanes::bench::fluid::GRIDS);
+    for g in &r.scaling {
+        assert!(
+            g.step_seconds > 0.0 && g.ns_per_cell_log.is_finite(),
+            "{g:?}"
+        );
+    }
+}

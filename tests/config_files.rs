@@ -121,3 +121,43 @@ fn fig5_zeta_values_from_the_default_species() {
         assert!((engine / zeta_paper - 0.720_588_235 / (16.0 / 17.0)).abs() < 1e-6);
     }
 }
+
+/// `lanes config --set ...` prints the commented default with the resolved values: the same
+/// comments and order, and it reads back as the resolved config (also with keys the default
+/// does not write, and with max_velocity in place of the shear rate).
+#[test]
+fn resolved_config_keeps_the_default_comments_and_reads_back() {
+    use lanes::config::{Config, DEFAULT_TOML};
+    let comments = |t: &str| t.lines().filter(|l| l.starts_with('#')).count();
+    for set in [
+        vec!["fluid.viscosity=0.001", "system.box=[50.0,50.0]"],
+        vec!["species.1.mass=20.0", "integrator.kind=\"verlet\""],
+        vec!["fluid.flow=\"poiseuille\"", "system.boundary=\"walls\""],
+    ] {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let c = Config::load(None, &set).unwrap();
+        let text = c.to_commented_toml();
+        assert_eq!(comments(&text), comments(DEFAULT_TOML), "{set:?}");
+        let back = Config::from_toml_str(&text, "resolved", &[]).unwrap();
+        assert_eq!(back, c, "{set:?}:\n{text}");
+    }
+    let mut c = Config::load(
+        None,
+        &[
+            "fluid.flow=\"poiseuille\"".into(),
+            "system.boundary=\"walls\"".into(),
+        ],
+    )
+    .unwrap();
+    c.fluid.max_velocity = Some(0.3);
+    c.fluid.shear_rate = 0.0;
+    let text = c.to_commented_toml();
+    assert!(!text.contains("shear_rate ="), "{text}");
+    assert_eq!(
+        Config::from_toml_str(&text, "resolved", &[])
+            .unwrap()
+            .fluid
+            .max_velocity,
+        Some(0.3)
+    );
+}

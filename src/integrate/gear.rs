@@ -24,6 +24,16 @@ pub struct Gear {
     pub snap: Vec<Vec2>,
 }
 
+impl Gear {
+    /// Whether a Gear state read back fits `sys` ([`super::per_disk_fit`]).
+    fn fits(&self, sys: &System) -> Result<(), String> {
+        let finite = |v: Vec2| v.x.is_finite() && v.y.is_finite();
+        super::per_disk_fit("accelerations", &self.acc, sys, finite)?;
+        super::per_disk_fit("jerks", &self.jerk, sys, finite)?;
+        super::per_disk_fit("snaps", &self.snap, sys, finite)
+    }
+}
+
 impl Integrator for Gear {
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
         d.forces.compute(sys);

@@ -13,6 +13,12 @@ use crate::system::System;
 #[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct LammpsVerlet(VelocityVerlet);
 
+impl LammpsVerlet {
+    fn fits(&self, sys: &System) -> Result<(), String> {
+        self.0.fits(sys)
+    }
+}
+
 impl Integrator for LammpsVerlet {
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
         self.0.setup(sys, d)

@@ -109,8 +109,9 @@ pub trait Integrator: Send {
     /// JSON, for a checkpoint.
     fn save(&self) -> crate::error::Result<String>;
 
-    /// Take back the state [`save`](Self::save) gave (the error says why it does not fit).
-    fn restore(&mut self, json: &str) -> Result<(), String>;
+    /// Take back the state [`save`](Self::save) gave for the checkpoint's state `sys` (the
+    /// error says why it does not fit: another number of disks, a non-finite value).
+    fn restore(&mut self, json: &str, sys: &System) -> Result<(), String>;
 
     /// The clock of a Lees-Edwards boundary sheared at rate `gdot` over a run of `steps` steps
     /// of `dt` from the current state (sets `sys.cell.tilt_rate`): the exact offset unless the
@@ -153,13 +154,36 @@ macro_rules! state_is_self {
         fn save(&self) -> crate::error::Result<String> {
             crate::checkpoint::to_json(self)
         }
-        fn restore(&mut self, json: &str) -> Result<(), String> {
-            *self = crate::checkpoint::from_json(json)?;
+        fn restore(&mut self, json: &str, sys: &System) -> Result<(), String> {
+            let saved: Self = crate::checkpoint::from_json(json)?;
+            saved.fits(sys)?;
+            *self = saved;
             Ok(())
         }
     };
 }
 pub(crate) use state_is_self;
+
+/// Per-disk vectors of an integrator's state read back from a checkpoint: one per disk of
+/// `sys`, every value finite.
+pub(crate) fn per_disk_fit<T: Copy>(
+    name: &str,
+    v: &[T],
+    sys: &System,
+    finite: impl Fn(T) -> bool,
+) -> Result<(), String> {
+    if v.len() != sys.len() {
+        return Err(format!(
+            "the integrator's {name} lists {} disks, the state {}",
+            v.len(),
+            sys.len()
+        ));
+    }
+    if !v.iter().all(|&x| finite(x)) {
+        return Err(format!("the integrator's {name} holds a non-finite value"));
+    }
+    Ok(())
+}
 
 /// Reflect every disk whose surface passed a wall (centre beyond r_i from y = 0 or y = ly) as
 /// LAMMPS's `fix wall/reflect` with one wall per species at ylo + r and yhi - r:

@@ -26,6 +26,11 @@ pub struct VelocityVerlet {
 }
 
 impl VelocityVerlet {
+    /// Whether a Verlet state read back fits `sys`: dt/2m of every disk, positive and finite.
+    pub(crate) fn fits(&self, sys: &System) -> Result<(), String> {
+        super::per_disk_fit("dt/2m", &self.dtfm, sys, |x: f64| x.is_finite() && x > 0.0)
+    }
+
     /// dt/2m of every disk for the step `dt`.
     fn make_dtfm(&mut self, sys: &System, dt: f64) {
         let dtf = 0.5 * dt;

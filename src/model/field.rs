@@ -45,8 +45,8 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug {
     /// The contacts' history as JSON, for a checkpoint (`None` for a law without history).
     fn save(&self) -> crate::error::Result<Option<String>>;
 
-    /// Take back the history [`save`](Self::save) gave.
-    fn restore(&mut self, json: &str) -> Result<(), String>;
+    /// Take back the history [`save`](Self::save) gave, for a list of `pairs` pairs.
+    fn restore(&mut self, json: &str, pairs: usize) -> Result<(), String>;
 
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn ContactModel>;
@@ -139,8 +139,14 @@ impl<L: ContactLaw> ContactModel for Contacts<L> {
         }
     }
 
-    fn restore(&mut self, json: &str) -> Result<(), String> {
-        self.history = crate::checkpoint::from_json(json)?;
+    fn restore(&mut self, json: &str, pairs: usize) -> Result<(), String> {
+        let history: HistoryStore<L::History> = crate::checkpoint::from_json(json)?;
+        if !history.fits(pairs) {
+            return Err(format!(
+                "the contacts' history does not list the {pairs} pairs of the list"
+            ));
+        }
+        self.history = history;
         Ok(())
     }
 
@@ -252,7 +258,7 @@ impl ForceField {
             saved.contacts,
             self.contacts.save().map_err(|e| e.to_string())?,
         ) {
-            (Some(h), Some(_)) => self.contacts.restore(h.get())?,
+            (Some(h), Some(_)) => self.contacts.restore(h.get(), self.list.pairs.len())?,
             (None, None) => {}
             _ => {
                 return Err(format!(

@@ -144,6 +144,11 @@ impl Observer for LastGood {
             held: Option<System>,
         }
         let saved: Saved = super::saved_state(self.name(), saved)?;
+        if let Some(held) = &saved.held {
+            held.check().map_err(|e| {
+                crate::Error::io("checkpoint", format!("the {}'s state: {e}", self.name()))
+            })?;
+        }
         self.state = saved.held.unwrap_or_else(|| v.state.clone());
         Ok(())
     }

@@ -81,6 +81,29 @@ pub struct ProfileAccumulator {
 }
 
 impl ProfileAccumulator {
+    /// Whether sums read back from a checkpoint fit the strips `s` of the state: none yet (the
+    /// first sample shapes them), or as many species and strips and the same strip height.
+    pub fn fits(&self, s: &Strips) -> std::result::Result<(), String> {
+        let fresh =
+            self.area_fraction.is_empty() && self.vx_sum.is_empty() && self.vx_count.is_empty();
+        if fresh && self.samples == 0 {
+            return Ok(());
+        }
+        let strips = s.count.len();
+        let shaped = self.area_fraction.len() == s.area_fraction.len()
+            && self.area_fraction.iter().all(|a| a.len() == strips)
+            && self.vx_sum.len() == strips
+            && self.vx_count.len() == strips
+            && self.height == s.height;
+        if !shaped {
+            return Err(format!(
+                "the profile sums have another shape than the state's {} species in {strips} strips",
+                s.area_fraction.len()
+            ));
+        }
+        Ok(())
+    }
+
     /// Add one measurement.
     pub fn add(&mut self, s: &Strips) {
         if self.samples == 0 {
@@ -213,6 +236,18 @@ impl Observer for Sampler {
 
     fn resume(&mut self, saved: Option<&str>, v: &View) -> Result<()> {
         let s: SamplerState = super::saved_state(self.name(), saved)?;
+        if s.first.is_none() {
+            return Err(crate::Error::io(
+                "checkpoint",
+                format!(
+                    "the {}'s state holds no first sample (a run's checkpoint always does)",
+                    self.name()
+                ),
+            ));
+        }
+        (s.profiles.fits(&Strips::measure(v.state, 1.0))).map_err(|e| {
+            crate::Error::io("checkpoint", format!("the {}'s state: {e}", self.name()))
+        })?;
         self.out.resume(&s.file)?;
         self.first = s.first;
         self.delta_series = s.delta_series;

@@ -219,6 +219,11 @@ impl<H: Copy + Default + PartialEq> HistoryStore<H> {
         }
     }
 
+    /// Whether the store holds one entry for each of `pairs` listed pairs.
+    pub fn fits(&self, pairs: usize) -> bool {
+        self.ids.len() == pairs && self.values.len() == pairs
+    }
+
     /// The entry of the pair with these ids (in either order), if listed.
     pub fn get(&self, a: u32, b: u32) -> Option<H> {
         let k = self.ids.iter().position(|&p| p == [a, b] || p == [b, a])?;

@@ -9,6 +9,8 @@ use crate::system::System;
 use serde::Serialize;
 use std::time::Instant;
 
+pub mod fluid;
+
 /// Results of one benchmark. Rates are the best of their rounds; every ratio is the median over
 /// the rounds of the ratio of two runs of one round (runs minutes apart on a shared machine see
 /// different speeds, runs side by side mostly the same).

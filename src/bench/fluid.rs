@@ -1,0 +1,139 @@
+//! `lanes bench --fluid`: the cost of the solved fluid. (1) One coupled step of the paper's
+//! Navier-Stokes channel (`configs/ns_channel.toml`, 80 x 40, c = 0.6) against a particle-only
+//! step of the same disks with the drag toward the fixed parabola (`fluid.flow = "poiseuille"`,
+//! the same eta and centre velocity), in rounds that time both back to back; (2) the solver
+//! alone (no disks) on grids from 80 x 40 to 1024 x 512 cells of the same box, with the time per
+//! cell and per cell and log2(cells): an FFT solver's cost grows as N log N.
+
+use super::{median, stolen_cpu_seconds, stolen_since};
+use crate::config::Config;
+use crate::error::Result;
+use crate::recipe::{self, Stage};
+use crate::system::System;
+use serde::Serialize;
+use std::time::Instant;
+
+/// The paper's Navier-Stokes channel, as `lanes run configs/ns_channel.toml` runs it.
+pub const NS_CHANNEL: &str = include_str!("../../configs/ns_channel.toml");
+
+/// The grids of the solver's scaling (columns x rows of the 80 x 40 box).
+pub const GRIDS: [[usize; 2]; 5] = [[80, 40], [160, 80], [320, 160], [640, 320], [1024, 512]];
+
+/// What `lanes bench --fluid` measures.
+#[derive(Debug, Clone, Serialize)]
+pub struct FluidBench {
+    pub disks: usize,
+    pub grid: [usize; 2],
+    pub steps: u64,
+    pub repeat: usize,
+    /// Seconds per step, the best of the rounds.
+    pub coupled_step_seconds: f64,
+    pub particle_step_seconds: f64,
+    /// The median over the rounds of the round's coupled / particle-only ratio.
+    pub coupled_cost: f64,
+    pub scaling: Vec<GridRow>,
+    pub stolen_seconds: Option<f64>,
+}
+
+/// The solver alone on one grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridRow {
+    pub nx: usize,
+    pub ny: usize,
+    pub steps: u64,
+    /// Seconds per fluid step (best of the rounds).
+    pub step_seconds: f64,
+    /// Nanoseconds per cell and step.
+    pub ns_per_cell: f64,
+    /// Nanoseconds per cell, step and log2(cells).
+    pub ns_per_cell_log: f64,
+}
+
+/// The shortest of the rounds' times.
+fn fastest(v: impl IntoIterator<Item = f64>) -> f64 {
+    v.into_iter().fold(f64::INFINITY, f64::min)
+}
+
+/// The channel config with `overrides` (`--set` syntax).
+fn channel(overrides: &[&str]) -> Result<Config> {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Config::from_toml_str(NS_CHANNEL, "configs/ns_channel.toml", &o)
+}
+
+/// Seconds per step of `steps` production steps of `cfg` from `state`.
+fn time_steps(cfg: &Config, state: &System, steps: u64) -> f64 {
+    let stage = Stage {
+        restitution: cfg.contact.restitution,
+        fluid: true,
+        steps,
+    };
+    let mut sim = recipe::simulation(cfg, state.clone(), stage);
+    let t = Instant::now();
+    sim.advance(steps);
+    t.elapsed().as_secs_f64() / steps as f64
+}
+
+/// The whole fluid benchmark: `steps` steps a run, `repeat` rounds.
+pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
+    let repeat = repeat.max(1);
+    let coupled = channel(&[])?;
+    let state = recipe::prepare(&coupled)?;
+    // The same disks dragged toward the fixed parabola of the pure fluid's centre velocity
+    // (configs/ns_channel_fixed.toml: gdot(L/4) L / 2 = u_c).
+    let mut fixed = coupled.clone();
+    fixed.fluid.flow = "poiseuille".into();
+    fixed.fluid.reynolds = None;
+    fixed.validate()?;
+    let stolen = stolen_cpu_seconds();
+    let mut rounds = vec![];
+    for _ in 0..repeat {
+        let c = time_steps(&coupled, &state, steps);
+        let p = time_steps(&fixed, &state, steps);
+        rounds.push((c, p));
+    }
+    let mut scaling = vec![];
+    let mut times = vec![vec![]; GRIDS.len()];
+    let fluid_steps = |nx: usize| (steps * 80 / nx as u64).max(20);
+    for _ in 0..repeat {
+        for (k, &[nx, _]) in GRIDS.iter().enumerate() {
+            let h = coupled.system.box_size[0] / nx as f64;
+            // No disks; a dense fluid (Re 1e5: rho 1000 times the channel's) so that the point-force limit, checked for the species
+            // whatever their number, allows the finest grid (the cost does not depend on it).
+            let cfg = channel(&[
+                "system.area_fraction=0.0",
+                "fluid.reynolds=1.0e5",
+                &format!("fluid.grid_spacing={h}"),
+            ])?;
+            let empty = recipe::prepare(&cfg)?;
+            times[k].push(time_steps(&cfg, &empty, fluid_steps(nx)));
+        }
+    }
+    for (k, &[nx, ny]) in GRIDS.iter().enumerate() {
+        let t = fastest(times[k].iter().copied());
+        let cells = (nx * ny) as f64;
+        scaling.push(GridRow {
+            nx,
+            ny,
+            steps: fluid_steps(nx),
+            step_seconds: t,
+            ns_per_cell: t / cells * 1e9,
+            ns_per_cell_log: t / (cells * cells.log2()) * 1e9,
+        });
+    }
+    let flow = recipe::flow(&coupled, &state.cell)?;
+    let grid = (flow
+        .as_any()
+        .downcast_ref::<crate::flow::navier_stokes::SolvedFluid>())
+    .map_or([0, 0], |f| [f.ns.params.nx, f.ns.params.ny]);
+    Ok(FluidBench {
+        disks: state.len(),
+        grid,
+        steps,
+        repeat,
+        coupled_step_seconds: fastest(rounds.iter().map(|r| r.0)),
+        particle_step_seconds: fastest(rounds.iter().map(|r| r.1)),
+        coupled_cost: median(rounds.iter().map(|r| r.0 / r.1)),
+        scaling,
+        stolen_seconds: stolen_since(stolen),
+    })
+}
