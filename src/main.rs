@@ -158,6 +158,25 @@ enum LammpsCommand {
         /// Replace an earlier verification's files in the folder (only its own files).
         #[arg(long)]
         force: bool,
+        /// Verify this config instead of the built-in cases: LAMMPS (the exported deck) and the
+        /// engine's LAMMPS-compatible Verlet from the same state, frames compared to 1e-8 over
+        /// the first 200 steps, then delta, kinetic energy and contact stress over the run.
+        #[arg(long, value_name = "FILE", conflicts_with = "case")]
+        config: Option<PathBuf>,
+        /// With --config: override one key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", requires = "config")]
+        set: Vec<String>,
+        /// With --config: start from this state (data file, dump, or a state lanes wrote)
+        /// instead of the config's preparation.
+        #[arg(long, requires = "config")]
+        initial: Option<PathBuf>,
+        /// With --config: steps of the run (default 2000).
+        #[arg(long, requires = "config", value_parser = clap::value_parser!(u64).range(1..))]
+        steps: Option<u64>,
+        /// Print one JSON object as the last line (passed, frames_compared, the worst
+        /// deviations, growth_rate, statistics).
+        #[arg(long)]
+        json: bool,
     },
     /// The paper's Gear integrator against LAMMPS's velocity Verlet at dt = 0.15 and smaller:
     /// differences and convergence order on cases 1 and 2.
@@ -458,6 +477,24 @@ fn analyze_pictures(r: &lanes::analysis::DumpReport, dir: &std::path::Path) -> R
     )
 }
 
+/// One verification's result as `--json` prints it.
+fn verification_json(r: &lanes::lammps::verify::CaseResult, steps: u64) -> serde_json::Value {
+    serde_json::json!({
+        "name": r.name,
+        "passed": r.pass,
+        "frames_compared": r.frames_compared,
+        "max_position_deviation": r.worst.position,
+        "max_velocity_deviation": r.worst.velocity,
+        "growth_rate": r.growth_rate,
+        "steps": steps,
+        "tolerance": r.tolerance,
+        "tolerance_steps": r.tolerance_steps,
+        "statistics": r.statistics,
+        "final_state": r.final_state,
+        "mismatches": r.mismatches,
+    })
+}
+
 /// A duration for people: 0.42 s, 8.3 s, 143 s.
 fn seconds(s: f64) -> String {
     match s {
@@ -598,7 +635,46 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
             }
             Ok(())
         }
-        LammpsCommand::Verify { case, out, force } => {
+        LammpsCommand::Verify {
+            config: Some(file),
+            set,
+            initial,
+            steps,
+            json,
+            out,
+            force,
+            ..
+        } => {
+            let cfg = Config::load(Some(&file), &set)?;
+            let state = match &initial {
+                Some(p) => lanes::io::initial_state(p, &lanes::recipe::fit(&cfg))?,
+                None => lanes::recipe::prepare(&cfg)?,
+            };
+            let name = file
+                .file_stem()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .to_string();
+            let c = verify::config_case(&name, cfg, state, steps.unwrap_or(2000));
+            verify::OUTPUTS.claim(&out, force)?;
+            let r = verify::run_case(&c, &out.join(&name))?;
+            println!("{}", r.line());
+            if json {
+                print_json_line(&verification_json(&r, c.steps()))?;
+            }
+            if r.pass {
+                Ok(())
+            } else {
+                Err(Error::Verification(format!("{name}: tolerance exceeded")))
+            }
+        }
+        LammpsCommand::Verify {
+            case,
+            out,
+            force,
+            json,
+            ..
+        } => {
             let names: Vec<&str> = if case == "all" {
                 verify::CASES.to_vec()
             } else {
@@ -608,7 +684,7 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
                 verify::case(name)?;
             }
             verify::OUTPUTS.claim(&out, force)?;
-            let mut failed = vec![];
+            let (mut failed, mut cases) = (vec![], vec![]);
             for name in names {
                 let c = verify::case(name)?;
                 let r = verify::run_case(&c, &out.join(name))?;
@@ -616,6 +692,12 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
                 if !r.pass {
                     failed.push(name);
                 }
+                cases.push(verification_json(&r, c.steps()));
+            }
+            if json {
+                print_json_line(
+                    &serde_json::json!({ "passed": failed.is_empty(), "cases": cases }),
+                )?;
             }
             if failed.is_empty() {
                 Ok(())

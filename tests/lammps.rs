@@ -417,3 +417,61 @@ fn verify_help_lists_every_case() {
         assert!(help.contains(case), "`{case}` missing from:\n{help}");
     }
 }
+
+/// `lanes lammps verify --config FILE --json`: a user's config checked against LAMMPS, frames
+/// to 1e-8 over the first 200 steps and the statistics over the run, one JSON line last.
+#[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
+fn live_verify_checks_a_users_config() {
+    require_lmp();
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("mine.toml");
+    std::fs::write(
+        &config,
+        "[system]\nbox = [30.0, 30.0]\nboundary = \"walls\"\n[fluid]\nflow = \"couette\"\nviscosity = 0.02\n[contact]\nrestitution = 0.6\n",
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lanes"))
+        .args(["lammps", "verify", "--config"])
+        .arg(&config)
+        .args(["--steps", "600", "--json", "-o"])
+        .arg(tmp.path().join("out"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    assert_eq!(v["passed"], true, "{v}");
+    assert!(v["frames_compared"].as_u64().unwrap() > 10, "{v}");
+    assert!(v["max_position_deviation"].as_f64().unwrap() < 1e-8, "{v}");
+    assert_eq!(v["statistics"].as_array().unwrap().len(), 3, "{v}");
+    assert!(tmp.path().join("out/mine/lammps/in.lanes").exists());
+}
+
+/// A config LAMMPS cannot express is refused with the key named, before LAMMPS runs.
+#[test]
+fn verify_refuses_a_config_lammps_cannot_run() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lanes"))
+        .args([
+            "lammps",
+            "verify",
+            "--config",
+            "configs/ns_channel.toml",
+            "--set",
+        ])
+        .args(["system.area_fraction=0.2", "-o"])
+        .arg(tempfile::tempdir().unwrap().path())
+        .env("LANES_LMP", "/nonexistent/lmp")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("fluid.flow") && err.lines().count() == 1,
+        "{err}"
+    );
+}

@@ -98,7 +98,7 @@ impl Case {
 }
 
 /// Largest deviations of one frame.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Deviation {
     pub step: u64,
     pub position: f64,
@@ -123,7 +123,7 @@ impl Deviation {
 }
 
 /// Mean and standard error (10 blocks) of a series.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct MeanError {
     pub mean: f64,
     pub error: f64,
@@ -146,7 +146,7 @@ pub fn mean_error(x: &[f64]) -> MeanError {
 }
 
 /// A time-average comparison of one observable.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct Statistic {
     pub name: &'static str,
     pub lammps: MeanError,
@@ -162,7 +162,7 @@ impl Statistic {
 }
 
 /// Outcome of one case.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize)]
 pub struct CaseResult {
     pub name: String,
     pub frames: Vec<Deviation>,
@@ -744,6 +744,39 @@ pub fn case_dense(steps: u64) -> Result<Case> {
     c.tolerance_steps = 200;
     c.statistics = long;
     Ok(c)
+}
+
+/// The frames of a user's config are compared to rounding over this many steps (a dense
+/// system's rounding-level difference grows as exp(0.1 t): past some hundred steps the
+/// trajectories part, and only the statistics can agree).
+pub const CONFIG_TOLERANCE_STEPS: u64 = 200;
+
+/// A user's config (`lanes lammps verify --config FILE`) as a case: from `state` (its prepared
+/// state, or a given one), `steps` steps in the LAMMPS-compatible mode with the decks'
+/// `check no` list rule; the frames of the first [`CONFIG_TOLERANCE_STEPS`] (or all, when
+/// fewer) compared to 1e-8, and over a longer run the time averages of delta, the kinetic
+/// energy and the contact stress within two standard errors.
+pub fn config_case(name: &str, config: Config, state: System, steps: u64) -> Case {
+    let every = if steps <= 2000 {
+        steps.clamp(1, 10)
+    } else {
+        steps / 200
+    };
+    let window = steps.min(CONFIG_TOLERANCE_STEPS);
+    let about = format!("the config {name}, {} disks", state.len());
+    let mut c = Case::new(
+        name,
+        &about,
+        config,
+        state,
+        steps,
+        every,
+        RebuildKind::EveryStep,
+        1e-8,
+    );
+    c.tolerance_steps = window;
+    c.statistics = steps > window;
+    c
 }
 
 /// Case 5: three species with e = 0.5, tens of disks.
