@@ -147,6 +147,35 @@ pub fn snapshot_on(
             ("sans-serif", 16).into_font(),
         ))
         .map_err(|e| plot_err(path, e))?;
+        // The legend under the cell: the shade's scale of |v_x|, what is outlined, the box.
+        let y0 = (height - margin) as i32 + 8;
+        for k in 0..10 {
+            let shade = (1.0 - (k as f64 + 0.5) / 10.0) * 0.85;
+            let g = (shade * 255.0) as u8;
+            let x = margin as i32 + 12 * k;
+            root.draw(&Rectangle::new(
+                [(x, y0), (x + 12, y0 + 12)],
+                RGBColor(g, g, g).filled(),
+            ))
+            .map_err(|e| plot_err(path, e))?;
+        }
+        let legend = format!(
+            "shade: |v_x| from 0 to {:.3} (and above); big disks outlined; box {} x {}{}",
+            v_scale,
+            crate::error::num(c.lx),
+            crate::error::num(c.ly),
+            if field.is_some() {
+                "; blue: the fluid's speed"
+            } else {
+                ""
+            }
+        );
+        root.draw(&Text::new(
+            legend,
+            (margin as i32 + 126, y0),
+            ("sans-serif", 13).into_font(),
+        ))
+        .map_err(|e| plot_err(path, e))?;
         root.present().map_err(|e| plot_err(path, e))?;
     }
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
