@@ -379,7 +379,7 @@ fn dispatch(cmd: Command) -> Result<()> {
             );
             match (r.lammps, r.lammps_skin) {
                 (Some(l), Some(s)) => println!(
-                    "  LAMMPS         {:>12.3e} particle-steps/s  (best skin {s}); engine/LAMMPS: verlet {:.2}x, gear {:.2}x",
+                    "  LAMMPS         {:>12.3e} particle-steps/s  (its default spatial sort on, best skin {s}); engine/LAMMPS: verlet {:.2}x, gear {:.2}x",
                     l,
                     r.ratio_verlet.unwrap_or(0.0),
                     r.ratio_gear.unwrap_or(0.0)
@@ -598,6 +598,7 @@ fn lammps(cmd: LammpsCommand) -> Result<()> {
                 thermo_every: cfg.output.sample_every,
                 check: cfg.integrator.rebuild_rule() != lanes::config::RebuildKind::EveryStep,
                 skin: cfg.integrator.skin,
+                sort: false,
             };
             let text = deck::deck(&cfg, &sys, &deck::export_segments(&cfg, prep), &opts)?;
             lanes::io::write_atomic(&out.join("state.data"), deck::data_file(&sys).as_bytes())?;

@@ -302,6 +302,7 @@ fn lammps_export_of_a_solved_fluid_is_refused() {
         thermo_every: 10,
         check: true,
         skin: 1.0,
+        sort: false,
     };
     let segs = lanes::lammps::deck::export_segments(&cfg, true);
     let e = lanes::lammps::deck::deck(&cfg, &sys, &segs, &opts)

@@ -197,6 +197,7 @@ fn live_exported_deck_runs_with_preparation_serial_and_mpi() {
             thermo_every: 100,
             check: true,
             skin: cfg.integrator.skin,
+            sort: false,
         };
         let text = lanes::lammps::deck::deck(
             &cfg,

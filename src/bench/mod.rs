@@ -181,6 +181,7 @@ pub fn time_lammps(cfg: &Config, state: &System, steps: u64, skins: &[f64]) -> R
     for &skin in skins {
         let opts = deck::DeckOptions {
             title: format!("benchmark, skin {skin}"),
+            sort: true,
             data_file: "state.data".into(),
             dump_file: "unused.lammpstrj".into(),
             final_data: None,

@@ -37,6 +37,11 @@ pub struct DeckOptions {
     /// `neigh_modify check yes` (fast) or `no` (rebuild and wrap every step, bitwise reference).
     pub check: bool,
     pub skin: f64,
+    /// LAMMPS's own spatial sort of the atoms (its default, every 1000 steps): faster, but the
+    /// atoms' order, and so the forces' summation order and the rounding, change with it. Off
+    /// (`atom_modify sort 0 0.0`) for decks compared bit for bit; on for timing LAMMPS as a user
+    /// runs it.
+    pub sort: bool,
 }
 
 fn fill(template: &str, pairs: &[(&str, String)]) -> String {
@@ -227,6 +232,14 @@ pub fn deck(
             ("DECK", "in.lanes".to_string()),
             ("YBOUNDARY", if walls { "f".into() } else { "p".into() }),
             ("DATA", opts.data_file.clone()),
+            (
+                "SORT",
+                if opts.sort {
+                    String::new()
+                } else {
+                    " sort 0 0.0".into()
+                },
+            ),
             (
                 "RESET_TIMESTEP",
                 // A continued state keeps its step count, so that both codes number frames alike.

@@ -300,6 +300,7 @@ pub fn run_lammps(case: &Case, dir: &Path, ranks: usize) -> Result<PathBuf> {
         thermo_every: case.dump_every(),
         check: case.config.integrator.rebuild_rule() != RebuildKind::EveryStep,
         skin: case.config.integrator.skin,
+        sort: false,
     };
     let seg = Segment {
         name: case.name.clone(),
