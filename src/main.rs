@@ -386,6 +386,16 @@ fn dispatch(cmd: Command) -> Result<()> {
                 ),
                 _ => println!("  LAMMPS         not run"),
             }
+            if let Some(l) = r.lammps_parallel {
+                println!(
+                    "  LAMMPS         {:>12.3e} particle-steps/s on {} MPI ranks; engine on {} threads / LAMMPS on {} ranks: {:.2}x",
+                    l,
+                    r.threads,
+                    r.threads,
+                    r.threads,
+                    r.ratio_verlet_parallel.unwrap_or(f64::NAN)
+                );
+            }
             if let Some(b) = r.peak_rss_bytes {
                 println!(
                     "  peak RSS {:.1} MiB ({:.0} bytes per disk)",

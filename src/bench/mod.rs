@@ -46,7 +46,13 @@ pub struct BenchResult {
     pub parallel_speedup: f64,
     /// Peak resident memory of this process so far, bytes (VmHWM).
     pub peak_rss_bytes: Option<u64>,
-    /// Each round's rates, in the order run: Verlet, Gear, Verlet on `threads` threads, LAMMPS.
+    /// LAMMPS on `threads` MPI ranks (`mpirun -np threads lmp`) at the round's best skin, best
+    /// of the rounds (None with one thread, or without lmp or mpirun).
+    pub lammps_parallel: Option<f64>,
+    /// The engine on `threads` threads over LAMMPS on as many ranks, median over the rounds.
+    pub ratio_verlet_parallel: Option<f64>,
+    /// Each round's rates, in the order run: Verlet, Gear, Verlet on `threads` threads, LAMMPS,
+    /// LAMMPS on `threads` ranks.
     pub rounds: Vec<Round>,
 }
 
@@ -57,6 +63,7 @@ pub struct Round {
     pub gear: f64,
     pub verlet_parallel: f64,
     pub lammps: Option<f64>,
+    pub lammps_parallel: Option<f64>,
 }
 
 /// The largest of `v` (0 when empty): the best of a run's rounds.
@@ -173,9 +180,15 @@ pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u6
     )
 }
 
-/// LAMMPS's particle-steps/s on the exported deck of the same state (`neigh_modify check yes`),
-/// best over `skins`. Returns (rate, skin).
-pub fn time_lammps(cfg: &Config, state: &System, steps: u64, skins: &[f64]) -> Result<(f64, f64)> {
+/// LAMMPS's particle-steps/s on the exported deck of the same state (`neigh_modify check yes`)
+/// on `ranks` MPI ranks (1: plain `lmp`), best over `skins`. Returns (rate, skin).
+pub fn time_lammps(
+    cfg: &Config,
+    state: &System,
+    steps: u64,
+    skins: &[f64],
+    ranks: usize,
+) -> Result<(f64, f64)> {
     let dir = tempfile_dir()?;
     let mut best = (0.0, 0.0);
     for &skin in skins {
@@ -204,7 +217,7 @@ pub fn time_lammps(cfg: &Config, state: &System, steps: u64, skins: &[f64]) -> R
         std::fs::write(dir.join("state.data"), deck::data_file(state))
             .map_err(|e| Error::io(&dir, e))?;
         std::fs::write(dir.join("in.lanes"), text).map_err(|e| Error::io(&dir, e))?;
-        let log = runner::run_deck(&dir, "in.lanes", 1)?;
+        let log = runner::run_deck(&dir, "in.lanes", ranks)?;
         let text = std::fs::read_to_string(&log).map_err(|e| Error::io(&log, e))?;
         let secs: f64 = text
             .lines()
@@ -315,19 +328,28 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         let (verlet_parallel, _) = with_threads(threads, || {
             time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
         });
-        let mut lammps = None;
+        let (mut lammps, mut lammps_parallel) = (None, None);
         if lmp {
-            let (rate, skin) = time_lammps(&cfg, &state, steps, &[0.5, 1.0, 2.0, 3.0, 4.0, 5.0])?;
+            let skins = [0.5, 1.0, 2.0, 3.0, 4.0, 5.0];
+            let (rate, skin) = time_lammps(&cfg, &state, steps, &skins, 1)?;
             if rate > lammps_best {
                 (lammps_best, lammps_skin) = (rate, Some(skin));
             }
             lammps = Some(rate);
+            // The same deck on as many MPI ranks as the engine has threads (skipped without
+            // mpirun).
+            if threads > 1 {
+                lammps_parallel = time_lammps(&cfg, &state, steps, &[skin], threads)
+                    .ok()
+                    .map(|(r, _)| r);
+            }
         }
         rounds.push(Round {
             verlet,
             gear,
             verlet_parallel,
             lammps,
+            lammps_parallel,
         });
     }
     let best = |f: fn(&Round) -> f64| best(rounds.iter().map(f));
@@ -353,6 +375,17 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         engine_verlet_parallel: best(|r| r.verlet_parallel),
         parallel_speedup: ratio(|r| r.verlet_parallel / r.verlet),
         peak_rss_bytes: peak_rss(),
+        lammps_parallel: (rounds.iter().filter_map(|r| r.lammps_parallel))
+            .fold(None, |b: Option<f64>, r| Some(b.map_or(r, |b| b.max(r)))),
+        ratio_verlet_parallel: (!rounds.is_empty()
+            && rounds.iter().all(|r| r.lammps_parallel.is_some()))
+        .then(|| {
+            median(
+                rounds
+                    .iter()
+                    .map(|r| r.verlet_parallel / r.lammps_parallel.unwrap_or(f64::NAN)),
+            )
+        }),
         rounds,
     })
 }
