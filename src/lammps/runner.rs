@@ -61,7 +61,9 @@ impl Lmp {
         let mut cmd = Command::new(&self.binary);
         cmd.arg("-h").stdout(Stdio::null()).stderr(Stdio::null());
         match spawn(cmd, false) {
-            Ok(child) => matches!(wait_within(child, PROBE_LIMIT), Ok(Some(s)) if s.success()),
+            Ok(mut child) => {
+                matches!(wait_within(&mut child, PROBE_LIMIT), Ok(Some(s)) if s.success())
+            }
             Err(_) => false,
         }
     }
@@ -110,7 +112,7 @@ impl Lmp {
             .map_err(|e| Error::Lammps(format!("cannot start {}: {e}", self.binary.display())))?;
         // The pipes are drained on their own threads so that a chatty child never blocks.
         let (mut child, out, err) = drain(child);
-        let status = wait_within_mut(&mut child, self.time_limit)
+        let status = wait_within(&mut child, self.time_limit)
             .map_err(|e| Error::Lammps(format!("waiting for {}: {e}", self.binary.display())))?;
         let (out, err) = (
             out.join().unwrap_or_default(),
@@ -188,16 +190,9 @@ fn drain(
     (child, out, err)
 }
 
-fn wait_within(
-    mut child: Child,
-    limit: Duration,
-) -> std::io::Result<Option<std::process::ExitStatus>> {
-    wait_within_mut(&mut child, limit)
-}
-
 /// The child's exit status, or None when it ran past `limit` and was killed with its process
 /// group (SIGTERM, then SIGKILL after a second) and reaped.
-fn wait_within_mut(
+fn wait_within(
     child: &mut Child,
     limit: Duration,
 ) -> std::io::Result<Option<std::process::ExitStatus>> {

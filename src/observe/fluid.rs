@@ -241,17 +241,16 @@ impl Observer for FluidRecorder {
     }
 
     fn resume(&mut self, saved: Option<&str>, v: &View) -> Result<()> {
-        let s: RecorderState = super::saved_state(self.name(), saved)?;
         let rows = fluid(v).map_or(0, |f| f.ns.params.ny);
-        if !(s.sum.is_empty() || (s.sum.len() == rows && s.sum2.len() == rows)) {
-            return Err(crate::Error::io(
-                "checkpoint",
-                format!(
-                    "the {}'s profile sums do not have the fluid's {rows} rows",
-                    self.name()
-                ),
-            ));
-        }
+        let s: RecorderState =
+            super::saved_state_fitting(self.name(), saved, |s: &RecorderState| {
+                match s.sum.is_empty() || (s.sum.len() == rows && s.sum2.len() == rows) {
+                    true => Ok(()),
+                    false => Err(format!(
+                        "its profile sums do not have the fluid's {rows} rows"
+                    )),
+                }
+            })?;
         self.out.resume(&s.file)?;
         self.flow_rates = s.flow_rates;
         self.sum = s.sum;

@@ -143,12 +143,9 @@ impl Observer for LastGood {
         struct Saved {
             held: Option<System>,
         }
-        let saved: Saved = super::saved_state(self.name(), saved)?;
-        if let Some(held) = &saved.held {
-            held.check().map_err(|e| {
-                crate::Error::io("checkpoint", format!("the {}'s state: {e}", self.name()))
-            })?;
-        }
+        let saved: Saved = super::saved_state_fitting(self.name(), saved, |s: &Saved| {
+            s.held.as_ref().map_or(Ok(()), System::check)
+        })?;
         self.state = saved.held.unwrap_or_else(|| v.state.clone());
         Ok(())
     }

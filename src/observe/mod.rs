@@ -31,6 +31,18 @@ fn saved_state<T: serde::de::DeserializeOwned>(name: &str, saved: Option<&str>) 
         .map_err(|e| crate::Error::io("checkpoint", format!("the {name}'s state: {e}")))
 }
 
+/// [`saved_state`], then `fits` (whether the state fits the run it is resumed into), its
+/// refusal reported as the state's.
+fn saved_state_fitting<T: serde::de::DeserializeOwned>(
+    name: &str,
+    saved: Option<&str>,
+    fits: impl FnOnce(&T) -> std::result::Result<(), String>,
+) -> Result<T> {
+    let state = saved_state(name, saved)?;
+    fits(&state).map_err(|e| crate::Error::io("checkpoint", format!("the {name}'s state: {e}")))?;
+    Ok(state)
+}
+
 /// Which steps of a run (1..=steps) an observer is called after.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Trigger {

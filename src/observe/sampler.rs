@@ -235,19 +235,14 @@ impl Observer for Sampler {
     }
 
     fn resume(&mut self, saved: Option<&str>, v: &View) -> Result<()> {
-        let s: SamplerState = super::saved_state(self.name(), saved)?;
-        if s.first.is_none() {
-            return Err(crate::Error::io(
-                "checkpoint",
-                format!(
-                    "the {}'s state holds no first sample (a run's checkpoint always does)",
-                    self.name()
-                ),
-            ));
-        }
-        (s.profiles.fits(&Strips::measure(v.state, 1.0))).map_err(|e| {
-            crate::Error::io("checkpoint", format!("the {}'s state: {e}", self.name()))
-        })?;
+        let strips = Strips::measure(v.state, 1.0);
+        let s: SamplerState =
+            super::saved_state_fitting(self.name(), saved, |s: &SamplerState| {
+                if s.first.is_none() {
+                    return Err("no first sample (a run's checkpoint always holds one)".into());
+                }
+                s.profiles.fits(&strips)
+            })?;
         self.out.resume(&s.file)?;
         self.first = s.first;
         self.delta_series = s.delta_series;
