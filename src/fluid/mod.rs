@@ -346,16 +346,21 @@ impl NavierStokes {
             if i >= n { i - n } else { i }
         };
         let right = |i: i32, n: i32| if i + 1 == n { 1 - n } else { 1 };
+        // The node below a point on the grid shifted by half a cell, and the fraction there,
+        // from the node i below it on the unshifted grid and the fraction t.
+        let half = |i: i32, t: f64, n: i32| {
+            if t >= 0.5 {
+                (i, t - 0.5)
+            } else {
+                (wrap(i - 1, n), t + 0.5)
+            }
+        };
         // x: the u nodes at i h, the v nodes at (i + 1/2) h.
         let gx = x.x * inv_h;
         let fx = gx.floor();
         let tu = gx - fx;
         let iu = wrap(fx as i32, nx);
-        let (iv, tv) = if tu >= 0.5 {
-            (iu, tu - 0.5)
-        } else {
-            (wrap(iu - 1, nx), tu + 0.5)
-        };
+        let (iv, tv) = half(iu, tu, nx);
         let gy = x.y * inv_h;
         // y: rows (lower row, its offset to the upper in rows, fraction), u at (j + 1/2) h, v
         // at j h.
@@ -364,11 +369,7 @@ impl NavierStokes {
                 let fy = gy.floor();
                 let t = gy - fy;
                 let jv = wrap(fy as i32, ny);
-                let (ju, tu_y) = if t >= 0.5 {
-                    (jv, t - 0.5)
-                } else {
-                    (wrap(jv - 1, ny), t + 0.5)
-                };
+                let (ju, tu_y) = half(jv, t, ny);
                 (ju, right(ju, ny), tu_y, jv, right(jv, ny), t)
             }
             FluidBoundary::Walls { .. } => {
