@@ -69,6 +69,12 @@ fn default_config(overrides: &[&str]) -> Config {
     Config::load(None, &o).expect("the default config with the fuzzing overrides")
 }
 
+/// How the default config reads a state file (made once: the targets call it per input).
+fn default_fit() -> &'static crate::io::initial::Fit {
+    static FIT: OnceLock<crate::io::initial::Fit> = OnceLock::new();
+    FIT.get_or_init(|| crate::recipe::fit(&default_config(&[])))
+}
+
 /// A TOML config: refused in one line, or accepted, and then the TOML lanes writes of it
 /// (`config.toml` of a run) reads back as the same config.
 pub fn config(text: &str) -> Result<()> {
@@ -82,8 +88,8 @@ pub fn config(text: &str) -> Result<()> {
 /// A LAMMPS data file as `--initial`.
 pub fn data(bytes: &[u8]) -> Result<()> {
     let path = input("input.data", bytes);
-    let fit = crate::recipe::fit(&default_config(&[]));
-    let sys = one_line("data", crate::io::initial_state(&path, &fit))?;
+    let fit = default_fit();
+    let sys = one_line("data", crate::io::initial_state(&path, fit))?;
     valid("data", &sys);
     Ok(())
 }
@@ -91,8 +97,8 @@ pub fn data(bytes: &[u8]) -> Result<()> {
 /// A LAMMPS dump, as `--initial` (its last frame) and as `lanes analyze` reads it.
 pub fn dump(bytes: &[u8]) -> Result<()> {
     let path = input("input.lammpstrj", bytes);
-    let fit = crate::recipe::fit(&default_config(&[]));
-    let initial = one_line("dump", crate::io::initial_state(&path, &fit));
+    let fit = default_fit();
+    let initial = one_line("dump", crate::io::initial_state(&path, fit));
     if let Ok(sys) = &initial {
         valid("dump", sys);
     }
