@@ -50,6 +50,8 @@ pub mod recipe;
 pub mod reproduce;
 pub mod run;
 pub mod simulation;
+pub mod stats;
+pub mod sweep;
 pub mod system;
 
 pub use error::{Error, Result};

@@ -104,6 +104,43 @@ enum Command {
         #[arg(long, conflicts_with_all = ["scaling", "particles", "threads"])]
         fluid: bool,
     },
+    /// A parameter study: every combination of the --vary values, --seeds runs each, on all
+    /// cores, each run in its own folder, with sweep.csv (a row per run) and summary.csv (mean,
+    /// standard deviation and standard error per point). Run again with the same arguments, it
+    /// continues what is missing.
+    Sweep {
+        /// Base config file (TOML); the embedded default when absent.
+        config: Option<PathBuf>,
+        /// A key and its values, e.g. --vary fluid.viscosity=0.001,0.01,0.03 (repeatable: the
+        /// cartesian product).
+        #[arg(long = "vary", value_name = "KEY=V1,V2,...")]
+        vary: Vec<String>,
+        /// Runs per point, with seeds seed, seed + 1, ... (only the random start differs).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        seeds: u64,
+        /// Override one key in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output directory (sweep.json, sweep.csv, summary.csv, runs/).
+        #[arg(short, long, default_value = "lanes-sweep")]
+        out: PathBuf,
+        /// Runs at a time (default: the cores).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+        jobs: Option<u64>,
+        /// Write the pending runs as one lanes run command per line (plan.txt, configs/) for a
+        /// cluster's scheduler instead of running them.
+        #[arg(long, conflicts_with = "collect")]
+        plan: bool,
+        /// Build sweep.csv and summary.csv from the finished run folders (after a --plan).
+        #[arg(long)]
+        collect: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Replace another sweep's outputs in the output folder (only lanes' own files).
+        #[arg(long)]
+        force: bool,
+    },
     /// The paper's figures (Figs. 5, 6, 7) and a report, into a folder, using all cores.
     Reproduce {
         /// Output directory.
@@ -288,6 +325,67 @@ fn dispatch(cmd: Command) -> Result<()> {
             })?;
             print!("{report}");
             println!("figures and runs in {}", out.display());
+            Ok(())
+        }
+        Command::Sweep {
+            config,
+            vary,
+            seeds,
+            set,
+            out,
+            jobs,
+            plan,
+            collect,
+            quiet,
+            force,
+        } => {
+            let (text, source) = match &config {
+                None => (DEFAULT_TOML.to_string(), "default config".to_string()),
+                Some(p) => (
+                    std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?,
+                    p.display().to_string(),
+                ),
+            };
+            let spec = lanes::sweep::Spec {
+                config: text,
+                set,
+                vary: (vary.iter().map(|v| lanes::sweep::Vary::parse(v))).collect::<Result<_>>()?,
+                seeds,
+            };
+            let mode = match (plan, collect) {
+                (true, _) => lanes::sweep::Mode::Plan,
+                (_, true) => lanes::sweep::Mode::Collect,
+                _ => lanes::sweep::Mode::Run,
+            };
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let o = lanes::sweep::Options {
+                out_dir: out.clone(),
+                jobs: jobs.map_or(cores, |j| j as usize),
+                progress: !quiet,
+                replace: force,
+                mode,
+            };
+            let r = lanes::sweep::sweep(&spec, &source, &o)?;
+            if mode == lanes::sweep::Mode::Plan {
+                for line in &r.plan {
+                    println!("{line}");
+                }
+                eprintln!(
+                    "{} of {} runs pending, one command per line in {} (then lanes sweep ... --collect)",
+                    r.plan.len(),
+                    r.runs,
+                    out.join("plan.txt").display()
+                );
+                return Ok(());
+            }
+            print!("{}", lanes::sweep::points_table(&spec, &r.points));
+            println!(
+                "{} runs ({} run now{}); tables in {}",
+                r.runs,
+                r.ran,
+                if r.written { "" } else { ", tables unchanged" },
+                out.display()
+            );
             Ok(())
         }
         Command::Bench {

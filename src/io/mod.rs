@@ -252,6 +252,36 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
+/// The named numeric columns of a CSV table lanes wrote (a header line, then rows of numbers),
+/// row by row; a missing column or a field that is not a number is an error naming the file
+/// and line.
+pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let index: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            (header.iter().position(|h| h == n))
+                .ok_or_else(|| Error::io(path, format!("has no column `{n}`")))
+        })
+        .collect::<Result<_>>()?;
+    let mut rows = vec![];
+    for (k, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        let row = (index.iter())
+            .map(|&i| fields.get(i).and_then(|f| f.trim().parse::<f64>().ok()))
+            .collect::<Option<Vec<f64>>>()
+            .ok_or_else(|| Error::Parse {
+                path: path.to_path_buf(),
+                line: k + 2,
+                message: format!("expected numbers in the columns {}", names.join(", ")),
+            })?;
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
 /// [`write_atomic`], the contents flushed to the disk before the rename (a checkpoint's files:
 /// after a crash of the machine the name holds the old contents or the new, whole).
 pub fn write_durable(path: &Path, contents: &[u8]) -> Result<()> {
