@@ -85,7 +85,8 @@ enum Command {
         #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
         repeat: u64,
         /// Scaling instead: the standard case scaled to each of these disk counts (e.g.
-        /// 1000,10000,100000,1000000), Verlet on one thread and on --threads, the sizes back to
+        /// 1000,10000,100000,1000000), Verlet on one thread and on --threads, and LAMMPS up to
+        /// 10^5 disks on one rank (best skin of 1-4) and on --threads ranks, the sizes back to
         /// back in every round.
         #[arg(long, value_delimiter = ',', value_name = "N,N,...",
               value_parser = clap::value_parser!(u64).range(100..=100_000_000))]
@@ -141,18 +142,31 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// The paper's figures (Figs. 5, 6, 7) and a report, into a folder, using all cores.
+    /// The paper's results with statistics (Figs. 3-7, several seeds per point, error bars,
+    /// the collapse test) and report.md with a row per claim, on all cores; run again with the
+    /// same options, it continues a killed reproduction.
     Reproduce {
         /// Output directory.
         #[arg(short, long, default_value = "lanes-reproduce")]
         out: PathBuf,
-        /// Shorten every run by this factor (1 = the paper's run lengths).
-        #[arg(long, default_value_t = 1.0)]
-        strain_scale: f64,
-        /// Box side instead of 100 (for a quick look).
-        #[arg(long = "box")]
-        box_size: Option<f64>,
-        /// Replace an earlier reproduction in the output folder (only its own files).
+        /// Boxes of 50 x 50 and 4 seeds per point (about a minute on 2 cores) instead of
+        /// 100 x 100 and 10.
+        #[arg(long)]
+        quick: bool,
+        /// Also delta_inf for c = 0.4, 0.5, 0.6, 0.7 against zeta and zeta / ell (Appendix B).
+        #[arg(long)]
+        extended: bool,
+        /// Seeds per point instead of 10 (quick: 4).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(2..=10_000))]
+        seeds: Option<u64>,
+        /// Runs at a time (default: the cores).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+        jobs: Option<u64>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Replace an earlier reproduction of other options in the output folder (only its own
+        /// files).
         #[arg(long)]
         force: bool,
     },
@@ -306,25 +320,25 @@ fn dispatch(cmd: Command) -> Result<()> {
         Command::Lammps { command } => lammps(command),
         Command::Reproduce {
             out,
-            strain_scale,
-            box_size,
+            quick,
+            extended,
+            seeds,
+            jobs,
+            quiet,
             force,
         } => {
-            if !(strain_scale > 0.0 && strain_scale <= 1.0) {
-                return Err(Error::config(
-                    "--strain-scale",
-                    strain_scale,
-                    "must lie in (0, 1]",
-                ));
-            }
-            let report = lanes::reproduce::reproduce(&lanes::reproduce::ReproduceOptions {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let r = lanes::reproduce::reproduce(&lanes::reproduce::ReproduceOptions {
                 out_dir: out.clone(),
-                strain_scale,
-                box_size,
+                quick,
+                extended,
+                seeds,
+                jobs: jobs.map_or(cores, |j| j as usize),
+                progress: !quiet,
                 replace: force,
             })?;
-            print!("{report}");
-            println!("figures and runs in {}", out.display());
+            print!("{}", r.report);
+            println!("figures, report.md and runs in {}", out.display());
             Ok(())
         }
         Command::Sweep {
@@ -359,13 +373,12 @@ fn dispatch(cmd: Command) -> Result<()> {
             };
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let o = lanes::sweep::Options {
-                out_dir: out.clone(),
                 jobs: jobs.map_or(cores, |j| j as usize),
                 progress: !quiet,
                 replace: force,
                 mode,
             };
-            let r = lanes::sweep::sweep(&spec, &source, &o)?;
+            let r = lanes::sweep::sweep(&spec, &source, &out, &o)?;
             if mode == lanes::sweep::Mode::Plan {
                 for line in &r.plan {
                     println!("{line}");
@@ -445,6 +458,8 @@ fn dispatch(cmd: Command) -> Result<()> {
                     threads,
                     repeat: repeat as usize,
                     states,
+                    with_lammps: !no_lammps,
+                    lammps_max: 100_000,
                 };
                 return bench_scaling(&o, json);
             }
@@ -598,6 +613,8 @@ fn verification_json(r: &lanes::lammps::verify::CaseResult, steps: u64) -> serde
         "tolerance": r.tolerance,
         "tolerance_steps": r.tolerance_steps,
         "statistics": r.statistics,
+        "native_integrator": r.native_integrator,
+        "native_statistics": r.native_statistics,
         "final_state": r.final_state,
         "mismatches": r.mismatches,
     })
@@ -642,8 +659,25 @@ fn bench_scaling(o: &lanes::bench::ScalingOptions, json: bool) -> Result<()> {
             Some(s) => (format!("{best_parallel:.3e}"), format!("{s:.2}x")),
             None => ("-".into(), "-".into()),
         };
+        let lammps = match (row.vs_lammps, row.lammps_skin) {
+            (Some(v), Some(skin)) => {
+                let mut t = format!(
+                    "  LAMMPS {:.3e} (skin {skin}): {v:.1}x",
+                    lanes::bench::best(row.lammps.iter().copied())
+                );
+                if let Some(vp) = row.vs_lammps_parallel {
+                    t.push_str(&format!(
+                        "; {} ranks {:.3e}: {vp:.1}x",
+                        r.threads,
+                        lanes::bench::best(row.lammps_parallel.iter().copied())
+                    ));
+                }
+                t
+            }
+            _ => String::new(),
+        };
         println!(
-            "  {:>9}  {:>6}  {:>10.3e}  {p:>10}  {s:>16}  {:>7.3}",
+            "  {:>9}  {:>6}  {:>10.3e}  {p:>10}  {s:>16}  {:>7.3}{lammps}",
             row.particles, row.steps, row.verlet_best, row.builds_per_step
         );
     }

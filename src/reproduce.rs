@@ -1,267 +1,1030 @@
-//! `lanes reproduce`: the paper's results from its configs, run side by side on all cores:
-//! delta(t) for four viscosities (Fig. 5), the final delta against zeta for several viscosities
-//! and shear rates (Fig. 6), the Poiseuille channel at c = 0.4 and 0.6 (Fig. 7), with pictures,
-//! CSV tables and a short report.
+//! `lanes reproduce`: the paper's results as sweeps with several seeds per point (one queue on
+//! all cores), with statistics: the snapshot sequences of Figs. 3 and 4, delta(t) for four
+//! viscosities with a band of one standard deviation (Fig. 5), delta_inf against zeta for the
+//! constant-gdot and constant-eta series with standard errors and a test of their collapse
+//! (Fig. 6), the Poiseuille channel at c = 0.4 and 0.6 (Fig. 7), and `report.md` with a row per
+//! claim of the paper. `--quick` is the same on smaller boxes with fewer seeds (minutes);
+//! `--extended` adds the question of Appendix B (zeta / ell across area fractions).
+//!
+//! Every part is a [`crate::sweep`] in a sub-folder: a killed reproduction run again with the
+//! same options continues where it was.
 
-use crate::config::{BoundaryKind, Config};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
-use crate::plot::{self, Series};
-use crate::run::{self, RunOptions, Start, Summary};
-use rayon::prelude::*;
+use crate::plot::{self, Spread};
+use crate::stats::{self, Stats};
+use crate::sweep::{self, Job, Mode, Outcome, Spec, Vary};
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// One run of the reproduction.
-#[derive(Debug, Clone)]
-struct Job {
-    name: String,
-    config: Config,
-}
-
-/// Options: `strain_scale` shortens every run (1 = the paper's lengths), `box_size` overrides
-/// the 100 x 100 box (for quick checks).
+/// Options of a reproduction.
 #[derive(Debug, Clone)]
 pub struct ReproduceOptions {
     pub out_dir: PathBuf,
-    pub strain_scale: f64,
-    pub box_size: Option<f64>,
-    /// Replace an earlier reproduction's outputs in the folder (`--force`).
+    /// Smaller boxes and fewer seeds.
+    pub quick: bool,
+    /// Also the area-fraction series of Appendix B.
+    pub extended: bool,
+    /// Seeds per point instead of the scale's (10, quick 4).
+    pub seeds: Option<u64>,
+    /// Runs at a time.
+    pub jobs: usize,
+    pub progress: bool,
+    /// Replace another reproduction's outputs in the folder (`--force`).
     pub replace: bool,
 }
 
-/// The files `lanes reproduce` writes: its report and figures, and a `lanes run` folder per
-/// run (`fig5_*`, `fig6_*`, `fig7_*`).
+/// The sizes of a reproduction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Scale {
+    pub box_size: f64,
+    pub strain: f64,
+    pub channel_strain: f64,
+    pub seeds: u64,
+    pub extended: bool,
+}
+
+impl Scale {
+    pub fn of(o: &ReproduceOptions) -> Scale {
+        let (box_size, seeds) = if o.quick { (50.0, 4) } else { (100.0, 10) };
+        Scale {
+            box_size,
+            strain: 220.0,
+            channel_strain: 100.0,
+            seeds: o.seeds.unwrap_or(seeds),
+            extended: o.extended,
+        }
+    }
+}
+
+/// The viscosities of the constant-gdot series (gdot = 0.01): Fig. 5's four and three more,
+/// so that the zeta of each point of the constant-eta series is also one of this series'.
+pub const ETAS: [f64; 7] = [0.001, 0.0025, 0.004, 0.005, 0.01, 0.02, 0.03];
+/// Fig. 5's viscosities.
+pub const FIG5_ETAS: [f64; 4] = [0.001, 0.004, 0.01, 0.03];
+/// The shear rates of the constant-eta series (eta = 0.01).
+pub const GDOTS: [f64; 4] = [0.005, 0.01, 0.02, 0.04];
+/// The channel's area fractions (Fig. 7).
+pub const CHANNEL_C: [f64; 2] = [0.4, 0.6];
+/// The area fractions of the extended series (Appendix B).
+pub const AREA_C: [f64; 4] = [0.4, 0.5, 0.6, 0.7];
+/// Three species of radii 1, 2, 4 (the paper's ratio 4 between the extremes) with numbers
+/// 1 : 1/4 : 1/16, so that each holds the same area.
+pub const THREE_SPECIES: [(f64, f64); 3] = [(1.0, 1.0), (2.0, 0.25), (4.0, 0.0625)];
+/// Classes of the continuous radius distribution: uniform in number between 1 and 4.
+pub const CONTINUUM_CLASSES: usize = 16;
+
+/// The continuous distribution as [`CONTINUUM_CLASSES`] species (radius ratio, number ratio).
+pub fn continuum() -> Vec<(f64, f64)> {
+    (0..CONTINUUM_CLASSES)
+        .map(|k| (1.0 + 3.0 * k as f64 / (CONTINUUM_CLASSES - 1) as f64, 1.0))
+        .collect()
+}
+
+/// The files of a reproduction: its manifest, report and figures, and its sweeps' folders.
 pub const OUTPUTS: crate::io::Outputs = crate::io::Outputs {
     program: "lanes reproduce",
     names: &[
+        "reproduce.json",
         "report.md",
+        "fig3_snapshots.png",
+        "fig4_snapshots.png",
         "fig5_delta_t.png",
+        "fig5_delta_t.csv",
         "fig6_collapse.csv",
         "fig6_collapse.png",
+        "fig7_snapshots.png",
+        "appB_zeta.png",
+        "appB_zeta_over_ell.png",
+        "appB.csv",
+        "species_delta.png",
+        "species_delta.csv",
     ],
     patterns: &[("fig7_", ".png")],
-    folders: &[("fig", "", &run::OUTPUTS)],
+    folders: &[
+        ("shear_", "", &sweep::OUTPUTS),
+        ("channel", "", &sweep::OUTPUTS),
+        ("fig", "", &sweep::OUTPUTS),
+        ("area", "", &sweep::OUTPUTS),
+        ("species3", "", &sweep::OUTPUTS),
+        ("continuum", "", &sweep::OUTPUTS),
+    ],
 };
 
-fn shear(eta: f64, gdot: f64, o: &ReproduceOptions) -> Config {
-    let mut c = Config::default();
-    c.fluid.viscosity = eta;
-    c.fluid.shear_rate = gdot;
-    c.run.strain = 220.0 * o.strain_scale;
-    c.output.trajectory_every = 0;
-    if let Some(l) = o.box_size {
-        c.system.box_size = [l, l];
-    }
-    c
+/// `reproduce.json`: the scale, so that a reproduction of other options is not mixed in.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Manifest {
+    format: String,
+    scale: Scale,
 }
 
-fn jobs(o: &ReproduceOptions) -> Vec<Job> {
-    let mut v = vec![];
-    for eta in [0.001, 0.004, 0.01, 0.03] {
-        v.push(Job {
-            name: format!("fig5_eta{eta}"),
-            config: shear(eta, 0.01, o),
-        });
-    }
-    for eta in [0.002, 0.006, 0.02] {
-        v.push(Job {
-            name: format!("fig6_eta{eta}"),
-            config: shear(eta, 0.01, o),
-        });
-    }
-    for gdot in [0.005, 0.02, 0.04] {
-        v.push(Job {
-            name: format!("fig6_gdot{gdot}"),
-            config: shear(0.01, gdot, o),
-        });
-    }
-    for c in [0.4, 0.6] {
-        let mut cfg = shear(0.01, 0.01, o);
-        cfg.system.boundary = BoundaryKind::Walls;
-        cfg.fluid.flow = "poiseuille".into();
-        cfg.system.area_fraction = c;
-        cfg.run.strain = 100.0 * o.strain_scale;
-        v.push(Job {
-            name: format!("fig7_c{c}"),
-            config: cfg,
-        });
+/// One claim of the paper, its words, what lanes measured, and whether that agrees.
+#[derive(Debug, Clone)]
+pub struct Claim {
+    pub claim: String,
+    pub paper: String,
+    pub measured: String,
+    pub agrees: bool,
+}
+
+/// A point with its error bar: (x, y, error).
+type Bar = (f64, f64, f64);
+/// A varied value and the statistics of its point.
+type Valued = (f64, Stats);
+
+/// The numbers of a reproduction.
+#[derive(Debug, Clone)]
+pub struct Reproduction {
+    pub report: String,
+    pub claims: Vec<Claim>,
+    /// The constant-gdot series: (eta, zeta_paper, delta_inf statistics).
+    pub by_eta: Vec<(f64, f64, Stats)>,
+    /// The constant-eta series: (gdot, zeta_paper, delta_inf statistics).
+    pub by_gdot: Vec<(f64, f64, Stats)>,
+    /// The F-test of one common curve against one per series (None: too few points).
+    pub collapse: Option<stats::NestedF>,
+}
+
+/// The sweeps of a reproduction: (folder, spec).
+fn specs(s: &Scale) -> Vec<(&'static str, Spec)> {
+    let common = |pictures: bool| -> Vec<String> {
+        vec![
+            format!("system.box=[{0:?},{0:?}]", s.box_size),
+            format!("run.strain={:?}", s.strain),
+            "output.trajectory_every=0".into(),
+            format!("output.pictures={pictures}"),
+        ]
+    };
+    let spec = |set: Vec<String>, vary: Vec<Vary>, seeds: u64| Spec {
+        config: crate::config::DEFAULT_TOML.into(),
+        set,
+        vary,
+        seeds,
+    };
+    let vary = |key: &str, v: &[f64]| Vary {
+        key: key.into(),
+        values: v.iter().map(|x| format!("{x:?}")).collect(),
+    };
+    let channel = |c: &[f64], pictures: bool| {
+        let mut set = common(pictures);
+        set.extend([
+            "system.boundary=walls".to_string(),
+            "fluid.flow=poiseuille".into(),
+            format!("run.strain={:?}", s.channel_strain),
+        ]);
+        spec(set, vec![vary("system.area_fraction", c)], s.seeds)
+    };
+    let mut v = vec![
+        (
+            "shear_eta",
+            spec(common(false), vec![vary("fluid.viscosity", &ETAS)], s.seeds),
+        ),
+        (
+            "shear_gdot",
+            // Seeds apart from the other series', so that its point at eta = gdot = 0.01 is
+            // an independent sample.
+            spec(
+                [common(false), vec!["seed=1001".into()]].concat(),
+                vec![vary("fluid.shear_rate", &GDOTS)],
+                s.seeds,
+            ),
+        ),
+        ("channel", channel(&CHANNEL_C, true)),
+        (
+            "fig3",
+            spec(
+                [common(true), vec!["fluid.viscosity=0.001".into()]].concat(),
+                vec![],
+                1,
+            ),
+        ),
+        (
+            "fig4",
+            spec(
+                [common(true), vec!["fluid.viscosity=0.01".into()]].concat(),
+                vec![],
+                1,
+            ),
+        ),
+    ];
+    if s.extended {
+        let species = |list: &[(f64, f64)]| {
+            let tables: Vec<String> = (list.iter().enumerate())
+                .map(|(k, (r, n))| {
+                    format!(
+                        "{{name=\"s{}\",radius_ratio={r:?},number_ratio={n:?}}}",
+                        k + 1
+                    )
+                })
+                .collect();
+            format!("species=[{}]", tables.join(","))
+        };
+        for (name, list) in [
+            ("species3", THREE_SPECIES.to_vec()),
+            ("continuum", continuum()),
+        ] {
+            v.push((
+                name,
+                spec(
+                    [common(false), vec![species(&list)]].concat(),
+                    vec![vary("fluid.viscosity", &FIG5_ETAS)],
+                    s.seeds,
+                ),
+            ));
+        }
+        v.push((
+            "area",
+            spec(
+                common(false),
+                vec![
+                    vary("system.area_fraction", &AREA_C),
+                    vary("fluid.viscosity", &ETAS),
+                ],
+                s.seeds,
+            ),
+        ));
     }
     v
 }
 
-fn read_series(path: &Path, col: usize) -> Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    Ok(text
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let t: Vec<&str> = l.split(',').collect();
-            Some((t.get(2)?.parse().ok()?, t.get(col)?.parse().ok()?))
+/// The folder: new, a reproduction of the same scale (continued), or another's (refused
+/// unless `replace`).
+fn claim(o: &ReproduceOptions, scale: &Scale) -> Result<bool> {
+    let path = o.out_dir.join("reproduce.json");
+    let replace = match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            let old: Option<Manifest> = serde_json::from_str(&text).ok();
+            match old {
+                Some(m) if m.scale == *scale => return Ok(false),
+                _ if o.replace => true,
+                Some(m) => {
+                    return Err(Error::io(
+                        &o.out_dir,
+                        format!(
+                            "holds the outputs of an earlier lanes reproduce of other options ({}, {} seeds{}); give the same options to continue it, another output folder or --force to replace them",
+                            if m.scale.box_size < 100.0 {
+                                "--quick"
+                            } else {
+                                "full"
+                            },
+                            m.scale.seeds,
+                            if m.scale.extended { ", --extended" } else { "" }
+                        ),
+                    ));
+                }
+                None => return Err(Error::io(&path, "not a lanes reproduce manifest")),
+            }
+        }
+        Err(_) => o.replace,
+    };
+    crate::io::Outputs::claim(&OUTPUTS, &o.out_dir, replace)?;
+    let m = Manifest {
+        format: "lanes reproduce".into(),
+        scale: *scale,
+    };
+    let json = serde_json::to_string_pretty(&m).map_err(|e| Error::io(&path, e))?;
+    write_atomic(&path, json.as_bytes())?;
+    Ok(true)
+}
+
+/// Run (or continue) everything into `o.out_dir`, then draw the figures and write the report.
+pub fn reproduce(o: &ReproduceOptions) -> Result<Reproduction> {
+    let scale = Scale::of(o);
+    claim(o, &scale)?;
+    let specs = specs(&scale);
+    let source = "default config";
+    let jobs: Vec<Job> = (specs.iter())
+        .map(|(name, spec)| Job {
+            spec,
+            source,
+            dir: o.out_dir.join(name),
+        })
+        .collect();
+    let sweep_options = sweep::Options {
+        jobs: o.jobs,
+        progress: o.progress,
+        replace: true,
+        mode: Mode::Run,
+    };
+    let outcomes = sweep::sweep_all(&jobs, &sweep_options)?;
+    let done = Done {
+        names: specs.iter().map(|s| s.0).collect(),
+        outcomes,
+        root: o.out_dir.clone(),
+    };
+    Figures {
+        dir: &o.out_dir,
+        scale,
+    }
+    .draw(&done)
+}
+
+/// The finished sweeps of a reproduction, by folder name.
+struct Done {
+    names: Vec<&'static str>,
+    outcomes: Vec<Outcome>,
+    root: PathBuf,
+}
+
+impl Done {
+    /// The sweep in folder `name`: its outcome and folder.
+    fn get(&self, name: &str) -> (&Outcome, PathBuf) {
+        let k = (self.names.iter())
+            .position(|n| *n == name)
+            .expect("a sweep of the reproduction");
+        (&self.outcomes[k], self.root.join(name))
+    }
+}
+
+/// The figures and the report from the finished sweeps.
+struct Figures<'a> {
+    dir: &'a Path,
+    scale: Scale,
+}
+
+/// The value of a sweep point's first varied key as a number.
+fn value(p: &sweep::Point, k: usize) -> f64 {
+    p.values[k].parse().unwrap_or(f64::NAN)
+}
+
+/// The rows of the run folders of a point (the runs of `point` in `outcome`).
+fn folders(outcome: &Outcome, dir: &Path, point: usize) -> Vec<PathBuf> {
+    (outcome.rows.iter())
+        .filter(|r| r.point == point)
+        .map(|r| dir.join("runs").join(&r.name))
+        .collect()
+}
+
+/// Mean and standard deviation over runs of a column of their CSV tables, row by row (the
+/// runs' tables have the same rows; the shortest decides): (x, mean, std) per row.
+fn mean_rows(files: &[PathBuf], x: &str, y: &str) -> Result<Vec<(f64, f64, f64)>> {
+    let tables: Vec<Vec<Vec<f64>>> = (files.iter())
+        .map(|f| crate::io::read_columns(f, &[x, y]))
+        .collect::<Result<_>>()?;
+    let rows = tables.iter().map(Vec::len).min().unwrap_or(0);
+    Ok((0..rows)
+        .map(|i| {
+            let s = Stats::of(&tables.iter().map(|t| t[i][1]).collect::<Vec<_>>());
+            (tables[0][i][0], s.mean, s.std)
         })
         .collect())
 }
 
-/// Run everything into `o.out_dir`; returns the report text.
-pub fn reproduce(o: &ReproduceOptions) -> Result<String> {
-    OUTPUTS.claim(&o.out_dir, o.replace)?;
-    let jobs = jobs(o);
-    let results: Vec<Result<Summary>> = jobs
-        .par_iter()
-        .map(|j| {
-            let opts = RunOptions {
-                out_dir: o.out_dir.join(&j.name),
-                progress: false,
-                replace: true,
-            };
-            run::execute(&j.config, Start::Prepare, &opts)
-        })
-        .collect();
-    let mut done = vec![];
-    for (j, r) in jobs.iter().zip(results) {
-        done.push((
-            j,
-            r.map_err(|e| Error::Verification(format!("{}: {e}", j.name)))?,
-        ));
-    }
-    let mut report = String::from("# lanes reproduce: Santra, Schwarzer, Herrmann\n\n");
-    let _ = writeln!(
-        report,
-        "Runs of {} disks (box {}), strain scale {}.\n",
-        done[0].1.n_particles, done[0].0.config.system.box_size[0], o.strain_scale
-    );
+/// The height of a panel of [`panels`], in pixels (a snapshot is drawn 800 pixels high).
+const PANEL_HEIGHT: u32 = 400;
 
-    // Fig. 5: delta(t) for four viscosities.
-    let fig5: Vec<(String, Vec<(f64, f64)>)> = done
-        .iter()
-        .filter(|(j, _)| j.name.starts_with("fig5"))
-        .map(|(j, s)| {
-            let pts =
-                read_series(&o.out_dir.join(&j.name).join("timeseries.csv"), 3).unwrap_or_default();
-            (
-                format!(
-                    "eta = {}, zeta = {:.2}",
-                    j.config.fluid.viscosity, s.zeta_paper
-                ),
-                pts,
-            )
+/// Panels side by side in one grey picture (the PNGs at `paths`, the snapshots in grey,
+/// each scaled to [`PANEL_HEIGHT`] or the first's height if lower).
+fn panels(paths: &[PathBuf], out: &Path) -> Result<()> {
+    let images: Vec<image::GrayImage> = (paths.iter())
+        .map(|p| {
+            image::open(p)
+                .map(|i| i.to_luma8())
+                .map_err(|e| Error::io(p, format!("cannot read picture: {e}")))
+        })
+        .collect::<Result<_>>()?;
+    let height = images.first().map_or(1, |i| i.height()).min(PANEL_HEIGHT);
+    let images: Vec<image::GrayImage> = (images.into_iter())
+        .map(|i| {
+            let w = (i.width() as f64 * height as f64 / i.height() as f64).round() as u32;
+            image::imageops::resize(&i, w.max(1), height, image::imageops::FilterType::Triangle)
         })
         .collect();
-    let series: Vec<Series> = fig5
-        .iter()
-        .map(|(l, p)| Series {
-            label: l.clone(),
-            points: p,
-        })
-        .collect();
-    plot::lines(
-        &o.out_dir.join("fig5_delta_t.png"),
-        "Fig. 5: segregation parameter",
-        "gdot t",
-        "delta",
-        &series,
-    )?;
-    report.push_str("## Fig. 5: delta(t), gdot = 0.01\n\n| eta | zeta (paper's convention) | delta at start | final delta (mean over the last fifth) |\n| --- | --- | --- | --- |\n");
-    for (j, s) in done.iter().filter(|(j, _)| j.name.starts_with("fig5")) {
-        let _ = writeln!(
-            report,
-            "| {} | {:.3} | {:.3} | {:.3} |",
-            j.config.fluid.viscosity, s.zeta_paper, s.delta_initial, s.delta_final_window_mean
-        );
+    let width: u32 = images.iter().map(|i| i.width()).sum();
+    let mut canvas = image::GrayImage::from_pixel(width.max(1), height, image::Luma([255]));
+    let mut x = 0;
+    for i in &images {
+        image::imageops::replace(&mut canvas, i, x as i64, 0);
+        x += i.width();
     }
+    let tmp = crate::io::temp_name(out).with_extension("png");
+    canvas
+        .save_with_format(&tmp, image::ImageFormat::Png)
+        .map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, out).map_err(|e| Error::io(out, e))
+}
 
-    // Fig. 6: final delta against zeta.
-    let mut csv = String::from("name,eta,gdot,zeta,zeta_paper,delta_final\n");
-    let (mut by_eta, mut by_gdot) = (vec![], vec![]);
-    for (j, s) in done.iter().filter(|(j, _)| !j.name.starts_with("fig7")) {
+fn pm(s: &Stats) -> String {
+    format!("{:.3} ± {:.3}", s.mean, s.se)
+}
+
+impl Figures<'_> {
+    fn draw(&self, by: &Done) -> Result<Reproduction> {
+        let s = &self.scale;
+        let mut r = String::from("# lanes reproduce: Santra, Schwarzer, Herrmann\n\n");
+        let (eta_sweep, eta_dir) = by.get("shear_eta");
+        let n =
+            crate::config::Config::load(None, &[format!("system.box=[{0:?},{0:?}]", s.box_size)])?
+                .species_counts()
+                .iter()
+                .sum::<usize>();
         let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{}",
-            j.name,
-            j.config.fluid.viscosity,
-            j.config.fluid.shear_rate,
-            s.zeta,
-            s.zeta_paper,
-            s.delta_final_window_mean
+            r,
+            "Shear runs of {n} disks (box {0} x {0}, c = 0.6) to gdot t = {1}, the channel to gdot t = {2}; {3} seeds per point. \
+             delta_inf is the mean delta over the last fifth of a run; ± is the standard error of the mean over the seeds; \
+             zeta is the paper's convention (Eq. zeta-final, mu in units of the small disk's mass).\n",
+            s.box_size, s.strain, s.channel_strain, s.seeds
         );
-        let p = (s.zeta_paper.log10(), s.delta_final_window_mean);
-        if j.config.fluid.shear_rate == 0.01 {
-            by_eta.push(p);
+        let mut claims = vec![];
+
+        // Figs. 3 and 4: the snapshot sequences.
+        for (fig, strains) in [("fig3", vec![0, 195]), ("fig4", vec![0, 20, 70, 110, 220])] {
+            let run = by.get(fig).1.join("runs").join("seed=1");
+            let paths: Vec<PathBuf> = (strains.iter())
+                .map(|&k| match k {
+                    0 => run.join("snapshot_initial.png"),
+                    k => run.join(format!("snapshot_strain_{k:03}.png")),
+                })
+                .collect();
+            panels(&paths, &self.dir.join(format!("{fig}_snapshots.png")))?;
         }
-        if j.config.fluid.viscosity == 0.01 {
-            by_gdot.push(p);
-        }
-    }
-    by_eta.sort_by(|a, b| a.0.total_cmp(&b.0));
-    by_gdot.sort_by(|a, b| a.0.total_cmp(&b.0));
-    write_atomic(&o.out_dir.join("fig6_collapse.csv"), csv.as_bytes())?;
-    plot::points(
-        &o.out_dir.join("fig6_collapse.png"),
-        "Fig. 6: final delta against zeta",
-        "log10 zeta (paper's convention)",
-        "delta",
-        &[
-            Series {
-                label: "gdot = 0.01, eta varied".into(),
-                points: &by_eta,
-            },
-            Series {
-                label: "eta = 0.01, gdot varied".into(),
-                points: &by_gdot,
-            },
-        ],
-    )?;
-    report.push_str("\n## Fig. 6: final delta against zeta\n\n| run | eta | gdot | zeta (paper) | final delta |\n| --- | --- | --- | --- | --- |\n");
-    let mut rows: Vec<_> = done
-        .iter()
-        .filter(|(j, _)| !j.name.starts_with("fig7"))
-        .collect();
-    rows.sort_by(|a, b| a.1.zeta_paper.total_cmp(&b.1.zeta_paper));
-    for (j, s) in rows {
-        let _ = writeln!(
-            report,
-            "| {} | {} | {} | {:.3} | {:.3} |",
-            j.name,
-            j.config.fluid.viscosity,
-            j.config.fluid.shear_rate,
-            s.zeta_paper,
-            s.delta_final_window_mean
-        );
-    }
+        r.push_str("## Figs. 3 and 4: snapshots\n\n`fig3_snapshots.png` (eta = 0.001, gdot t = 0 and 195) and `fig4_snapshots.png` (eta = 0.01, gdot t = 0, 20, 70, 110, 220), seed 1.\n\n");
 
-    // Fig. 7: Poiseuille concentration profiles.
-    report.push_str("\n## Fig. 7: Poiseuille channel, eta = 0.01, gdot(L/4) = 0.01\n\n| c | area fraction, middle fifth | within L/10 of the walls | small / big area fraction in the 3 strips at each wall |\n| --- | --- | --- | --- |\n");
-    for (j, _) in done.iter().filter(|(j, _)| j.name.starts_with("fig7")) {
-        let path = o.out_dir.join(&j.name).join("profiles.csv");
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let rows: Vec<Vec<f64>> = text
-            .lines()
-            .skip(1)
-            .map(|l| {
-                l.split(',')
-                    .map(|t| t.parse().unwrap_or(f64::NAN))
-                    .collect()
+        // Fig. 5: delta(t), mean over seeds with a band of one standard deviation.
+        let mut bands = vec![];
+        let mut csv = String::from("eta,zeta_paper,strain,delta_mean,delta_std\n");
+        r.push_str("## Fig. 5: delta(t), gdot = 0.01\n\n| eta | zeta | delta at start | delta_inf | std over seeds | std / delta_inf |\n| --- | --- | --- | --- | --- | --- |\n");
+        for (k, p) in eta_sweep.points.iter().enumerate() {
+            let eta = value(p, 0);
+            if !FIG5_ETAS.contains(&eta) {
+                continue;
+            }
+            let files: Vec<PathBuf> = (folders(eta_sweep, &eta_dir, k).iter())
+                .map(|f| f.join("timeseries.csv"))
+                .collect();
+            let rows = mean_rows(&files, "strain", "delta")?;
+            for (x, m, sd) in &rows {
+                let _ = writeln!(csv, "{eta},{},{x},{m},{sd}", p.zeta_paper);
+            }
+            bands.push((format!("eta = {eta}, zeta = {:.2}", p.zeta_paper), rows));
+            let _ = writeln!(
+                r,
+                "| {eta} | {:.3} | {:.3} | {} | {:.3} | {:.2} |",
+                p.zeta_paper,
+                p.delta_initial.mean,
+                pm(&p.delta_inf),
+                p.delta_inf.std,
+                p.delta_inf.std / p.delta_inf.mean
+            );
+        }
+        write_atomic(&self.dir.join("fig5_delta_t.csv"), csv.as_bytes())?;
+        let spreads: Vec<Spread> = (bands.iter())
+            .map(|(l, p)| Spread {
+                label: l.clone(),
+                points: p,
+                markers: false,
             })
             .collect();
-        let n = rows.len();
-        let mean = |range: &[usize], col: usize| {
-            range.iter().map(|&k| rows[k][col]).sum::<f64>() / range.len() as f64
-        };
-        let middle: Vec<usize> = (2 * n / 5..3 * n / 5).collect();
-        let walls: Vec<usize> = (0..n / 10).chain(n - n / 10..n).collect();
-        let edge: Vec<usize> = (0..3).chain(n - 3..n).collect();
-        // Columns: y, a_small, a_big, c, ...
-        let _ = writeln!(
-            report,
-            "| {} | {:.3} | {:.3} | {:.3} / {:.3} |",
-            j.config.system.area_fraction,
-            mean(&middle, 3),
-            mean(&walls, 3),
-            mean(&edge, 1),
-            mean(&edge, 2)
+        plot::with_spread(
+            &self.dir.join("fig5_delta_t.png"),
+            &format!(
+                "Fig. 5: delta(t), mean and one standard deviation over {} seeds",
+                s.seeds
+            ),
+            "gdot t",
+            "delta",
+            &spreads,
+        )?;
+        let fig5: Vec<&sweep::Point> = (eta_sweep.points.iter())
+            .filter(|p| FIG5_ETAS.contains(&value(p, 0)))
+            .collect();
+        let zetas: Vec<String> = fig5
+            .iter()
+            .map(|p| format!("{:.3}", p.zeta_paper))
+            .collect();
+        let expected = [2.5, 0.63, 0.25, 0.08];
+        claims.push(Claim {
+            claim: "Fig. 5's zeta values".into(),
+            paper: "eta = 0.001, 0.004, 0.01, 0.03 correspond to zeta ≈ 2.5, 0.63, 0.25, 0.08"
+                .into(),
+            measured: format!("zeta = {}", zetas.join(", ")),
+            agrees: (fig5.iter().zip(expected)).all(|(p, z)| (p.zeta_paper / z - 1.0).abs() < 0.05),
+        });
+        // Saturation: the last fifth against the fifth before, in units of the total rise.
+        let mut sat = vec![];
+        for (eta, rows) in FIG5_ETAS.iter().zip(&bands) {
+            let rows = &rows.1;
+            let m = rows.len();
+            let mean = |a: usize, b: usize| {
+                rows[a..b].iter().map(|p| p.1).sum::<f64>() / (b - a).max(1) as f64
+            };
+            let (d3, d4) = (mean(3 * m / 5, 4 * m / 5), mean(4 * m / 5, m));
+            let rise = d4 - rows.first().map_or(0.0, |p| p.1);
+            sat.push((eta, d4 - d3, rise));
+        }
+        claims.push(Claim {
+            claim: "delta(t) saturates".into(),
+            paper: "an initially fast size segregation process which becomes slower and slower and finally saturates to a value delta_inf that depends on zeta".into(),
+            measured: format!(
+                "change of the seed-mean delta from the fourth fifth of the run to the last: {}",
+                (sat.iter())
+                    .map(|(eta, d, rise)| format!("eta {eta}: {d:+.3} ({:.0}% of the rise {rise:.3})", 100.0 * d / rise))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+            agrees: sat.iter().all(|(_, d, rise)| d.abs() <= 0.25 * rise.abs().max(0.02)),
+        });
+        let small = fig5.last().copied();
+        let large = fig5.first().copied();
+        if let (Some(small), Some(large)) = (small, large) {
+            let w = stats::welch(&small.delta_inf, &large.delta_inf);
+            claims.push(Claim {
+                claim: "bands at small zeta, none at zeta = 2.5".into(),
+                paper: "at small zeta the friction with the liquid is very large and causes ordering in bands ... parallel to the flow".into(),
+                measured: format!(
+                    "delta_inf {} at zeta {:.2} against {} at zeta {:.2} (start {:.3}): difference {:.3} ± {:.3}, t = {:.1}",
+                    pm(&small.delta_inf), small.zeta_paper, pm(&large.delta_inf), large.zeta_paper,
+                    small.delta_initial.mean, w.difference, w.se, w.t
+                ),
+                agrees: w.difference > 2.0 * w.se,
+            });
+            // At large zeta: delta_inf against the same runs' initial delta, seed by seed.
+            let rows: Vec<&sweep::Row> = (eta_sweep.rows.iter())
+                .filter(|row| row.values[0].parse::<f64>().ok() == Some(0.001))
+                .collect();
+            let gain = Stats::of(
+                &rows
+                    .iter()
+                    .map(|r| r.delta_inf - r.delta_initial)
+                    .collect::<Vec<_>>(),
+            );
+            let total = stats::welch(&small.delta_inf, &small.delta_initial);
+            claims.push(Claim {
+                claim: "no significant segregation at large zeta".into(),
+                paper: "At large zeta, the segregation does not increase significantly over the initial value".into(),
+                measured: format!(
+                    "at zeta {:.2}: delta_inf - delta_initial = {:.3} ± {:.3} (seed by seed), against {:.3} at zeta {:.2}",
+                    large.zeta_paper, gain.mean, gain.se, total.difference, small.zeta_paper
+                ),
+                agrees: gain.mean < 2.0 * gain.se,
+            });
+        }
+
+        // Fig. 6: delta_inf against zeta, both series, and the collapse test.
+        let (gdot_sweep, _) = by.get("shear_gdot");
+        let by_eta: Vec<(f64, f64, Stats)> = (eta_sweep.points.iter())
+            .map(|p| (value(p, 0), p.zeta_paper, p.delta_inf))
+            .collect();
+        let by_gdot: Vec<(f64, f64, Stats)> = (gdot_sweep.points.iter())
+            .map(|p| (value(p, 0), p.zeta_paper, p.delta_inf))
+            .collect();
+        let mut csv = String::from(
+            "series,eta,gdot,zeta,zeta_paper,seeds,delta_inf_mean,delta_inf_std,delta_inf_se\n",
         );
+        for (series, sw) in [("gdot=0.01", eta_sweep), ("eta=0.01", gdot_sweep)] {
+            for p in &sw.points {
+                let (eta, gdot) = match series {
+                    "gdot=0.01" => (value(p, 0), 0.01),
+                    _ => (0.01, value(p, 0)),
+                };
+                let d = &p.delta_inf;
+                let _ = writeln!(
+                    csv,
+                    "{series},{eta},{gdot},{},{},{},{},{},{}",
+                    p.zeta, p.zeta_paper, d.n, d.mean, d.std, d.se
+                );
+            }
+        }
+        write_atomic(&self.dir.join("fig6_collapse.csv"), csv.as_bytes())?;
+        let pts = |v: &[(f64, f64, Stats)]| -> Vec<(f64, f64, f64)> {
+            v.iter()
+                .map(|(_, z, d)| (z.log10(), d.mean, d.se))
+                .collect()
+        };
+        let (pe, pg) = (pts(&by_eta), pts(&by_gdot));
+        plot::with_spread(
+            &self.dir.join("fig6_collapse.png"),
+            &format!(
+                "Fig. 6: delta_inf against zeta, mean and standard error over {} seeds",
+                s.seeds
+            ),
+            "log10 zeta (paper's convention)",
+            "delta_inf",
+            &[
+                Spread {
+                    label: "gdot = 0.01, eta varied".into(),
+                    points: &pe,
+                    markers: true,
+                },
+                Spread {
+                    label: "eta = 0.01, gdot varied".into(),
+                    points: &pg,
+                    markers: true,
+                },
+            ],
+        )?;
+        r.push_str("\n## Fig. 6: delta_inf against zeta\n\n| zeta | gdot = 0.01, eta varied | eta = 0.01, gdot varied | difference / its standard error (Welch t) | p |\n| --- | --- | --- | --- | --- |\n");
+        let mut rows: Vec<(f64, Option<Valued>, Option<Valued>)> = vec![];
+        for &(eta, z, d) in &by_eta {
+            rows.push((z, Some((eta, d)), None));
+        }
+        for &(gdot, z, d) in &by_gdot {
+            match rows.iter_mut().find(|r| (r.0 / z - 1.0).abs() < 1e-6) {
+                Some(row) => row.2 = Some((gdot, d)),
+                None => rows.push((z, None, Some((gdot, d)))),
+            }
+        }
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut pairs = vec![];
+        for (z, a, b) in &rows {
+            let cell = |x: &Option<(f64, Stats)>, what: &str| match x {
+                Some((v, d)) => format!("{} ({what} = {v})", pm(d)),
+                None => String::new(),
+            };
+            let (t, p) = match (a, b) {
+                (Some(a), Some(b)) => {
+                    let w = stats::welch(&a.1, &b.1);
+                    pairs.push((*z, w));
+                    (format!("{:.2}", w.t), format!("{:.2}", w.p))
+                }
+                _ => (String::new(), String::new()),
+            };
+            let _ = writeln!(
+                r,
+                "| {z:.3} | {} | {} | {t} | {p} |",
+                cell(a, "eta"),
+                cell(b, "gdot")
+            );
+        }
+        // The common-curve test over the zeta range both series cover.
+        let (lo, hi) = by_gdot.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+        let lo = lo.max(by_eta.iter().map(|p| p.1).fold(f64::MAX, f64::min));
+        let hi = hi.min(by_eta.iter().map(|p| p.1).fold(f64::MIN, f64::max));
+        let mut samples = vec![];
+        for (g, sw) in [eta_sweep, gdot_sweep].iter().enumerate() {
+            for row in &sw.rows {
+                if row.zeta_paper >= lo * (1.0 - 1e-9) && row.zeta_paper <= hi * (1.0 + 1e-9) {
+                    samples.push((row.zeta_paper.ln(), row.delta_inf, g));
+                }
+            }
+        }
+        let collapse = stats::common_curve_test(&samples, 2);
+        let worst = pairs.iter().map(|p| p.1.t.abs()).fold(0.0, f64::max);
+        match &collapse {
+            Some(f) => {
+                let _ = writeln!(
+                    r,
+                    "\nCollapse test over zeta in [{lo:.3}, {hi:.3}] ({} runs): one quadratic in ln zeta through both series against one per series, \
+                     F = {:.2} with ({}, {}) degrees of freedom, p = {:.3} (residual sums of squares {:.4} and {:.4}). \
+                     At the {} zetas both series share, the largest |t| is {worst:.2}.\n",
+                    samples.len(),
+                    f.f,
+                    f.dof_numerator,
+                    f.dof_denominator,
+                    f.p,
+                    f.rss_common,
+                    f.rss_separate,
+                    pairs.len()
+                );
+                claims.push(Claim {
+                    claim: "the two series collapse onto one curve of zeta".into(),
+                    paper: "Final values of delta plotted vs. viscous length zeta ... for several values of viscosity and shear rate (Fig. 6; the scatter is rather large)".into(),
+                    measured: format!(
+                        "F-test of one curve against two over zeta {lo:.3}-{hi:.3}: p = {:.3}; Welch t at the shared zetas: {}",
+                        f.p,
+                        pairs.iter().map(|(z, w)| format!("{z:.3}: {:.2}", w.t)).collect::<Vec<_>>().join(", ")
+                    ),
+                    agrees: f.p >= 0.05,
+                });
+            }
+            None => r.push_str("\nToo few runs for the collapse test.\n"),
+        }
+        let scatter: Vec<f64> = (eta_sweep.points.iter().chain(&gdot_sweep.points))
+            .map(|p| p.delta_inf.std / p.delta_inf.mean)
+            .filter(|x| x.is_finite())
+            .collect();
+        let sc = Stats::of(&scatter);
+        let (smin, smax) = scatter
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        claims.push(Claim {
+            claim: "sample-to-sample scatter of about 0.2 delta_inf".into(),
+            paper: "the sample-to-sample fluctuations are large and values of 0.2 delta_inf are typical in samples of size 100 x 100".into(),
+            measured: format!(
+                "delta_std / delta_inf over the {} shear points: mean {:.2}, from {smin:.2} to {smax:.2} (box {})",
+                scatter.len(), sc.mean, s.box_size
+            ),
+            // "About 0.2": within 30%.
+            agrees: (0.14..=0.26).contains(&sc.mean),
+        });
+        let trend = {
+            let first = by_eta.last().map(|p| p.2);
+            let last = by_eta.first().map(|p| p.2);
+            (first, last)
+        };
+        if let (Some(a), Some(b)) = trend {
+            let w = stats::welch(&a, &b);
+            let rho = spearman(&by_eta.iter().map(|p| (p.1, p.2.mean)).collect::<Vec<_>>());
+            claims.push(Claim {
+                claim: "delta_inf falls as zeta grows".into(),
+                paper: "The decreasing dependence of delta_inf on zeta, which demonstrates the mixing or destabilizing effects of large zeta (Fig. 6)".into(),
+                measured: format!(
+                    "constant-gdot series: Spearman's rank correlation of delta_inf with zeta {rho:.2}; smallest against largest zeta: {:.3} ± {:.3}",
+                    w.difference, w.se
+                ),
+                agrees: rho < 0.0 && w.difference > 2.0 * w.se,
+            });
+        }
+
+        // Fig. 7: the channel.
+        let (ch, ch_dir) = by.get("channel");
+        r.push_str("\n## Fig. 7: Poiseuille channel, eta = 0.01, gdot(L/4) = 0.01\n\n| c | area fraction, middle fifth | within L/10 of the walls | small-disk share of the area in the 3 strips at each wall | overall |\n| --- | --- | --- | --- | --- |\n");
+        let mut snaps = vec![];
+        let mut gathering = vec![];
+        for (k, p) in ch.points.iter().enumerate() {
+            let c = value(p, 0);
+            let runs = folders(ch, &ch_dir, k);
+            let files: Vec<PathBuf> = runs.iter().map(|f| f.join("profiles.csv")).collect();
+            let cols = ["a_small", "a_big", "c"].map(|col| mean_rows(&files, "y", col));
+            let [a_s, a_b, total] = cols;
+            let (a_s, a_b, total) = (a_s?, a_b?, total?);
+            let m = total.len();
+            let mean = |v: &[(f64, f64, f64)], idx: &[usize]| {
+                idx.iter().map(|&i| v[i].1).sum::<f64>() / idx.len() as f64
+            };
+            let middle: Vec<usize> = (2 * m / 5..3 * m / 5).collect();
+            let walls: Vec<usize> = (0..m / 10).chain(m - m / 10..m).collect();
+            let edge: Vec<usize> = (0..3).chain(m - 3..m).collect();
+            let all: Vec<usize> = (0..m).collect();
+            let share = |idx: &[usize]| mean(&a_s, idx) / (mean(&a_s, idx) + mean(&a_b, idx));
+            let _ = writeln!(
+                r,
+                "| {c} | {:.3} | {:.3} | {:.3} | {:.3} |",
+                mean(&total, &middle),
+                mean(&total, &walls),
+                share(&edge),
+                share(&all)
+            );
+            gathering.push((
+                c,
+                mean(&total, &middle),
+                mean(&total, &walls),
+                share(&edge),
+                share(&all),
+            ));
+            let spreads = [("small", &a_s), ("big", &a_b), ("all", &total)].map(|(l, v)| Spread {
+                label: format!("{l} disks"),
+                points: v,
+                markers: false,
+            });
+            plot::with_spread(
+                &self.dir.join(format!("fig7_profiles_c{c}.png")),
+                &format!(
+                    "Fig. 7: area fraction across the channel, c = {c}, mean and std over {} seeds",
+                    s.seeds
+                ),
+                "y",
+                "area fraction",
+                &spreads,
+            )?;
+            snaps.push(runs[0].join("snapshot_final.png"));
+        }
+        panels(&snaps, &self.dir.join("fig7_snapshots.png"))?;
+        claims.push(Claim {
+            claim: "Poiseuille: the disks gather in the centre, small disks at the walls".into(),
+            paper: "(Fig. 7) stationary configurations with imposed parabolic Poiseuille flow at c = 0.4 and 0.6".into(),
+            measured: (gathering.iter())
+                .map(|(c, mid, wall, edge, all)| format!("c = {c}: middle fifth {mid:.3} against {wall:.3} near the walls; small-disk share at the walls {edge:.3} against {all:.3} overall"))
+                .collect::<Vec<_>>()
+                .join("; "),
+            agrees: gathering.iter().all(|(_, mid, wall, edge, all)| mid > wall && edge > all),
+        });
+
+        if s.extended {
+            self.appendix_b(by, &mut r, &mut claims)?;
+            self.species(by, &mut r)?;
+        }
+
+        r.push_str("\n## The paper's claims\n\n| claim | the paper | lanes measured | agrees |\n| --- | --- | --- | --- |\n");
+        for c in &claims {
+            let _ = writeln!(
+                r,
+                "| {} | {} | {} | {} |",
+                c.claim,
+                c.paper,
+                c.measured,
+                if c.agrees { "yes" } else { "no" }
+            );
+        }
+        r.push_str("\nEach point's runs are in the sweep folders (`shear_eta/`, `shear_gdot/`, `channel/`, `fig3/`, `fig4/`), with `sweep.csv` and `summary.csv`.\n");
+        write_atomic(&self.dir.join("report.md"), r.as_bytes())?;
+        Ok(Reproduction {
+            report: r,
+            claims,
+            by_eta,
+            by_gdot,
+            collapse,
+        })
     }
-    report.push_str("\nEach run's folder holds its snapshots, delta(t), profiles and summary.\n");
-    write_atomic(&o.out_dir.join("report.md"), report.as_bytes())?;
-    Ok(report)
+
+    /// Appendix B: delta_inf for c = 0.4 ... 0.7 against zeta and against zeta / ell, ell / r =
+    /// c0 / c - 1 (c0 = pi / 4), and which of the two collapses the curves better: the residual
+    /// standard deviation about one common quadratic in the log of the variable.
+    fn appendix_b(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
+        let (area, _) = by.get("area");
+        let ell = |c: f64| std::f64::consts::FRAC_PI_4 / c - 1.0;
+        let mut csv = String::from(
+            "c,ell,eta,zeta_paper,zeta_over_ell,seeds,delta_inf_mean,delta_inf_std,delta_inf_se\n",
+        );
+        let mut by_c: Vec<(f64, Vec<Bar>, Vec<Bar>)> = vec![];
+        for p in &area.points {
+            let (c, eta) = (value(p, 0), value(p, 1));
+            let d = &p.delta_inf;
+            let _ = writeln!(
+                csv,
+                "{c},{},{eta},{},{},{},{},{},{}",
+                ell(c),
+                p.zeta_paper,
+                p.zeta_paper / ell(c),
+                d.n,
+                d.mean,
+                d.std,
+                d.se
+            );
+            if by_c.last().is_none_or(|b| b.0 != c) {
+                by_c.push((c, vec![], vec![]));
+            }
+            let b = by_c.last_mut().expect("pushed");
+            b.1.push((p.zeta_paper.log10(), d.mean, d.se));
+            b.2.push(((p.zeta_paper / ell(c)).log10(), d.mean, d.se));
+        }
+        write_atomic(&self.dir.join("appB.csv"), csv.as_bytes())?;
+        for (k, (file, x)) in [
+            ("appB_zeta.png", "log10 zeta"),
+            ("appB_zeta_over_ell.png", "log10 (zeta / ell)"),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let spreads: Vec<Spread> = (by_c.iter())
+                .map(|(c, a, b)| Spread {
+                    label: format!("c = {c} (ell = {:.3})", ell(*c)),
+                    points: if k == 0 { a } else { b },
+                    markers: true,
+                })
+                .collect();
+            plot::with_spread(
+                &self.dir.join(file),
+                "Appendix B: delta_inf across area fractions",
+                x,
+                "delta_inf",
+                &spreads,
+            )?;
+        }
+        // The spread about a common curve: residual standard deviation of one quadratic through
+        // every run, in each variable.
+        let samples = |scaled: bool| -> Vec<(f64, f64, usize)> {
+            (area.rows.iter())
+                .map(|row| {
+                    let c: f64 = row.values[0].parse().unwrap_or(f64::NAN);
+                    let x = if scaled {
+                        row.zeta_paper / ell(c)
+                    } else {
+                        row.zeta_paper
+                    };
+                    let group = AREA_C.iter().position(|&a| a == c).unwrap_or(0);
+                    (x.ln(), row.delta_inf, group)
+                })
+                .collect()
+        };
+        let (plain, scaled) = (samples(false), samples(true));
+        let (s_plain, s_scaled) = (
+            stats::residual_std(&plain, 2),
+            stats::residual_std(&scaled, 2),
+        );
+        // The floor: one curve per c (the same for both variables, which differ by a shift of
+        // ln ell within each c), and the F-test of one curve against one per c.
+        let (f_plain, f_scaled) = (
+            stats::common_curve_test(&plain, 2),
+            stats::common_curve_test(&scaled, 2),
+        );
+        let floor = f_plain.map_or(f64::NAN, |f| {
+            (f.rss_separate / f.dof_denominator as f64).sqrt()
+        });
+        let p = |f: Option<stats::NestedF>| {
+            f.map_or("n/a".to_string(), |f| {
+                format!("F = {:.1}, p = {:.2e}", f.f, f.p)
+            })
+        };
+        let _ = writeln!(
+            r,
+            "\n## Appendix B: zeta / ell across area fractions\n\n`appB_zeta.png` and `appB_zeta_over_ell.png`, table `appB.csv`. \
+             ell / r = c0 / c - 1, c0 = pi / 4 (ell = {}). The residual standard deviation of delta_inf (every run) about one quadratic in ln x through all c: \
+             x = zeta: {s_plain:.4}; x = zeta / ell: {s_scaled:.4}; with one quadratic per c (the floor of the seeds' scatter): {floor:.4}. \
+             One curve against one per c: x = zeta: {}; x = zeta / ell: {}.\n",
+            AREA_C
+                .iter()
+                .map(|&c| format!("{:.3} at c = {c}", ell(c)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            p(f_plain),
+            p(f_scaled)
+        );
+        claims.push(Claim {
+            claim: "zeta / ell as a scaling variable across area fractions (Appendix B)".into(),
+            paper: "we presume that zeta / ell may be a good scaling variable, even at different area fractions. This may be an interesting question to investigate".into(),
+            measured: format!(
+                "spread about one common curve: {s_plain:.4} against zeta, {s_scaled:.4} against zeta / ell, {floor:.4} with a curve per c; one curve against one per c: {} (zeta), {} (zeta / ell)",
+                p(f_plain),
+                p(f_scaled)
+            ),
+            agrees: s_scaled < s_plain,
+        });
+        Ok(())
+    }
+}
+
+impl Figures<'_> {
+    /// More than two species: delta (by size, [`crate::analysis::Strips::delta_by_size`]) at
+    /// Fig. 5's viscosities for two species, three, and a continuous radius distribution.
+    fn species(&self, by: &Done, r: &mut String) -> Result<()> {
+        let mut csv = String::from(
+            "system,eta,zeta_paper,seeds,delta_initial_mean,delta_inf_mean,delta_inf_std,delta_inf_se\n",
+        );
+        let mut curves = vec![];
+        r.push_str("\n## More than two species: delta by size\n\n\
+            delta generalised to any number of species: the standard deviation over the strips of sum_k w_k a_k, with w_k = ((r_k - r_min) - (r_max - r_k)) / (r_max - r_min) \
+            (-1 for the smallest species, +1 for the biggest); for two species it is the paper's delta, bitwise (`analysis::tests`). \
+            Three species: radii 1, 2, 4 with numbers 1 : 1/4 : 1/16 (equal areas); the continuum: 16 classes of radii uniform in number from 1 to 4. \
+            zeta is that of the smallest and biggest species.\n\n\
+            | system | eta | zeta | delta at start | delta_inf |\n| --- | --- | --- | --- | --- |\n");
+        for (name, label) in [
+            ("shear_eta", "two species"),
+            ("species3", "three species"),
+            ("continuum", "continuum (16 classes)"),
+        ] {
+            let (sw, _) = by.get(name);
+            let mut pts = vec![];
+            for p in sw
+                .points
+                .iter()
+                .filter(|p| FIG5_ETAS.contains(&value(p, 0)))
+            {
+                let d = &p.delta_inf;
+                let _ = writeln!(
+                    csv,
+                    "{name},{},{},{},{},{},{},{}",
+                    value(p, 0),
+                    p.zeta_paper,
+                    d.n,
+                    p.delta_initial.mean,
+                    d.mean,
+                    d.std,
+                    d.se
+                );
+                let _ = writeln!(
+                    r,
+                    "| {label} | {} | {:.3} | {:.3} | {} |",
+                    value(p, 0),
+                    p.zeta_paper,
+                    p.delta_initial.mean,
+                    pm(d)
+                );
+                pts.push((p.zeta_paper.log10(), d.mean, d.se));
+            }
+            curves.push((label, pts));
+        }
+        write_atomic(&self.dir.join("species_delta.csv"), csv.as_bytes())?;
+        let spreads: Vec<Spread> = (curves.iter())
+            .map(|(l, p)| Spread {
+                label: l.to_string(),
+                points: p,
+                markers: true,
+            })
+            .collect();
+        plot::with_spread(
+            &self.dir.join("species_delta.png"),
+            "delta by size against zeta: two species, three, a continuum",
+            "log10 zeta (paper's convention)",
+            "delta_inf",
+            &spreads,
+        )
+    }
+}
+
+/// Spearman's rank correlation of the pairs (no ties expected; ties get their order's rank).
+fn spearman(v: &[(f64, f64)]) -> f64 {
+    let rank = |k: usize| -> Vec<f64> {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|&a, &b| {
+            let (x, y) = if k == 0 {
+                (v[a].0, v[b].0)
+            } else {
+                (v[a].1, v[b].1)
+            };
+            x.total_cmp(&y)
+        });
+        let mut r = vec![0.0; v.len()];
+        for (pos, &i) in idx.iter().enumerate() {
+            r[i] = pos as f64;
+        }
+        r
+    };
+    let (a, b) = (rank(0), rank(1));
+    let n = v.len() as f64;
+    let d2: f64 = a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum();
+    1.0 - 6.0 * d2 / (n * (n * n - 1.0))
 }

@@ -59,7 +59,7 @@ pub struct Summary {
     pub particle_steps_per_second: f64,
     pub neighbor_builds: u64,
     /// The deepest overlap of the run, in units of the smaller radius of the pair (a blow-up is
-    /// one beyond 1, or beyond the start's deepest).
+    /// one beyond 2, or beyond the start's deepest).
     pub max_overlap_ratio: f64,
     /// A solved fluid's numbers (Reynolds number, flow rates, flattening, stationarity).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
@@ -309,10 +309,13 @@ fn produce(config: &Config, from: From, opts: &RunOptions) -> Result<Summary> {
             let dt = config.integrator.dt;
             recipe::check_time_step("integrator.dt", dt, &sim.state, &sim.dynamics, eta)?;
             let (sys, d) = (&sim.state, &sim.dynamics);
-            // A blow-up is an overlap deeper than the smaller radius, or than the deepest
-            // overlap of the starting state if that is deeper (the elastic preparation stage
-            // can leave a few).
-            let overlap_limit = Some(d.forces.stats.max_overlap_ratio.max(1.0));
+            // A blow-up is an overlap deeper than the smaller diameter (a disk wholly inside a
+            // bigger one, or two equal disks past each other's centre: the contact law no
+            // longer describes them), or than the deepest overlap of the starting state if
+            // that is deeper. Overlaps of about the smaller radius are the model's own: the
+            // elastic preparation stage leaves up to 1.08 radii (a 50 x 50 box, seed 4), and
+            // hard collisions at gdot = 0.04 reach 1.01 radii and part again as any other.
+            let overlap_limit = Some(d.forces.stats.max_overlap_ratio.max(2.0));
             let v_scale = (0..sys.len())
                 .map(|i| crate::flow::velocity_x(d.forces.flow.as_ref(), sys.pos[i].y).abs())
                 .fold(0.0, f64::max)

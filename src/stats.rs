@@ -99,27 +99,8 @@ pub fn common_curve_test(points: &[Sample], degree: usize) -> Option<NestedF> {
             return None;
         }
     }
-    let rss = |columns: usize, row: &dyn Fn(&Sample, &mut [f64])| -> Option<f64> {
-        let mut a = nalgebra::DMatrix::<f64>::zeros(n, columns);
-        let b = nalgebra::DVector::from_iterator(n, points.iter().map(|p| p.1));
-        let mut r = vec![0.0; columns];
-        for (i, p) in points.iter().enumerate() {
-            r.iter_mut().for_each(|v| *v = 0.0);
-            row(p, &mut r);
-            for (j, v) in r.iter().enumerate() {
-                a[(i, j)] = *v;
-            }
-        }
-        let coef = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
-        Some((a * coef - b).norm_squared())
-    };
-    let powers = |x: f64, out: &mut [f64]| {
-        let mut v = 1.0;
-        for o in out.iter_mut() {
-            *o = v;
-            v *= x;
-        }
-    };
+    let rss =
+        |columns: usize, row: &dyn Fn(&Sample, &mut [f64])| least_squares_rss(points, columns, row);
     let rss_common = rss(per, &|p, r| powers(p.0, r))?;
     let rss_separate = rss(p_sep, &|p, r| {
         powers(p.0, &mut r[p.2 * per..(p.2 + 1) * per])
@@ -138,6 +119,48 @@ pub fn common_curve_test(points: &[Sample], degree: usize) -> Option<NestedF> {
         dof_denominator: d2,
         p,
     })
+}
+
+/// The residual standard deviation sqrt(RSS / (n - p)) of one least-squares polynomial of
+/// degree `degree` through the points `(x, y, _)` (NaN when n <= p).
+pub fn residual_std(points: &[Sample], degree: usize) -> f64 {
+    let p = degree + 1;
+    let common: Vec<Sample> = points.iter().map(|s| (s.0, s.1, 0)).collect();
+    match least_squares_rss(&common, p, &|s, r| powers(s.0, r)) {
+        Some(rss) if points.len() > p => (rss / (points.len() - p) as f64).sqrt(),
+        _ => f64::NAN,
+    }
+}
+
+/// 1, x, x^2, ... into `out`.
+fn powers(x: f64, out: &mut [f64]) {
+    let mut v = 1.0;
+    for o in out.iter_mut() {
+        *o = v;
+        v *= x;
+    }
+}
+
+/// The residual sum of squares of the least-squares fit of y on the `columns` regressors that
+/// `row` writes for each point.
+fn least_squares_rss(
+    points: &[Sample],
+    columns: usize,
+    row: &dyn Fn(&Sample, &mut [f64]),
+) -> Option<f64> {
+    let n = points.len();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(n, columns);
+    let b = nalgebra::DVector::from_iterator(n, points.iter().map(|p| p.1));
+    let mut r = vec![0.0; columns];
+    for (i, p) in points.iter().enumerate() {
+        r.iter_mut().for_each(|v| *v = 0.0);
+        row(p, &mut r);
+        for (j, v) in r.iter().enumerate() {
+            a[(i, j)] = *v;
+        }
+    }
+    let coef = a.clone().svd(true, true).solve(&b, 1e-12).ok()?;
+    Some((a * coef - b).norm_squared())
 }
 
 #[cfg(test)]
@@ -190,5 +213,12 @@ mod tests {
         assert!(a.p < 1e-10, "{a:?}");
         // Too few points per group for the degree: no test.
         assert!(common_curve_test(&same[..6], 2).is_none());
+        // The residual spread about one curve: small for one line, the offset's half for two.
+        assert!(residual_std(&same, 2) < 0.01);
+        assert!(
+            (residual_std(&apart, 2) - 0.25).abs() < 0.02,
+            "{}",
+            residual_std(&apart, 2)
+        );
     }
 }

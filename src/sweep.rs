@@ -235,7 +235,6 @@ pub enum Mode {
 /// Options of a sweep.
 #[derive(Debug, Clone)]
 pub struct Options {
-    pub out_dir: PathBuf,
     /// Runs at a time (default: the cores).
     pub jobs: usize,
     pub progress: bool,
@@ -317,77 +316,126 @@ fn status(dir: &Path, run: &SweepRun) -> Result<Status> {
     })
 }
 
-/// Run the sweep `spec` (the base config read from `source`, for messages) into `o.out_dir`.
-pub fn sweep(spec: &Spec, source: &str, o: &Options) -> Result<Outcome> {
-    let runs = spec.runs(source)?;
-    let dir = &o.out_dir;
-    claim(spec, source, o)?;
-    let folders: Vec<PathBuf> = runs
-        .iter()
-        .map(|r| dir.join("runs").join(&r.name))
-        .collect();
-    let states: Vec<Status> = (runs.iter().zip(&folders))
-        .map(|(r, f)| status(f, r))
-        .collect::<Result<_>>()?;
-    let pending: Vec<usize> = (0..runs.len())
-        .filter(|&k| states[k] != Status::Complete)
-        .collect();
-    let mut outcome = Outcome {
-        runs: runs.len(),
-        ran: 0,
-        rows: vec![],
-        points: vec![],
-        plan: vec![],
-        written: false,
+/// A sweep to run: what, the base config's source (for messages), and its folder.
+#[derive(Debug, Clone)]
+pub struct Job<'a> {
+    pub spec: &'a Spec,
+    pub source: &'a str,
+    pub dir: PathBuf,
+}
+
+/// Run the sweep `spec` (the base config read from `source`, for messages) into `dir`.
+pub fn sweep(spec: &Spec, source: &str, dir: &Path, o: &Options) -> Result<Outcome> {
+    let job = Job {
+        spec,
+        source,
+        dir: dir.to_path_buf(),
     };
-    match o.mode {
-        Mode::Plan => {
-            outcome.plan = plan(&runs, &states, &pending, dir)?;
-            return Ok(outcome);
-        }
-        Mode::Collect if !pending.is_empty() => {
-            let first: Vec<&str> = (pending.iter().take(3))
-                .map(|&k| runs[k].name.as_str())
-                .collect();
-            return Err(Error::io(
-                dir.join("runs"),
-                format!(
-                    "{} of {} runs are not finished (no summary.json: {}{}); run them, or lanes sweep with the same arguments without --collect",
-                    pending.len(),
-                    runs.len(),
-                    first.join(" "),
-                    if pending.len() > 3 { " ..." } else { "" }
-                ),
-            ));
-        }
-        Mode::Collect => {}
-        Mode::Run => {
-            let tables = ["sweep.csv", "summary.csv"].map(|n| dir.join(n));
-            if pending.is_empty() && tables.iter().all(|t| t.exists()) {
-                (outcome.rows, outcome.points) = tables_of(spec, &runs, &folders)?;
-                return Ok(outcome);
-            }
-            execute(&runs, &folders, &states, &pending, o)?;
-            outcome.ran = pending.len();
-        }
+    Ok(sweep_all(&[job], o)?.remove(0))
+}
+
+/// Run several sweeps as one: their pending runs in one queue on the cores (the longest
+/// first), then each sweep's tables.
+pub fn sweep_all(sweeps: &[Job], o: &Options) -> Result<Vec<Outcome>> {
+    let mut all = vec![];
+    for job in sweeps {
+        let runs = job.spec.runs(job.source)?;
+        claim(job.spec, job.source, &job.dir, o)?;
+        let folders: Vec<PathBuf> = (runs.iter())
+            .map(|r| job.dir.join("runs").join(&r.name))
+            .collect();
+        let states: Vec<Status> = (runs.iter().zip(&folders))
+            .map(|(r, f)| status(f, r))
+            .collect::<Result<_>>()?;
+        all.push((runs, folders, states));
     }
-    (outcome.rows, outcome.points) = tables_of(spec, &runs, &folders)?;
-    write_atomic(
-        &dir.join("sweep.csv"),
-        sweep_csv(spec, &outcome.rows).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join("summary.csv"),
-        summary_csv(spec, &outcome.points).as_bytes(),
-    )?;
-    outcome.written = true;
-    Ok(outcome)
+    let pending = |k: usize| -> Vec<usize> {
+        (0..all[k].0.len())
+            .filter(|&i| all[k].2[i] != Status::Complete)
+            .collect()
+    };
+    let mut outcomes = vec![];
+    let mut queue: Vec<Task> = vec![];
+    let mut done = 0;
+    for (k, job) in sweeps.iter().enumerate() {
+        let (runs, folders, states) = &all[k];
+        let todo = pending(k);
+        let mut outcome = Outcome {
+            runs: runs.len(),
+            ran: 0,
+            rows: vec![],
+            points: vec![],
+            plan: vec![],
+            written: false,
+        };
+        match o.mode {
+            Mode::Plan => outcome.plan = plan(runs, states, &todo, &job.dir)?,
+            Mode::Collect if !todo.is_empty() => {
+                let first: Vec<&str> = (todo.iter().take(3))
+                    .map(|&i| runs[i].name.as_str())
+                    .collect();
+                return Err(Error::io(
+                    job.dir.join("runs"),
+                    format!(
+                        "{} of {} runs are not finished (no summary.json: {}{}); run them, or lanes sweep with the same arguments without --collect",
+                        todo.len(),
+                        runs.len(),
+                        first.join(" "),
+                        if todo.len() > 3 { " ..." } else { "" }
+                    ),
+                ));
+            }
+            Mode::Collect => {}
+            Mode::Run => {
+                outcome.ran = todo.len();
+                done += runs.len() - todo.len();
+                queue.extend(todo.iter().map(|&i| Task {
+                    config: &runs[i].config,
+                    folder: &folders[i],
+                    started: states[i] == Status::Started,
+                }));
+            }
+        }
+        outcomes.push(outcome);
+    }
+    if o.mode == Mode::Plan {
+        return Ok(outcomes);
+    }
+    // The longest runs first, so that the last ones running together are short.
+    queue.sort_by_key(|t| {
+        let n: usize = t.config.species_counts().iter().sum();
+        std::cmp::Reverse(t.config.production_steps() as u128 * n as u128)
+    });
+    execute(&queue, done, o)?;
+    for (k, job) in sweeps.iter().enumerate() {
+        let (runs, folders, _) = &all[k];
+        let outcome = &mut outcomes[k];
+        let tables = ["sweep.csv", "summary.csv"].map(|n| job.dir.join(n));
+        (outcome.rows, outcome.points) = tables_of(runs, folders)?;
+        if o.mode == Mode::Run && outcome.ran == 0 && tables.iter().all(|t| t.exists()) {
+            continue;
+        }
+        write_atomic(&tables[0], sweep_csv(job.spec, &outcome.rows).as_bytes())?;
+        write_atomic(
+            &tables[1],
+            summary_csv(job.spec, &outcome.points).as_bytes(),
+        )?;
+        outcome.written = true;
+    }
+    Ok(outcomes)
+}
+
+/// A run in the queue of [`sweep_all`].
+struct Task<'a> {
+    config: &'a Config,
+    folder: &'a Path,
+    /// Started before (run.json written): continued.
+    started: bool,
 }
 
 /// The folder for this spec: new (claimed, `sweep.json` written), or a sweep of the same
 /// arguments (continued), or another sweep's (refused unless `o.replace`).
-fn claim(spec: &Spec, source: &str, o: &Options) -> Result<()> {
-    let dir = &o.out_dir;
+fn claim(spec: &Spec, source: &str, dir: &Path, o: &Options) -> Result<()> {
     let path = dir.join("sweep.json");
     if path.exists() {
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
@@ -449,24 +497,17 @@ fn difference(old: &Spec, new: &Spec) -> String {
     crate::error::one_line(&text)
 }
 
-/// Run the pending runs, `o.jobs` at a time, each on its own one-thread pool (all the cores
-/// for one run left alone). A failed run does not stop the others; the first failure is
-/// reported after all have ended.
-fn execute(
-    runs: &[SweepRun],
-    folders: &[PathBuf],
-    states: &[Status],
-    pending: &[usize],
-    o: &Options,
-) -> Result<()> {
+/// Run the tasks, `o.jobs` at a time, each on its own one-thread pool (all the cores for one
+/// run left alone). A failed run does not stop the others; the first failure is reported after
+/// all have ended. `done`: the sweeps' runs complete before (for the progress bar).
+fn execute(queue: &[Task], done: usize, o: &Options) -> Result<()> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let bar = progress_bar(
-        o.progress,
-        runs.len() as u64,
-        (runs.len() - pending.len()) as u64,
-    );
-    let jobs = o.jobs.max(1).min(pending.len().max(1));
+    if queue.is_empty() {
+        return Ok(());
+    }
+    let bar = progress_bar(o.progress, (done + queue.len()) as u64, done as u64);
+    let jobs = o.jobs.max(1).min(queue.len());
     let threads = (o.jobs.max(1) / jobs).max(1);
     let next = AtomicUsize::new(0);
     let failures: Mutex<Vec<(usize, Error)>> = Mutex::new(vec![]);
@@ -475,14 +516,14 @@ fn execute(
             s.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&i) = pending.get(k) else { break };
-                    let result = crate::parallel::with_threads(threads, || match states[i] {
-                        Status::Started => run::resume(&folders[i], false).map(|_| ()),
-                        _ => run::execute(
-                            &runs[i].config,
+                    let Some(t) = queue.get(k) else { break };
+                    let result = crate::parallel::with_threads(threads, || match t.started {
+                        true => run::resume(t.folder, false).map(|_| ()),
+                        false => run::execute(
+                            t.config,
                             Start::Prepare,
                             &RunOptions {
-                                out_dir: folders[i].clone(),
+                                out_dir: t.folder.to_path_buf(),
                                 progress: false,
                                 replace: true,
                             },
@@ -490,7 +531,7 @@ fn execute(
                         .map(|_| ()),
                     });
                     if let Err(e) = result {
-                        failures.lock().expect("no panic holds it").push((i, e));
+                        failures.lock().expect("no panic holds it").push((k, e));
                     }
                     bar.inc(1);
                 }
@@ -502,11 +543,11 @@ fn execute(
     failures.sort_by_key(|f| f.0);
     match failures.first() {
         None => Ok(()),
-        Some((i, e)) => Err(Error::Verification(format!(
-            "{} of {} runs failed (the others are complete; running the sweep again continues); first, runs/{}: {e}",
+        Some((k, e)) => Err(Error::Verification(format!(
+            "{} of {} runs failed (the others are complete; running the sweep again continues); first, {}: {e}",
             failures.len(),
-            pending.len(),
-            runs[*i].name
+            queue.len(),
+            queue[*k].folder.display()
         ))),
     }
 }
@@ -582,12 +623,7 @@ fn shell_quote(s: &str) -> String {
 }
 
 /// The rows (from each run's summary.json and timeseries.csv) and the points' statistics.
-fn tables_of(
-    spec: &Spec,
-    runs: &[SweepRun],
-    folders: &[PathBuf],
-) -> Result<(Vec<Row>, Vec<Point>)> {
-    let _ = spec;
+fn tables_of(runs: &[SweepRun], folders: &[PathBuf]) -> Result<(Vec<Row>, Vec<Point>)> {
     let mut rows = vec![];
     for (r, f) in runs.iter().zip(folders) {
         let path = f.join("summary.json");

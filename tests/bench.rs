@@ -54,6 +54,8 @@ fn scaling_times_every_size_in_every_round() {
         threads: 2,
         repeat: 3,
         states: None,
+        with_lammps: false,
+        lammps_max: 100_000,
     })
     .unwrap();
     assert_eq!((r.rows.len(), r.repeat, r.cost_spread.len()), (2, 3, 3));
@@ -63,6 +65,7 @@ fn scaling_times_every_size_in_every_round() {
         assert_eq!(row.steps, (6000 / row.particles as u64).max(15));
         let best = row.verlet.iter().copied().fold(0.0, f64::max);
         assert_eq!(row.verlet_best, best);
+        assert!(row.lammps.is_empty() && row.vs_lammps.is_none());
     }
     for (k, &s) in r.cost_spread.iter().enumerate() {
         let (a, b) = (r.rows[0].verlet[k], r.rows[1].verlet[k]);
@@ -174,4 +177,30 @@ fn fluid_bench_times_the_coupled_step_and_every_grid() {
             "{g:?}"
         );
     }
+}
+
+/// The scaling benchmark with LAMMPS: every size up to `lammps_max` timed by LAMMPS in every
+/// round at one skin (the best of the first round's), larger ones not.
+#[test]
+#[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
+fn live_scaling_times_lammps_up_to_its_largest_size() {
+    let runner = lanes::lammps::runner::lmp_available();
+    assert!(runner, "{}", lanes::lammps::runner::missing_lmp());
+    let r = lanes::bench::scaling(&lanes::bench::ScalingOptions {
+        sizes: vec![300, 600],
+        particle_steps: 6000.0,
+        min_steps: 15,
+        warmup_steps: 10,
+        threads: 1,
+        repeat: 2,
+        states: None,
+        with_lammps: true,
+        lammps_max: 400,
+    })
+    .unwrap();
+    let (small, large) = (&r.rows[0], &r.rows[1]);
+    assert_eq!(small.lammps.len(), 2);
+    assert!(lanes::bench::SCALING_SKINS.contains(&small.lammps_skin.unwrap()));
+    assert!(small.vs_lammps.unwrap() > 0.0 && small.lammps.iter().all(|&x| x > 0.0));
+    assert!(large.lammps.is_empty() && large.vs_lammps.is_none());
 }

@@ -420,7 +420,8 @@ fn verify_help_lists_every_case() {
 }
 
 /// `lanes lammps verify --config FILE --json`: a user's config checked against LAMMPS, frames
-/// to 1e-8 over the first 200 steps and the statistics over the run, one JSON line last.
+/// to 1e-8 over the first 200 steps and the statistics over the run (also of the config's own
+/// Gear integrator), one JSON line last.
 #[test]
 #[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_verify_checks_a_users_config() {
@@ -451,6 +452,16 @@ fn live_verify_checks_a_users_config() {
     assert!(v["max_position_deviation"].as_f64().unwrap() < 1e-8, "{v}");
     assert_eq!(v["statistics"].as_array().unwrap().len(), 3, "{v}");
     assert!(tmp.path().join("out/mine/lammps/in.lanes").exists());
+    // The config asks for the default Gear integrator: its statistics at the config's dt
+    // against LAMMPS's, from the same state.
+    assert_eq!(v["native_integrator"], "gear", "{v}");
+    assert_eq!(v["native_statistics"].as_array().unwrap().len(), 3, "{v}");
+    assert!(
+        tmp.path()
+            .join("out/mine/engine_native/trajectory.lammpstrj")
+            .exists()
+    );
+    assert!(stdout.contains("gear"), "{stdout}");
 }
 
 /// A config LAMMPS cannot express is refused with the key named, before LAMMPS runs.

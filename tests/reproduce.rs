@@ -1,44 +1,82 @@
-//! `lanes reproduce` end to end on a small, short version: every figure, table and run folder.
+//! `lanes reproduce --quick` end to end: every figure and table, and only the qualitative
+//! results that the full reproduction established (reference/REPRODUCTION.md): delta_inf falls
+//! as zeta grows, eta = 0.03 ends more segregated than eta = 0.001 by more than twice the
+//! standard error of the difference, and the Poiseuille channel gathers the disks in its
+//! centre and the small disks at its walls. A second call with the same options continues
+//! (nothing runs again); other options on the folder are refused.
+
+use lanes::reproduce::{ReproduceOptions, reproduce};
 
 #[test]
-fn reproduce_writes_figures_tables_and_report() {
+fn quick_reproduction_gives_every_figure_and_the_qualitative_results() {
     let dir = tempfile::tempdir().unwrap();
-    let o = lanes::reproduce::ReproduceOptions {
+    let mut o = ReproduceOptions {
         out_dir: dir.path().to_path_buf(),
-        strain_scale: 0.02,
-        box_size: Some(40.0),
+        quick: true,
+        extended: false,
+        seeds: None,
+        jobs: 2,
+        progress: false,
         replace: false,
     };
-    let report = lanes::reproduce::reproduce(&o).unwrap();
-    // A second reproduction into the same folder is refused, naming --force.
-    let e = lanes::reproduce::reproduce(&o).unwrap_err().to_string();
+    let r = reproduce(&o).unwrap();
+    for section in [
+        "## Figs. 3 and 4",
+        "## Fig. 5",
+        "## Fig. 6",
+        "## Fig. 7",
+        "## The paper's claims",
+    ] {
+        assert!(r.report.contains(section), "report lacks {section}");
+    }
+    for f in [
+        "report.md",
+        "fig3_snapshots.png",
+        "fig4_snapshots.png",
+        "fig5_delta_t.png",
+        "fig5_delta_t.csv",
+        "fig6_collapse.png",
+        "fig6_collapse.csv",
+        "fig7_profiles_c0.4.png",
+        "fig7_profiles_c0.6.png",
+        "fig7_snapshots.png",
+        "shear_eta/sweep.csv",
+        "shear_gdot/summary.csv",
+        "channel/summary.csv",
+    ] {
+        assert!(dir.path().join(f).exists(), "{f} missing");
+    }
+    // 7 + 4 shear points of 4 seeds, zeta_paper = (16/17)(1 + 4) gdot / (6 pi eta).
+    assert_eq!(r.by_eta.len(), 7);
+    assert_eq!(r.by_gdot.len(), 4);
+    for &(eta, z, d) in &r.by_eta {
+        let expected = 16.0 / 17.0 * 5.0 * 0.01 / (6.0 * std::f64::consts::PI * eta);
+        assert!((z / expected - 1.0).abs() < 1e-12, "eta {eta}: zeta {z}");
+        assert_eq!(d.n, 4);
+    }
+    // delta_inf falls as zeta grows (by_eta is in the order of ETAS: zeta falling).
+    let claim = |name: &str| r.claims.iter().find(|c| c.claim == name).unwrap();
+    assert!(
+        claim("delta_inf falls as zeta grows").agrees,
+        "{:?}",
+        claim("delta_inf falls as zeta grows")
+    );
+    let (large_zeta, small_zeta) = (&r.by_eta[0], &r.by_eta[6]);
+    assert_eq!((large_zeta.0, small_zeta.0), (0.001, 0.03));
+    let w = lanes::stats::welch(&small_zeta.2, &large_zeta.2);
+    assert!(w.difference > 2.0 * w.se, "eta 0.03 against 0.001: {w:?}");
+    assert!(claim("Poiseuille: the disks gather in the centre, small disks at the walls").agrees);
+    assert!(claim("Fig. 5's zeta values").agrees);
+    assert!(r.collapse.is_some());
+
+    // Again with the same options: the sweeps are complete, the same report.
+    let again = reproduce(&o).unwrap();
+    assert_eq!(again.report, r.report);
+    // Other options: refused, naming --force.
+    o.seeds = Some(3);
+    let e = reproduce(&o).unwrap_err().to_string();
     assert!(
         e.contains("lanes reproduce") && e.contains("--force"),
         "{e}"
     );
-    for section in ["## Fig. 5", "## Fig. 6", "## Fig. 7"] {
-        assert!(report.contains(section), "report lacks {section}");
-    }
-    for f in [
-        "fig5_delta_t.png",
-        "fig6_collapse.png",
-        "fig6_collapse.csv",
-        "report.md",
-        "fig7_c0.6/profiles.png",
-        "fig5_eta0.01/snapshot_final.png",
-    ] {
-        assert!(dir.path().join(f).exists(), "{f} missing");
-    }
-    let csv = std::fs::read_to_string(dir.path().join("fig6_collapse.csv")).unwrap();
-    assert_eq!(
-        csv.lines().count(),
-        1 + 10,
-        "ten shear runs in the collapse table"
-    );
-    // The zeta column follows Eq. (zeta-final): zeta_paper = (16/17) (1 + 4) gdot / (6 pi eta).
-    for l in csv.lines().skip(1) {
-        let t: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
-        let expected = 16.0 / 17.0 * 5.0 * t[1] / (6.0 * std::f64::consts::PI * t[0]);
-        assert!((t[3] - expected).abs() < 1e-12 * expected, "{l}");
-    }
 }

@@ -86,21 +86,56 @@ impl Strips {
     pub fn delta(&self, big: usize, small: usize) -> f64 {
         segregation(&self.area_fraction[big], &self.area_fraction[small])
     }
+
+    /// The segregation parameter of any number of species (or of a radius distribution cut
+    /// into classes), by size: the standard deviation over the strips of
+    /// sum_k w_k a_k, w_k = ((r_k - r_min) - (r_max - r_k)) / (r_max - r_min), which weighs the
+    /// smallest species -1, the biggest +1 and the others by their radius in between. For two
+    /// species the sum is a_b - a_s, bitwise, and this is the paper's delta; it is 0 when all
+    /// radii are equal. `radii[k]` is species k's radius (species of radius 0, absent from a
+    /// dump, are left out of r_min).
+    pub fn delta_by_size(&self, radii: &[f64]) -> f64 {
+        let present = radii.iter().copied().filter(|&r| r > 0.0);
+        let r_min = present.clone().fold(f64::INFINITY, f64::min);
+        let r_max = present.fold(0.0, f64::max);
+        let spread = r_max - r_min;
+        if spread.is_nan() || spread <= 0.0 || self.area_fraction.is_empty() {
+            return 0.0;
+        }
+        let w: Vec<f64> = (radii.iter())
+            .map(|&r| ((r - r_min) - (r_max - r)) / spread)
+            .collect();
+        let strips = self.area_fraction[0].len();
+        let weighted: Vec<f64> = (0..strips)
+            .map(|s| {
+                (self.area_fraction.iter().zip(&w))
+                    .filter(|(_, w)| w.is_finite())
+                    .fold(0.0, |sum, (a, w)| sum + w * a[s])
+            })
+            .collect();
+        population_std(&weighted)
+    }
 }
 
 /// The segregation parameter of two strip profiles a_b, a_s (population standard deviation of
 /// a_b - a_s over the strips).
 pub fn segregation(a_b: &[f64], a_s: &[f64]) -> f64 {
-    let n = a_b.len() as f64;
     let diff: Vec<f64> = a_b.iter().zip(a_s).map(|(b, s)| b - s).collect();
-    let mean = diff.iter().sum::<f64>() / n;
-    (diff.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / n).sqrt()
+    population_std(&diff)
 }
 
-/// delta of a system with strips of one mean radius, between its biggest and smallest species.
+/// sqrt(< (x - <x>)^2 >).
+fn population_std(x: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    (x.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// delta of a system with strips of one mean radius: the paper's delta for two species, its
+/// generalisation by size ([`Strips::delta_by_size`]) for more.
 pub fn delta(sys: &System) -> f64 {
-    let (big, small) = sys.big_and_small();
-    Strips::measure(sys, 1.0).delta(big, small)
+    let radii: Vec<f64> = sys.species.iter().map(|s| s.radius).collect();
+    Strips::measure(sys, 1.0).delta_by_size(&radii)
 }
 
 /// Kinetic energy of the velocity fluctuations about the flow: sum m |v - u(y)|^2 / 2.
@@ -183,6 +218,65 @@ mod tests {
                 "eta {eta}: {zeta} vs {z}"
             );
         }
+    }
+
+    /// For two species the size-weighted delta is the paper's delta bitwise (random states of
+    /// several seeds and radius ratios, either species order); with equal radii it is 0.
+    #[test]
+    fn delta_by_size_is_the_papers_delta_for_two_species() {
+        for (seed, ratio) in [(1, 4.0), (2, 4.0), (3, 1.5), (4, 7.0)] {
+            let set = [
+                "system.box=[30.0,30.0]".to_string(),
+                format!("species.1.radius_ratio={ratio:?}"),
+                format!("seed={seed}"),
+            ];
+            let config = crate::config::Config::load(None, &set).unwrap();
+            let sys = crate::recipe::random_state(&config);
+            let strips = Strips::measure(&sys, 1.0);
+            let (big, small) = sys.big_and_small();
+            let radii: Vec<f64> = sys.species.iter().map(|s| s.radius).collect();
+            let paper = strips.delta(big, small);
+            assert!(paper > 0.0);
+            assert_eq!(strips.delta_by_size(&radii).to_bits(), paper.to_bits());
+            assert_eq!(delta(&sys).to_bits(), paper.to_bits());
+            // The species the other way round.
+            let swapped = Strips {
+                area_fraction: strips.area_fraction.iter().rev().cloned().collect(),
+                ..strips.clone()
+            };
+            let r: Vec<f64> = radii.iter().rev().copied().collect();
+            assert_eq!(swapped.delta_by_size(&r).to_bits(), paper.to_bits());
+            assert_eq!(strips.delta_by_size(&[1.0, 1.0]), 0.0);
+        }
+    }
+
+    /// Three species: big and small in alternate strips, the medium species spread evenly,
+    /// count for its weight only; a medium species in the big disks' strips raises delta.
+    #[test]
+    fn delta_by_size_weighs_a_medium_species_by_its_radius() {
+        let strips = |medium: [f64; 4]| Strips {
+            height: 1.0,
+            area_fraction: vec![
+                vec![0.4, 0.0, 0.4, 0.0],
+                medium.to_vec(),
+                vec![0.0, 0.4, 0.0, 0.4],
+            ],
+            mean_vx: vec![0.0; 4],
+            count: vec![1; 4],
+        };
+        let radii = [1.0, 2.5, 4.0];
+        let even = strips([0.2; 4]).delta_by_size(&radii);
+        assert!((even - 0.4).abs() < 1e-15, "{even}");
+        let with_big = strips([0.0, 0.2, 0.0, 0.2]).delta_by_size(&radii);
+        // w_medium = 0: no effect at the middle radius.
+        assert!((with_big - 0.4).abs() < 1e-15, "{with_big}");
+        let radii = [1.0, 3.0, 4.0];
+        let with_big = strips([0.0, 0.2, 0.0, 0.2]).delta_by_size(&radii);
+        // w_medium = 1/3: the sums are -0.4 and 0.4 + 0.2/3 in turn, their spread 0.4 + 0.1/3.
+        assert!(
+            (with_big - (0.4 + 0.2 / 3.0 / 2.0)).abs() < 1e-12,
+            "{with_big}"
+        );
     }
 }
 
@@ -303,8 +397,7 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
             sys.radius[i] = r;
         }
         let strips = Strips::measure(&sys, 1.0);
-        let (big, small) = sys.big_and_small();
-        frames.push((f.timestep, strips.delta(big, small)));
+        frames.push((f.timestep, strips.delta_by_size(&radii)));
         if index >= window {
             if profiles.is_empty() {
                 profiles = vec![vec![0.0; strips.count.len()]; ntypes];

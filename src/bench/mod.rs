@@ -407,7 +407,15 @@ pub struct ScalingOptions {
     pub repeat: usize,
     /// Folder that keeps the warmed-up states between runs (read when there, else written).
     pub states: Option<std::path::PathBuf>,
+    /// Time LAMMPS too (when lmp runs) at the sizes up to `lammps_max` disks: on one rank at
+    /// its best skin of [`SCALING_SKINS`] (found in the first round), and on `threads` MPI
+    /// ranks at that skin.
+    pub with_lammps: bool,
+    pub lammps_max: usize,
 }
+
+/// The skins LAMMPS is tried at in the scaling benchmark's first round.
+pub const SCALING_SKINS: [f64; 4] = [1.0, 2.0, 3.0, 4.0];
 
 /// One size of the scaling benchmark; the rates of every round, particle-steps/s.
 #[derive(Debug, Clone, Serialize)]
@@ -424,6 +432,15 @@ pub struct ScalingRow {
     pub parallel_speedup: Option<f64>,
     /// Neighbour builds per step (first round).
     pub builds_per_step: f64,
+    /// LAMMPS on one rank per round (empty when not timed), at `lammps_skin`.
+    pub lammps: Vec<f64>,
+    pub lammps_skin: Option<f64>,
+    /// LAMMPS on `threads` ranks per round (empty without mpirun or one thread).
+    pub lammps_parallel: Vec<f64>,
+    /// The engine over LAMMPS, median of the rounds' ratios: one thread against one rank, and
+    /// `threads` threads against as many ranks.
+    pub vs_lammps: Option<f64>,
+    pub vs_lammps_parallel: Option<f64>,
 }
 
 /// The scaling benchmark.
@@ -463,8 +480,14 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
             verlet_best: 0.0,
             parallel_speedup: None,
             builds_per_step: 0.0,
+            lammps: vec![],
+            lammps_skin: None,
+            lammps_parallel: vec![],
+            vs_lammps: None,
+            vs_lammps_parallel: None,
         })
         .collect();
+    let lmp = o.with_lammps && runner::lmp_available();
     let stolen_at_start = stolen_cpu_seconds();
     for _ in 0..repeat {
         for ((cfg, state, steps), row) in cases.iter().zip(&mut rows) {
@@ -483,12 +506,37 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
                 });
                 row.verlet_parallel.push(p);
             }
+            if lmp && state.len() <= o.lammps_max {
+                let skins = match row.lammps_skin {
+                    Some(skin) => vec![skin],
+                    None => SCALING_SKINS.to_vec(),
+                };
+                let (rate, skin) = time_lammps(cfg, state, *steps, &skins, 1)?;
+                row.lammps_skin = Some(skin);
+                row.lammps.push(rate);
+                if o.threads > 1
+                    && let Ok((p, _)) = time_lammps(cfg, state, *steps, &[skin], o.threads)
+                {
+                    row.lammps_parallel.push(p);
+                }
+            }
         }
     }
     for row in &mut rows {
         row.verlet_best = best(row.verlet.iter().copied());
         row.parallel_speedup = (!row.verlet_parallel.is_empty())
             .then(|| median((row.verlet_parallel.iter().zip(&row.verlet)).map(|(p, s)| p / s)));
+        row.vs_lammps = (!row.lammps.is_empty())
+            .then(|| median((row.verlet.iter().zip(&row.lammps)).map(|(e, l)| e / l)));
+        // The engine runs threaded from PARALLEL_MIN_PARTICLES disks; below, its one-thread
+        // rate is its rate on any number of threads.
+        let engine_parallel = match row.verlet_parallel.is_empty() {
+            true => &row.verlet,
+            false => &row.verlet_parallel,
+        };
+        row.vs_lammps_parallel = (!row.lammps_parallel.is_empty()).then(|| {
+            median((engine_parallel.iter().zip(&row.lammps_parallel)).map(|(e, l)| e / l))
+        });
     }
     let cost_spread: Vec<f64> = (0..repeat)
         .map(|k| {

@@ -32,6 +32,9 @@ pub struct Case {
     pub tolerance_steps: u64,
     /// Compare time averages (delta, kinetic energy, shear stress) over the whole run.
     pub statistics: bool,
+    /// A user's config that asks for Gear or plain Verlet: its integrator, at the config's dt,
+    /// also run from the same state and its time averages compared with LAMMPS's.
+    pub native: Option<IntegratorKind>,
 }
 
 impl Case {
@@ -64,6 +67,7 @@ impl Case {
             tolerance,
             tolerance_steps: steps,
             statistics: false,
+            native: None,
         }
     }
 
@@ -175,6 +179,9 @@ pub struct CaseResult {
     /// Exponential growth rate of the position deviation (per unit time), where it is measurable.
     pub growth_rate: Option<f64>,
     pub statistics: Vec<Statistic>,
+    /// The config's own integrator (Gear or Verlet) and its time averages against LAMMPS's.
+    pub native_integrator: Option<String>,
+    pub native_statistics: Vec<Statistic>,
     /// What else the files disagree on (frame steps, ids, types, radii, masses, image counts,
     /// box), one line each.
     pub mismatches: Vec<String>,
@@ -216,9 +223,19 @@ impl CaseResult {
         if let Some(g) = self.growth_rate {
             s.push_str(&format!("; deviation grows as exp({g:.3} t)"));
         }
-        for st in &self.statistics {
+        let engines =
+            std::iter::repeat_n("engine", self.statistics.len()).chain(std::iter::repeat_n(
+                self.native_integrator.as_deref().unwrap_or("engine"),
+                self.native_statistics.len(),
+            ));
+        for (st, engine) in self
+            .statistics
+            .iter()
+            .chain(&self.native_statistics)
+            .zip(engines)
+        {
             s.push_str(&format!(
-                "; <{}> LAMMPS {:.6e}+-{:.1e} engine {:.6e}+-{:.1e}{}",
+                "; <{}> LAMMPS {:.6e}+-{:.1e} {engine} {:.6e}+-{:.1e}{}",
                 st.name,
                 st.lammps.mean,
                 st.lammps.error,
@@ -517,40 +534,37 @@ pub fn compare(case: &Case, engine_dir: &Path, lammps_dir: &Path) -> Result<Case
         .map(|f| ((f.step - start) as f64 * dt, f.position.ln()))
         .collect();
     let growth_rate = (growth.len() >= 5).then(|| slope(&growth));
-    let mut statistics = vec![];
-    if case.statistics {
-        let thermo = runner::thermo_rows(&lammps_dir.join("log.lammps"))?;
-        let delta = |f: &[dump::Frame]| -> Vec<f64> {
-            f.iter()
-                .map(|f| analysis::delta(&frame_system(case, f)))
-                .collect()
-        };
-        let ke = |f: &[dump::Frame]| -> Vec<f64> { f.iter().map(frame_kinetic_energy).collect() };
-        let p_l: Vec<f64> = thermo.iter().map(|r| r.2).collect();
-        let p_e = csv_column(&engine_dir.join("timeseries.csv"), "pressure_xy_contact")?;
-        statistics.push(Statistic {
-            name: "delta",
-            lammps: mean_error(&delta(&lammps)),
-            engine: mean_error(&delta(&engine)),
-        });
-        statistics.push(Statistic {
-            name: "kinetic energy",
-            lammps: mean_error(&ke(&lammps)),
-            engine: mean_error(&ke(&engine)),
-        });
-        statistics.push(Statistic {
-            name: "contact P_xy",
-            lammps: mean_error(&p_l),
-            engine: mean_error(&p_e),
-        });
-    }
+    let statistics = match case.statistics {
+        true => time_averages(case, engine_dir, lammps_dir, &engine, &lammps)?,
+        false => vec![],
+    };
+    let native_dir = engine_dir.with_file_name(NATIVE);
+    let (native_integrator, native_statistics) = match case.native {
+        Some(kind) if case.statistics => {
+            let frames = dump::read_frames(&native_dir.join(TRAJECTORY))?;
+            if steps(&frames) != steps(&lammps) {
+                mismatches.push(format!(
+                    "the {kind:?} run's dump holds other steps than LAMMPS's"
+                ));
+            }
+            let name = format!("{kind:?}").to_lowercase();
+            (
+                Some(name),
+                time_averages(case, &native_dir, lammps_dir, &frames, &lammps)?,
+            )
+        }
+        _ => (None, vec![]),
+    };
     let final_ok =
         final_state.is_none_or(|f| f.position <= case.tolerance && f.velocity <= case.tolerance);
     let pass = worst.position <= case.tolerance
         && worst.velocity <= case.tolerance
         && final_ok
         && mismatches.is_empty()
-        && statistics.iter().all(|s| s.agrees());
+        && statistics
+            .iter()
+            .chain(&native_statistics)
+            .all(|s| s.agrees());
     Ok(CaseResult {
         name: case.name.clone(),
         frames,
@@ -560,11 +574,53 @@ pub fn compare(case: &Case, engine_dir: &Path, lammps_dir: &Path) -> Result<Case
         worst,
         growth_rate,
         statistics,
+        native_integrator,
+        native_statistics,
         mismatches,
         final_state,
         frames_with_disks_outside: outside,
         pass,
     })
+}
+
+/// The folder of a case's run with the config's own integrator (beside `engine`).
+pub const NATIVE: &str = "engine_native";
+
+/// The time averages of delta, the kinetic energy and the contact stress over an engine run's
+/// frames and time series against LAMMPS's dump and thermo output.
+fn time_averages(
+    case: &Case,
+    engine_dir: &Path,
+    lammps_dir: &Path,
+    engine: &[dump::Frame],
+    lammps: &[dump::Frame],
+) -> Result<Vec<Statistic>> {
+    let thermo = runner::thermo_rows(&lammps_dir.join("log.lammps"))?;
+    let delta = |f: &[dump::Frame]| -> Vec<f64> {
+        f.iter()
+            .map(|f| analysis::delta(&frame_system(case, f)))
+            .collect()
+    };
+    let ke = |f: &[dump::Frame]| -> Vec<f64> { f.iter().map(frame_kinetic_energy).collect() };
+    let p_l: Vec<f64> = thermo.iter().map(|r| r.2).collect();
+    let p_e = csv_column(&engine_dir.join("timeseries.csv"), "pressure_xy_contact")?;
+    Ok(vec![
+        Statistic {
+            name: "delta",
+            lammps: mean_error(&delta(lammps)),
+            engine: mean_error(&delta(engine)),
+        },
+        Statistic {
+            name: "kinetic energy",
+            lammps: mean_error(&ke(lammps)),
+            engine: mean_error(&ke(engine)),
+        },
+        Statistic {
+            name: "contact P_xy",
+            lammps: mean_error(&p_l),
+            engine: mean_error(&p_e),
+        },
+    ])
 }
 
 /// Least-squares slope of (x, y) points.
@@ -588,6 +644,12 @@ pub fn run_case_on(case: &Case, dir: &Path, ranks: usize) -> Result<CaseResult> 
     let (ldir, edir) = (dir.join("lammps"), dir.join("engine"));
     run_lammps(case, &ldir, ranks)?;
     run_engine(case, &edir)?;
+    if let (Some(kind), true) = (case.native, case.statistics) {
+        let mut native = case.clone();
+        native.config.integrator.kind = kind;
+        native.config.integrator.rebuild = RebuildKind::Auto;
+        run_engine(&native, &dir.join(NATIVE))?;
+    }
     compare(case, &edir, &ldir)
 }
 
@@ -758,6 +820,8 @@ pub const CONFIG_TOLERANCE_STEPS: u64 = 200;
 /// fewer) compared to 1e-8, and over a longer run the time averages of delta, the kinetic
 /// energy and the contact stress within two standard errors.
 pub fn config_case(name: &str, config: Config, state: System, steps: u64) -> Case {
+    let native =
+        (config.integrator.kind != IntegratorKind::LammpsVerlet).then_some(config.integrator.kind);
     let every = if steps <= 2000 {
         steps.clamp(1, 10)
     } else {
@@ -777,6 +841,7 @@ pub fn config_case(name: &str, config: Config, state: System, steps: u64) -> Cas
     );
     c.tolerance_steps = window;
     c.statistics = steps > window;
+    c.native = native;
     c
 }
 

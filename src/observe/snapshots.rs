@@ -20,13 +20,13 @@ pub struct Snapshots {
 }
 
 impl Snapshots {
-    /// Snapshots into `dir` at the paper's Fig. 4 strains 0, 20, 70, 110, 220.
+    /// Snapshots into `dir` at the strains of the paper's Figs. 3 and 4: 0, 20, 70, 110, 195, 220.
     pub fn new(dir: PathBuf, gdot: f64, v_scale: f64) -> Snapshots {
         Snapshots {
             dir,
             gdot,
             v_scale,
-            strains: vec![0.0, 20.0, 70.0, 110.0, 220.0],
+            strains: vec![0.0, 20.0, 70.0, 110.0, 195.0, 220.0],
             next: 0,
         }
     }

@@ -218,10 +218,37 @@ pub fn points_and_lines(
     markers: &[Series],
     curves: &[Series],
 ) -> Result<()> {
-    let series: Vec<(&Series, bool)> = (markers.iter().map(|s| (s, true)))
-        .chain(curves.iter().map(|s| (s, false)))
+    let items: Vec<Item> = (markers.iter().map(|s| Item::plain(s, true)))
+        .chain(curves.iter().map(|s| Item::plain(s, false)))
         .collect();
-    chart_of(path, title, xlabel, ylabel, &series)
+    chart_of(path, title, xlabel, ylabel, &items)
+}
+
+/// One named series with its spread: `(x, y, e)` drawn as crosses with error bars from y - e to
+/// y + e (`markers`), or as a line in a shaded band from y - e to y + e.
+pub struct Spread<'a> {
+    pub label: String,
+    pub points: &'a [(f64, f64, f64)],
+    pub markers: bool,
+}
+
+/// A plot of series with their spreads (error bars or bands) to `path` (PNG).
+pub fn with_spread(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Spread],
+) -> Result<()> {
+    let items: Vec<Item> = (series.iter())
+        .map(|s| Item {
+            label: &s.label,
+            points: s.points.to_vec(),
+            markers: s.markers,
+            spread: true,
+        })
+        .collect();
+    chart_of(path, title, xlabel, ylabel, &items)
 }
 
 fn chart(
@@ -232,29 +259,47 @@ fn chart(
     series: &[Series],
     markers: bool,
 ) -> Result<()> {
-    let series: Vec<(&Series, bool)> = series.iter().map(|s| (s, markers)).collect();
-    chart_of(path, title, xlabel, ylabel, &series)
+    let items: Vec<Item> = series.iter().map(|s| Item::plain(s, markers)).collect();
+    chart_of(path, title, xlabel, ylabel, &items)
 }
 
-/// A chart of series, each drawn with crosses (true) or as a line.
-fn chart_of(
-    path: &Path,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[(&Series, bool)],
-) -> Result<()> {
+/// A series of a chart: points `(x, y, spread)`, drawn with crosses or as a line, with its
+/// spread (error bars or a band) or without.
+struct Item<'a> {
+    label: &'a str,
+    points: Vec<(f64, f64, f64)>,
+    markers: bool,
+    spread: bool,
+}
+
+impl<'a> Item<'a> {
+    fn plain(s: &'a Series, markers: bool) -> Item<'a> {
+        Item {
+            label: &s.label,
+            points: s.points.iter().map(|p| (p.0, p.1, 0.0)).collect(),
+            markers,
+            spread: false,
+        }
+    }
+}
+
+/// A chart of series.
+fn chart_of(path: &Path, title: &str, xlabel: &str, ylabel: &str, series: &[Item]) -> Result<()> {
     ensure_font();
-    let all = series
-        .iter()
-        .flat_map(|s| s.0.points.iter())
-        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let finite = |p: &&(f64, f64, f64)| p.0.is_finite() && p.1.is_finite();
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for p in all {
-        x0 = x0.min(p.0);
-        x1 = x1.max(p.0);
-        y0 = y0.min(p.1);
-        y1 = y1.max(p.1);
+    for s in series {
+        for p in s.points.iter().filter(finite) {
+            let e = if s.spread && p.2.is_finite() {
+                p.2.abs()
+            } else {
+                0.0
+            };
+            x0 = x0.min(p.0);
+            x1 = x1.max(p.0);
+            y0 = y0.min(p.1 - e);
+            y1 = y1.max(p.1 + e);
+        }
     }
     if x0 >= x1 {
         x1 = x0 + 1.0;
@@ -281,30 +326,54 @@ fn chart_of(
             .label_style(("sans-serif", 15))
             .draw()
             .map_err(|e| plot_err(path, e))?;
-        for (k, &(s, markers)) in series.iter().enumerate() {
+        for (k, s) in series.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
-            let finite = s
-                .points
-                .iter()
-                .cloned()
-                .filter(|p| p.0.is_finite() && p.1.is_finite());
-            if markers {
+            let pts: Vec<(f64, f64, f64)> = s.points.iter().filter(finite).cloned().collect();
+            let e = |p: &(f64, f64, f64)| if p.2.is_finite() { p.2.abs() } else { 0.0 };
+            if s.spread && s.markers {
+                let dx = 0.006 * (x1 - x0);
                 chart
-                    .draw_series(finite.map(|p| Cross::new(p, 7, color.stroke_width(2))))
+                    .draw_series(pts.iter().map(|p| {
+                        let (lo, hi) = (p.1 - e(p), p.1 + e(p));
+                        PathElement::new(
+                            vec![
+                                (p.0 - dx, lo),
+                                (p.0 + dx, lo),
+                                (p.0, lo),
+                                (p.0, hi),
+                                (p.0 - dx, hi),
+                                (p.0 + dx, hi),
+                            ],
+                            color.stroke_width(1),
+                        )
+                    }))
+                    .map_err(|e| plot_err(path, e))?;
+            } else if s.spread && pts.len() > 1 {
+                let band: Vec<(f64, f64)> = (pts.iter().map(|p| (p.0, p.1 + e(p))))
+                    .chain(pts.iter().rev().map(|p| (p.0, p.1 - e(p))))
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(band, color.mix(0.2).filled())))
+                    .map_err(|e| plot_err(path, e))?;
+            }
+            let xy = pts.iter().map(|p| (p.0, p.1));
+            if s.markers {
+                chart
+                    .draw_series(xy.map(|p| Cross::new(p, 7, color.stroke_width(2))))
                     .map_err(|e| plot_err(path, e))?
-                    .label(s.label.clone())
+                    .label(s.label)
                     .legend(move |(x, y)| Cross::new((x + 10, y), 6, color.stroke_width(2)));
             } else {
                 chart
-                    .draw_series(LineSeries::new(finite, color.stroke_width(2)))
+                    .draw_series(LineSeries::new(xy, color.stroke_width(2)))
                     .map_err(|e| plot_err(path, e))?
-                    .label(s.label.clone())
+                    .label(s.label)
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                     });
             }
         }
-        if series.len() > 1 || series.first().is_some_and(|s| !s.0.label.is_empty()) {
+        if series.len() > 1 || series.first().is_some_and(|s| !s.label.is_empty()) {
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.8))
