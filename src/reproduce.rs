@@ -58,6 +58,10 @@ impl Scale {
     }
 }
 
+/// The paper's Navier-Stokes channel (configs/ns_channel.toml) and its fixed-profile twin.
+pub const NS_CHANNEL: &str = include_str!("../configs/ns_channel.toml");
+pub const NS_CHANNEL_FIXED: &str = include_str!("../configs/ns_channel_fixed.toml");
+
 /// The viscosities of the constant-gdot series (gdot = 0.01): Fig. 5's four and three more,
 /// so that the zeta of each point of the constant-eta series is also one of this series'.
 pub const ETAS: [f64; 7] = [0.001, 0.0025, 0.004, 0.005, 0.01, 0.02, 0.03];
@@ -95,6 +99,9 @@ pub const OUTPUTS: crate::io::Outputs = crate::io::Outputs {
         "fig6_collapse.csv",
         "fig6_collapse.png",
         "fig7_snapshots.png",
+        "fig8_snapshots.png",
+        "fig9_profile.png",
+        "fig9_profile.csv",
         "appB_zeta.png",
         "appB_zeta_over_ell.png",
         "appB.csv",
@@ -206,6 +213,26 @@ fn specs(s: &Scale) -> Vec<(&'static str, Spec)> {
                 vec![],
                 1,
             ),
+        ),
+        // Figs. 8 and 9: the paper's Navier-Stokes channel at its own size (80 x 40), and the
+        // same channel with the fixed parabolic profile.
+        (
+            "fig8_ns",
+            Spec {
+                config: NS_CHANNEL.into(),
+                set: vec![],
+                vary: vec![],
+                seeds: s.seeds,
+            },
+        ),
+        (
+            "fig8_fixed",
+            Spec {
+                config: NS_CHANNEL_FIXED.into(),
+                set: vec![],
+                vary: vec![],
+                seeds: s.seeds,
+            },
         ),
     ];
     if s.extended {
@@ -374,39 +401,50 @@ fn mean_rows(files: &[PathBuf], x: &str, y: &str) -> Result<Vec<(f64, f64, f64)>
 /// The height of a panel of [`panels`], in pixels (a snapshot is drawn 800 pixels high).
 const PANEL_HEIGHT: u32 = 400;
 
-/// Panels side by side in one grey picture (the PNGs at `paths`, the snapshots in grey,
-/// each scaled to [`PANEL_HEIGHT`] or the first's height if lower).
-fn panels(paths: &[PathBuf], out: &Path) -> Result<()> {
-    let images: Vec<image::GrayImage> = (paths.iter())
+/// Panels side by side in one picture (the PNGs at `paths`, in grey when `grey`: the
+/// snapshots of disks alone are, and compress three times better so), each scaled to
+/// [`PANEL_HEIGHT`] or the first's height if lower.
+fn panels(paths: &[PathBuf], out: &Path, grey: bool) -> Result<()> {
+    let images: Vec<image::RgbImage> = (paths.iter())
         .map(|p| {
             image::open(p)
-                .map(|i| i.to_luma8())
+                .map(|i| i.to_rgb8())
                 .map_err(|e| Error::io(p, format!("cannot read picture: {e}")))
         })
         .collect::<Result<_>>()?;
     let height = images.first().map_or(1, |i| i.height()).min(PANEL_HEIGHT);
-    let images: Vec<image::GrayImage> = (images.into_iter())
+    let images: Vec<image::RgbImage> = (images.into_iter())
         .map(|i| {
             let w = (i.width() as f64 * height as f64 / i.height() as f64).round() as u32;
             image::imageops::resize(&i, w.max(1), height, image::imageops::FilterType::Triangle)
         })
         .collect();
     let width: u32 = images.iter().map(|i| i.width()).sum();
-    let mut canvas = image::GrayImage::from_pixel(width.max(1), height, image::Luma([255]));
+    let mut canvas = image::RgbImage::from_pixel(width.max(1), height, image::Rgb([255, 255, 255]));
     let mut x = 0;
     for i in &images {
         image::imageops::replace(&mut canvas, i, x as i64, 0);
         x += i.width();
     }
     let tmp = crate::io::temp_name(out).with_extension("png");
-    canvas
+    let picture = match grey {
+        true => image::DynamicImage::ImageLuma8(image::DynamicImage::ImageRgb8(canvas).to_luma8()),
+        false => image::DynamicImage::ImageRgb8(canvas),
+    };
+    picture
         .save_with_format(&tmp, image::ImageFormat::Png)
         .map_err(|e| Error::io(&tmp, e))?;
     std::fs::rename(&tmp, out).map_err(|e| Error::io(out, e))
 }
 
+/// mean ± standard error, to three decimals or to the error's first two digits when it is
+/// smaller.
 fn pm(s: &Stats) -> String {
-    format!("{:.3} ± {:.3}", s.mean, s.se)
+    let digits = match s.se {
+        e if e.is_finite() && e > 0.0 => ((-e.log10()).ceil() as usize + 1).clamp(3, 6),
+        _ => 3,
+    };
+    format!("{:.*} ± {:.*}", digits, s.mean, digits, s.se)
 }
 
 impl Figures<'_> {
@@ -437,7 +475,7 @@ impl Figures<'_> {
                     k => run.join(format!("snapshot_strain_{k:03}.png")),
                 })
                 .collect();
-            panels(&paths, &self.dir.join(format!("{fig}_snapshots.png")))?;
+            panels(&paths, &self.dir.join(format!("{fig}_snapshots.png")), true)?;
         }
         r.push_str("## Figs. 3 and 4: snapshots\n\n`fig3_snapshots.png` (eta = 0.001, gdot t = 0 and 195) and `fig4_snapshots.png` (eta = 0.01, gdot t = 0, 20, 70, 110, 220), seed 1.\n\n");
 
@@ -469,13 +507,7 @@ impl Figures<'_> {
             );
         }
         write_atomic(&self.dir.join("fig5_delta_t.csv"), csv.as_bytes())?;
-        let spreads: Vec<Spread> = (bands.iter())
-            .map(|(l, p)| Spread {
-                label: l.clone(),
-                points: p,
-                markers: false,
-            })
-            .collect();
+        let spreads = spreads(&bands, false);
         plot::with_spread(
             &self.dir.join("fig5_delta_t.png"),
             &format!(
@@ -782,7 +814,7 @@ impl Figures<'_> {
             )?;
             snaps.push(runs[0].join("snapshot_final.png"));
         }
-        panels(&snaps, &self.dir.join("fig7_snapshots.png"))?;
+        panels(&snaps, &self.dir.join("fig7_snapshots.png"), true)?;
         claims.push(Claim {
             claim: "Poiseuille: the disks gather in the centre, small disks at the walls".into(),
             paper: "(Fig. 7) stationary configurations with imposed parabolic Poiseuille flow at c = 0.4 and 0.6".into(),
@@ -792,6 +824,8 @@ impl Figures<'_> {
                 .join("; "),
             agrees: gathering.iter().all(|(_, mid, wall, edge, all)| mid > wall && edge > all),
         });
+
+        self.navier_stokes(by, &mut r, &mut claims)?;
 
         if s.extended {
             self.appendix_b(by, &mut r, &mut claims)?;
@@ -809,7 +843,7 @@ impl Figures<'_> {
                 if c.agrees { "yes" } else { "no" }
             );
         }
-        r.push_str("\nEach point's runs are in the sweep folders (`shear_eta/`, `shear_gdot/`, `channel/`, `fig3/`, `fig4/`), with `sweep.csv` and `summary.csv`.\n");
+        r.push_str("\nEach point's runs are in the sweep folders (`shear_eta/`, `shear_gdot/`, `channel/`, `fig3/`, `fig4/`, `fig8_ns/`, `fig8_fixed/`), with `sweep.csv` and `summary.csv`.\n");
         write_atomic(&self.dir.join("report.md"), r.as_bytes())?;
         Ok(Reproduction {
             report: r,
@@ -923,15 +957,37 @@ impl Figures<'_> {
             p(f_plain),
             p(f_scaled)
         );
+        let one_curve = |f: Option<stats::NestedF>| f.is_some_and(|f| f.p >= 0.05);
+        let verdict = format!(
+            "{} collapses the data better than {}, {} onto one curve",
+            if s_scaled < s_plain {
+                "zeta / ell"
+            } else {
+                "zeta"
+            },
+            if s_scaled < s_plain {
+                "zeta"
+            } else {
+                "zeta / ell"
+            },
+            match (one_curve(f_plain), one_curve(f_scaled)) {
+                (_, true) => "and zeta / ell",
+                (true, false) => "and zeta",
+                (false, false) => "but neither",
+            }
+        );
         claims.push(Claim {
             claim: "zeta / ell as a scaling variable across area fractions (Appendix B)".into(),
             paper: "we presume that zeta / ell may be a good scaling variable, even at different area fractions. This may be an interesting question to investigate".into(),
             measured: format!(
-                "spread about one common curve: {s_plain:.4} against zeta, {s_scaled:.4} against zeta / ell, {floor:.4} with a curve per c; one curve against one per c: {} (zeta), {} (zeta / ell)",
+                "{}: spread about one common curve {s_plain:.4} against zeta, {s_scaled:.4} against zeta / ell, {floor:.4} with a curve per c; one curve against one per c: {} (zeta), {} (zeta / ell)",
+                verdict,
                 p(f_plain),
                 p(f_scaled)
             ),
-            agrees: s_scaled < s_plain,
+            // A scaling variable collapses the curves of all c onto one: the F-test does not
+            // reject one curve (p >= 0.05).
+            agrees: one_curve(f_scaled),
         });
         Ok(())
     }
@@ -988,13 +1044,7 @@ impl Figures<'_> {
             curves.push((label, pts));
         }
         write_atomic(&self.dir.join("species_delta.csv"), csv.as_bytes())?;
-        let spreads: Vec<Spread> = (curves.iter())
-            .map(|(l, p)| Spread {
-                label: l.to_string(),
-                points: p,
-                markers: true,
-            })
-            .collect();
+        let spreads = spreads(&curves, true);
         plot::with_spread(
             &self.dir.join("species_delta.png"),
             "delta by size against zeta: two species, three, a continuum",
@@ -1002,6 +1052,176 @@ impl Figures<'_> {
             "delta_inf",
             &spreads,
         )
+    }
+}
+
+/// The labelled curves of a plot with their spreads, all drawn alike (crosses or lines).
+fn spreads<L: std::fmt::Display>(curves: &[(L, Vec<Bar>)], markers: bool) -> Vec<Spread<'_>> {
+    (curves.iter())
+        .map(|(label, points)| Spread {
+            label: label.to_string(),
+            points,
+            markers,
+        })
+        .collect()
+}
+
+/// A number of a run's summary.json.
+fn summary_number(run: &Path, key: &str) -> Result<f64> {
+    let path = run.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::io(&path, e))?;
+    v.get(key)
+        .and_then(serde_json::Value::as_f64)
+        .ok_or_else(|| Error::io(&path, format!("has no number `{key}`")))
+}
+
+impl Figures<'_> {
+    /// Figs. 8 and 9: the Navier-Stokes channel against the fixed profile, over the seeds.
+    fn navier_stokes(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
+        let (ns, ns_dir) = by.get("fig8_ns");
+        let (fixed, fixed_dir) = by.get("fig8_fixed");
+        let ns_runs = folders(ns, &ns_dir, 0);
+        let fixed_runs = folders(fixed, &fixed_dir, 0);
+        let of = |runs: &[PathBuf], key: &str| -> Result<Stats> {
+            Ok(Stats::of(
+                &runs
+                    .iter()
+                    .map(|f| summary_number(f, key))
+                    .collect::<Result<Vec<_>>>()?,
+            ))
+        };
+        let (q, q_pure) = (of(&ns_runs, "flow_rate")?, of(&ns_runs, "flow_rate_pure")?);
+        let flattening = of(&ns_runs, "flattening")?;
+        let stationarity = of(&ns_runs, "stationarity")?;
+        let reynolds = of(&ns_runs, "reynolds")?;
+        // The area fraction in the middle fifth and near the walls, both channels.
+        let gathering = |runs: &[PathBuf]| -> Result<(Stats, Stats)> {
+            let mut mid = vec![];
+            let mut wall = vec![];
+            for run in runs {
+                let rows = crate::io::read_columns(&run.join("profiles.csv"), &["c"])?;
+                let m = rows.len();
+                let mean = |idx: &mut dyn Iterator<Item = usize>| {
+                    let v: Vec<f64> = idx.map(|i| rows[i][0]).collect();
+                    v.iter().sum::<f64>() / v.len().max(1) as f64
+                };
+                mid.push(mean(&mut (2 * m / 5..3 * m / 5)));
+                wall.push(mean(&mut (0..m / 10).chain(m - m / 10..m)));
+            }
+            Ok((Stats::of(&mid), Stats::of(&wall)))
+        };
+        let (ns_mid, ns_wall) = gathering(&ns_runs)?;
+        let (fx_mid, fx_wall) = gathering(&fixed_runs)?;
+        let (ns_delta, fx_delta) = (&ns.points[0].delta_inf, &fixed.points[0].delta_inf);
+        let _ = writeln!(
+            r,
+            "\n## Figs. 8 and 9: the Navier-Stokes channel (80 x 40, Re = {:.0}) against the fixed profile\n\n\
+             `fig8_snapshots.png`: seed 1 with the solved fluid (its speed in blue) and with the fixed parabolic profile; \
+             `fig9_profile.png`: u_x(y) of the solved fluid, mean over the seeds with one standard deviation, the pure fluid's laminar profile and seed 1's parabolic fit.\n\n\
+             | | solved fluid | fixed profile |\n| --- | --- | --- |\n\
+             | area fraction, middle fifth | {} | {} |\n| within L/10 of the walls | {} | {} |\n| delta_inf | {} | {} |\n\n\
+             Flow rate {} against {:.3} for the pure fluid under the same driving ({:.0}% less); flattening of the centre against the parabolic fit {}; \
+             stationarity (relative std of the flow rate over the last half) {}.\n",
+            reynolds.mean,
+            pm(&ns_mid),
+            pm(&fx_mid),
+            pm(&ns_wall),
+            pm(&fx_wall),
+            pm(ns_delta),
+            pm(fx_delta),
+            pm(&q),
+            q_pure.mean,
+            100.0 * (1.0 - q.mean / q_pure.mean),
+            pm(&flattening),
+            pm(&stationarity)
+        );
+        panels(
+            &[
+                ns_runs[0].join("snapshot_fluid.png"),
+                fixed_runs[0].join("snapshot_final.png"),
+            ],
+            &self.dir.join("fig8_snapshots.png"),
+            false,
+        )?;
+        let files: Vec<PathBuf> = ns_runs
+            .iter()
+            .map(|f| f.join("fluid_profile.csv"))
+            .collect();
+        let ux = mean_rows(&files, "y", "ux")?;
+        let laminar = crate::io::read_columns(&files[0], &["y", "laminar"])?;
+        let fit = crate::io::read_columns(&files[0], &["y", "parabolic_fit"])?;
+        let line = |v: &[Vec<f64>]| -> Vec<(f64, f64, f64)> {
+            v.iter().map(|p| (p[0], p[1], 0.0)).collect()
+        };
+        let (laminar, fit) = (line(&laminar), line(&fit));
+        let mut csv = String::from("y,ux_mean,ux_std_over_seeds,laminar,parabolic_fit_seed1\n");
+        for ((a, b), c) in ux.iter().zip(&laminar).zip(&fit) {
+            let _ = writeln!(csv, "{},{},{},{},{}", a.0, a.1, a.2, b.1, c.1);
+        }
+        write_atomic(&self.dir.join("fig9_profile.csv"), csv.as_bytes())?;
+        plot::with_spread(
+            &self.dir.join("fig9_profile.png"),
+            &format!(
+                "Fig. 9: u_x across the Navier-Stokes channel, {} seeds",
+                self.scale.seeds
+            ),
+            "y",
+            "u_x",
+            &[
+                Spread {
+                    label: "solved fluid with disks (mean, std)".into(),
+                    points: &ux,
+                    markers: true,
+                },
+                Spread {
+                    label: "laminar, pure fluid".into(),
+                    points: &laminar,
+                    markers: false,
+                },
+                Spread {
+                    label: "parabolic fit (seed 1)".into(),
+                    points: &fit,
+                    markers: false,
+                },
+            ],
+        )?;
+        claims.push(Claim {
+            claim: "Navier-Stokes: the particle load reduces the flow rate".into(),
+            paper: "the particle load increases the effective viscosity of the mixture and thus the overall flow velocity is reduced in comparison to the case of the pure liquid".into(),
+            measured: format!("flow rate {} against {:.3} for the pure fluid ({:.0}% less)", pm(&q), q_pure.mean, 100.0 * (1.0 - q.mean / q_pure.mean)),
+            // The pure fluid's rate is the same for every seed (no disks, no randomness).
+            agrees: q_pure.mean - q.mean > 2.0 * q.se,
+        });
+        claims.push(Claim {
+            claim: "Navier-Stokes: a slight flattening in the centre, a stationary profile".into(),
+            paper: "we recognize a slight flattening of the parabolic profile near the center of the flow ... the profile is stationary".into(),
+            measured: format!("flattening {}; relative std of the flow rate over the last half {}", pm(&flattening), pm(&stationarity)),
+            agrees: flattening.mean > 2.0 * flattening.se && flattening.mean < 0.2 && stationarity.mean < 0.05,
+        });
+        let w = stats::welch(&ns_mid, &fx_mid);
+        let (w_wall, w_delta) = (
+            stats::welch(&ns_wall, &fx_wall),
+            stats::welch(ns_delta, fx_delta),
+        );
+        claims.push(Claim {
+            claim: "Navier-Stokes: no drastic difference from the fixed profile".into(),
+            paper: "Since there is no drastic visible difference to the fixed profile calculation shown in Fig. 7(b) with the same physical parameters, we have a posteriori justified the choice a fixed liquid profile".into(),
+            measured: format!(
+                "the same picture, the disks gathered in the centre: area fraction in the middle fifth {} solved against {} fixed (t = {:.1}); but near the walls {} against {} (t = {:.1}) and delta_inf {} against {} (t = {:.1})",
+                pm(&ns_mid),
+                pm(&fx_mid),
+                w.t,
+                pm(&ns_wall),
+                pm(&fx_wall),
+                w_wall.t,
+                pm(ns_delta),
+                pm(fx_delta),
+                w_delta.t
+            ),
+            agrees: (ns_mid.mean - fx_mid.mean).abs() < 0.1 && ns_mid.mean > ns_wall.mean,
+        });
+        Ok(())
     }
 }
 

@@ -609,14 +609,21 @@ fn profile_pictures(
 }
 
 fn progress_bar(enabled: bool, steps: u64) -> indicatif::ProgressBar {
+    bar(
+        enabled,
+        steps,
+        "{bar:30} {pos}/{len} steps  {msg}  ETA {eta}",
+    )
+}
+
+/// A progress bar of `len` on stderr with an indicatif `template`, hidden when not `enabled`
+/// or when stderr is not a terminal (a bar never goes into a log file).
+pub fn bar(enabled: bool, len: u64, template: &str) -> indicatif::ProgressBar {
     use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
     if !enabled || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         return ProgressBar::hidden();
     }
-    let bar = ProgressBar::with_draw_target(Some(steps), ProgressDrawTarget::stderr());
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {msg}  ETA {eta}")
-            .expect("template"),
-    );
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    bar.set_style(ProgressStyle::with_template(template).expect("template"));
     bar
 }

@@ -553,14 +553,10 @@ fn execute(queue: &[Task], done: usize, o: &Options) -> Result<()> {
 }
 
 fn progress_bar(enabled: bool, runs: u64, done: u64) -> indicatif::ProgressBar {
-    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-    if !enabled || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::with_draw_target(Some(runs), ProgressDrawTarget::stderr());
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} runs  {elapsed} elapsed  ETA {eta}")
-            .expect("template"),
+    let bar = run::bar(
+        enabled,
+        runs,
+        "{bar:30} {pos}/{len} runs  {elapsed} elapsed  ETA {eta}",
     );
     bar.set_position(done);
     bar.reset_eta();

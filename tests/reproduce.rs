@@ -2,7 +2,8 @@
 //! results that the full reproduction established (reference/REPRODUCTION.md): delta_inf falls
 //! as zeta grows, eta = 0.03 ends more segregated than eta = 0.001 by more than twice the
 //! standard error of the difference, and the Poiseuille channel gathers the disks in its
-//! centre and the small disks at its walls. A second call with the same options continues
+//! centre and the small disks at its walls; the solved fluid's flow rate is below the pure
+//! fluid's. A second call with the same options continues
 //! (nothing runs again); other options on the folder are refused.
 
 use lanes::reproduce::{ReproduceOptions, reproduce};
@@ -40,6 +41,10 @@ fn quick_reproduction_gives_every_figure_and_the_qualitative_results() {
         "fig7_profiles_c0.4.png",
         "fig7_profiles_c0.6.png",
         "fig7_snapshots.png",
+        "fig8_snapshots.png",
+        "fig9_profile.png",
+        "fig9_profile.csv",
+        "fig8_ns/summary.csv",
         "shear_eta/sweep.csv",
         "shear_gdot/summary.csv",
         "channel/summary.csv",
@@ -67,6 +72,7 @@ fn quick_reproduction_gives_every_figure_and_the_qualitative_results() {
     assert!(w.difference > 2.0 * w.se, "eta 0.03 against 0.001: {w:?}");
     assert!(claim("Poiseuille: the disks gather in the centre, small disks at the walls").agrees);
     assert!(claim("Fig. 5's zeta values").agrees);
+    assert!(claim("Navier-Stokes: the particle load reduces the flow rate").agrees);
     assert!(r.collapse.is_some());
 
     // Again with the same options: the sweeps are complete, the same report.
