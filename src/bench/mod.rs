@@ -407,7 +407,7 @@ pub struct ScalingOptions {
     pub repeat: usize,
     /// Folder that keeps the warmed-up states between runs (read when there, else written).
     pub states: Option<std::path::PathBuf>,
-    /// Time LAMMPS too (when lmp runs) at the sizes up to `lammps_max` disks: on one rank at
+    /// Time LAMMPS too (when lmp runs) at the sizes asked for up to `lammps_max` disks: on one rank at
     /// its best skin of [`SCALING_SKINS`] (found in the first round), and on `threads` MPI
     /// ranks at that skin.
     pub with_lammps: bool,
@@ -490,7 +490,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
     let lmp = o.with_lammps && runner::lmp_available();
     let stolen_at_start = stolen_cpu_seconds();
     for _ in 0..repeat {
-        for ((cfg, state, steps), row) in cases.iter().zip(&mut rows) {
+        for (((cfg, state, steps), row), &asked) in cases.iter().zip(&mut rows).zip(&o.sizes) {
             release_free_memory();
             let (rate, builds) = with_threads(1, || {
                 time_engine(cfg, state, IntegratorKind::Verlet, *steps)
@@ -506,7 +506,8 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
                 });
                 row.verlet_parallel.push(p);
             }
-            if lmp && state.len() <= o.lammps_max {
+            // By the size asked for (the scaled box holds a few disks more or less).
+            if lmp && asked <= o.lammps_max {
                 let skins = match row.lammps_skin {
                     Some(skin) => vec![skin],
                     None => SCALING_SKINS.to_vec(),
