@@ -303,7 +303,11 @@ fn claim(o: &ReproduceOptions, scale: &Scale) -> Result<bool> {
                 None => return Err(Error::io(&path, "not a lanes reproduce manifest")),
             }
         }
-        Err(_) => o.replace,
+        Err(_) => {
+            // Killed while it wrote its manifest: only the temporary is there.
+            let _ = std::fs::remove_file(crate::io::temp_name(&path));
+            o.replace
+        }
     };
     crate::io::Outputs::claim(&OUTPUTS, &o.out_dir, replace)?;
     let m = Manifest {

@@ -437,36 +437,45 @@ struct Task<'a> {
 /// arguments (continued), or another sweep's (refused unless `o.replace`).
 fn claim(spec: &Spec, source: &str, dir: &Path, o: &Options) -> Result<()> {
     let path = dir.join("sweep.json");
+    let replace = o.replace && o.mode != Mode::Collect;
     if path.exists() {
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let old: Manifest = serde_json::from_str(&text)
-            .map_err(|e| Error::io(&path, format!("not a lanes sweep manifest: {e}")))?;
-        if old.format != MANIFEST || old.version != 1 {
-            return Err(Error::io(&path, "not a lanes sweep manifest of version 1"));
-        }
-        if old.spec == *spec {
-            return Ok(());
-        }
-        if !o.replace || o.mode == Mode::Collect {
-            return Err(Error::io(
-                dir,
-                format!(
-                    "holds a sweep of other arguments ({}); give the same arguments to continue it, another output folder{}",
-                    difference(&old.spec, spec),
-                    match o.mode {
-                        Mode::Collect => "",
-                        _ => ", or --force to replace it",
-                    }
-                ),
-            ));
+        let old = serde_json::from_str::<Manifest>(&text)
+            .ok()
+            .filter(|m| m.format == MANIFEST && m.version == 1);
+        match old {
+            Some(old) if old.spec == *spec => return Ok(()),
+            _ if replace => {}
+            Some(old) => {
+                return Err(Error::io(
+                    dir,
+                    format!(
+                        "holds a sweep of other arguments ({}); give the same arguments to continue it, another output folder{}",
+                        difference(&old.spec, spec),
+                        match o.mode {
+                            Mode::Collect => "",
+                            _ => ", or --force to replace it",
+                        }
+                    ),
+                ));
+            }
+            None => {
+                return Err(Error::io(
+                    &path,
+                    "is not a lanes sweep manifest of version 1 (--force replaces the folder's sweep)",
+                ));
+            }
         }
     } else if o.mode == Mode::Collect {
         return Err(Error::io(
             &path,
             "not found: the folder holds no sweep to collect (lanes sweep --plan writes it)",
         ));
+    } else {
+        // A sweep killed while it wrote its manifest left only the temporary: nothing ran.
+        let _ = std::fs::remove_file(crate::io::temp_name(&path));
     }
-    OUTPUTS.claim(dir, o.replace)?;
+    OUTPUTS.claim(dir, replace)?;
     let manifest = Manifest {
         format: MANIFEST.into(),
         version: 1,

@@ -301,3 +301,45 @@ fn bad_sweep_arguments_are_one_line_errors() {
         assert!(!out.join("runs").exists(), "{a:?} ran something");
     }
 }
+
+/// A sweep killed while it wrote its manifest left only the temporary: the next call starts it.
+/// A damaged manifest is refused in one line, and replaced with --force.
+#[test]
+fn a_half_written_or_damaged_manifest() {
+    let t = tmp();
+    let dir = t.path().join("s");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(".sweep.json.partial"), "{\"format\": \"lanes sw").unwrap();
+    let small = |extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = ["sweep", "--quiet", "--set", "system.box=[20.0,20.0]"]
+            .map(String::from)
+            .to_vec();
+        a.extend(
+            [
+                "--set",
+                "run.strain=5",
+                "--set",
+                "output.pictures=false",
+                "-o",
+            ]
+            .map(String::from),
+        );
+        a.push(dir.display().to_string());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let out = ok(&small(&[]));
+    assert!(out.contains("1 runs (1 run now)"), "{out}");
+    assert!(!dir.join(".sweep.json.partial").exists());
+    std::fs::write(dir.join("sweep.json"), "not json").unwrap();
+    let o = lanes(&small(&[]));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success()
+            && err.contains("not a lanes sweep manifest")
+            && err.lines().count() == 1,
+        "{err}"
+    );
+    let out = ok(&small(&["--force"]));
+    assert!(out.contains("1 runs (1 run now)"), "{out}");
+}
