@@ -334,7 +334,7 @@ impl NavierStokes {
     /// Points lie within a period of the box in x (the disks are wrapped at the list's
     /// builds), between the walls in y. The u and v nodes are half a cell apart in each
     /// direction, so one floor per direction serves both.
-    #[inline]
+    #[inline(always)]
     pub fn stencil(&self, x: Vec2) -> Stencil {
         let p = &self.params;
         let (nx, ny) = (p.nx as i32, p.ny as i32);
@@ -401,7 +401,7 @@ impl NavierStokes {
     }
 
     /// The fluid velocity of a stencil's point.
-    #[inline]
+    #[inline(always)]
     pub fn velocity_of(&self, s: &Stencil) -> Vec2 {
         let un = self.u_nodes();
         let mut u = 0.0;
@@ -430,7 +430,7 @@ impl NavierStokes {
     /// Add a point force `f` at a stencil's point, spread onto the u and v nodes with the
     /// interpolation's weights (per unit area, so that the nodes' forces sum to `f`; the share
     /// of a node on a wall goes to the wall).
-    #[inline]
+    #[inline(always)]
     pub fn add_force_at(&mut self, s: &Stencil, f: Vec2) {
         let inv_area = 1.0 / (self.params.h * self.params.h);
         let (fx, fy) = (f.x * inv_area, f.y * inv_area);
