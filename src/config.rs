@@ -11,6 +11,13 @@ pub use crate::boundary::BoundaryKind;
 /// `Config::default()` by a test).
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
+/// The paper's Navier-Stokes channel (`configs/ns_channel.toml`, Figs. 8 and 9), embedded for
+/// `lanes bench --fluid` and `lanes reproduce`.
+pub const NS_CHANNEL: &str = include_str!("../configs/ns_channel.toml");
+
+/// The same channel with the fixed parabolic profile (`configs/ns_channel_fixed.toml`).
+pub const NS_CHANNEL_FIXED: &str = include_str!("../configs/ns_channel_fixed.toml");
+
 /// A complete simulation set-up.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

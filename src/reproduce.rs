@@ -9,6 +9,7 @@
 //! Every part is a [`crate::sweep`] in a sub-folder: a killed reproduction run again with the
 //! same options continues where it was.
 
+use crate::config::{NS_CHANNEL, NS_CHANNEL_FIXED};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
 use crate::plot::{self, Spread};
@@ -57,10 +58,6 @@ impl Scale {
         }
     }
 }
-
-/// The paper's Navier-Stokes channel (configs/ns_channel.toml) and its fixed-profile twin.
-pub const NS_CHANNEL: &str = include_str!("../configs/ns_channel.toml");
-pub const NS_CHANNEL_FIXED: &str = include_str!("../configs/ns_channel_fixed.toml");
 
 /// The viscosities of the constant-gdot series (gdot = 0.01): Fig. 5's four and three more,
 /// so that the zeta of each point of the constant-eta series is also one of this series'.
@@ -383,7 +380,7 @@ fn value(p: &sweep::Point, k: usize) -> f64 {
 fn folders(outcome: &Outcome, dir: &Path, point: usize) -> Vec<PathBuf> {
     (outcome.rows.iter())
         .filter(|r| r.point == point)
-        .map(|r| dir.join("runs").join(&r.name))
+        .map(|r| sweep::run_folder(dir, &r.name))
         .collect()
 }
 
@@ -451,6 +448,17 @@ fn pm(s: &Stats) -> String {
     format!("{:.*} ± {:.*}", digits, s.mean, digits, s.se)
 }
 
+/// The labelled curves of a plot with their spreads, all drawn alike (crosses or lines).
+fn spreads<L: std::fmt::Display>(curves: &[(L, Vec<Bar>)], markers: bool) -> Vec<Spread<'_>> {
+    (curves.iter())
+        .map(|(label, points)| Spread {
+            label: label.to_string(),
+            points,
+            markers,
+        })
+        .collect()
+}
+
 impl Figures<'_> {
     fn draw(&self, by: &Done) -> Result<Reproduction> {
         let s = &self.scale;
@@ -472,7 +480,7 @@ impl Figures<'_> {
 
         // Figs. 3 and 4: the snapshot sequences.
         for (fig, strains) in [("fig3", vec![0, 195]), ("fig4", vec![0, 20, 70, 110, 220])] {
-            let run = by.get(fig).1.join("runs").join("seed=1");
+            let run = sweep::run_folder(&by.get(fig).1, "seed=1");
             let paths: Vec<PathBuf> = (strains.iter())
                 .map(|&k| match k {
                     0 => run.join("snapshot_initial.png"),
@@ -995,9 +1003,7 @@ impl Figures<'_> {
         });
         Ok(())
     }
-}
 
-impl Figures<'_> {
     /// More than two species: delta (by size, [`crate::analysis::Strips::delta_by_size`]) at
     /// Fig. 5's viscosities for two species, three, and a continuous radius distribution.
     fn species(&self, by: &Done, r: &mut String) -> Result<()> {
@@ -1057,48 +1063,26 @@ impl Figures<'_> {
             &spreads,
         )
     }
-}
 
-/// The labelled curves of a plot with their spreads, all drawn alike (crosses or lines).
-fn spreads<L: std::fmt::Display>(curves: &[(L, Vec<Bar>)], markers: bool) -> Vec<Spread<'_>> {
-    (curves.iter())
-        .map(|(label, points)| Spread {
-            label: label.to_string(),
-            points,
-            markers,
-        })
-        .collect()
-}
-
-/// A number of a run's summary.json.
-fn summary_number(run: &Path, key: &str) -> Result<f64> {
-    let path = run.join("summary.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::io(&path, e))?;
-    v.get(key)
-        .and_then(serde_json::Value::as_f64)
-        .ok_or_else(|| Error::io(&path, format!("has no number `{key}`")))
-}
-
-impl Figures<'_> {
     /// Figs. 8 and 9: the Navier-Stokes channel against the fixed profile, over the seeds.
     fn navier_stokes(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
         let (ns, ns_dir) = by.get("fig8_ns");
         let (fixed, fixed_dir) = by.get("fig8_fixed");
         let ns_runs = folders(ns, &ns_dir, 0);
         let fixed_runs = folders(fixed, &fixed_dir, 0);
-        let of = |runs: &[PathBuf], key: &str| -> Result<Stats> {
-            Ok(Stats::of(
-                &runs
-                    .iter()
-                    .map(|f| summary_number(f, key))
-                    .collect::<Result<Vec<_>>>()?,
-            ))
+        let summaries = (ns_runs.iter())
+            .map(|f| sweep::RunSummary::read(f))
+            .collect::<Result<Vec<_>>>()?;
+        let of = |key: &str| -> Result<Stats> {
+            let v = (summaries.iter())
+                .map(|s| s.number(key))
+                .collect::<Result<Vec<_>>>()?;
+            Ok(Stats::of(&v))
         };
-        let (q, q_pure) = (of(&ns_runs, "flow_rate")?, of(&ns_runs, "flow_rate_pure")?);
-        let flattening = of(&ns_runs, "flattening")?;
-        let stationarity = of(&ns_runs, "stationarity")?;
-        let reynolds = of(&ns_runs, "reynolds")?;
+        let (q, q_pure) = (of("flow_rate")?, of("flow_rate_pure")?);
+        let flattening = of("flattening")?;
+        let stationarity = of("stationarity")?;
+        let reynolds = of("reynolds")?;
         // The area fraction in the middle fifth and near the walls, both channels.
         let gathering = |runs: &[PathBuf]| -> Result<(Stats, Stats)> {
             let mut mid = vec![];

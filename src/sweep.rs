@@ -342,7 +342,7 @@ pub fn sweep_all(sweeps: &[Job], o: &Options) -> Result<Vec<Outcome>> {
         let runs = job.spec.runs(job.source)?;
         claim(job.spec, job.source, &job.dir, o)?;
         let folders: Vec<PathBuf> = (runs.iter())
-            .map(|r| job.dir.join("runs").join(&r.name))
+            .map(|r| run_folder(&job.dir, &r.name))
             .collect();
         let states: Vec<Status> = (runs.iter().zip(&folders))
             .map(|(r, f)| status(f, r))
@@ -588,7 +588,7 @@ fn plan(
     std::fs::create_dir_all(&configs).map_err(|e| Error::io(&configs, e))?;
     let mut lines = vec![];
     for &i in pending {
-        let folder = abs(&dir.join("runs").join(&runs[i].name))?;
+        let folder = abs(&run_folder(dir, &runs[i].name))?;
         let quote = |p: &Path| shell_quote(&p.display().to_string());
         lines.push(match states[i] {
             Status::Started => format!(
@@ -631,15 +631,8 @@ fn shell_quote(s: &str) -> String {
 fn tables_of(runs: &[SweepRun], folders: &[PathBuf]) -> Result<(Vec<Row>, Vec<Point>)> {
     let mut rows = vec![];
     for (r, f) in runs.iter().zip(folders) {
-        let path = f.join("summary.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let v: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| Error::io(&path, format!("not a run summary: {e}")))?;
-        let field = |k: &str| {
-            v.get(k)
-                .and_then(serde_json::Value::as_f64)
-                .ok_or_else(|| Error::io(&path, format!("has no number `{k}`")))
-        };
+        let summary = RunSummary::read(f)?;
+        let field = |k: &str| summary.number(k);
         rows.push(Row {
             name: r.name.clone(),
             point: r.point,
@@ -678,6 +671,34 @@ fn tables_of(runs: &[SweepRun], folders: &[PathBuf]) -> Result<(Vec<Row>, Vec<Po
         });
     }
     Ok((rows, points))
+}
+
+/// The folder of the run `name` in the sweep folder `dir`.
+pub fn run_folder(dir: &Path, name: &str) -> PathBuf {
+    dir.join("runs").join(name)
+}
+
+/// A finished run's `summary.json`, read once, for its numbers.
+pub struct RunSummary {
+    path: PathBuf,
+    value: serde_json::Value,
+}
+
+impl RunSummary {
+    /// The summary of the run in folder `run`.
+    pub fn read(run: &Path) -> Result<RunSummary> {
+        let path = run.join("summary.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let value = serde_json::from_str(&text)
+            .map_err(|e| Error::io(&path, format!("not a run summary: {e}")))?;
+        Ok(RunSummary { path, value })
+    }
+
+    /// The number under `key` (a missing key or another type is an error naming the file).
+    pub fn number(&self, key: &str) -> Result<f64> {
+        (self.value.get(key).and_then(serde_json::Value::as_f64))
+            .ok_or_else(|| Error::io(&self.path, format!("has no number `{key}`")))
+    }
 }
 
 /// The mean delta over the samples of the last fifth of a run's steps (timeseries.csv).

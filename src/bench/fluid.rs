@@ -6,15 +6,12 @@
 //! cell and per cell and log2(cells): an FFT solver's cost grows as N log N.
 
 use super::{median, stolen_cpu_seconds, stolen_since};
-use crate::config::Config;
+use crate::config::{Config, NS_CHANNEL};
 use crate::error::Result;
 use crate::recipe::{self, Stage};
 use crate::system::System;
 use serde::Serialize;
 use std::time::Instant;
-
-/// The paper's Navier-Stokes channel, as `lanes run configs/ns_channel.toml` runs it.
-pub const NS_CHANNEL: &str = include_str!("../../configs/ns_channel.toml");
 
 /// The grids of the solver's scaling (columns x rows of the 80 x 40 box).
 pub const GRIDS: [[usize; 2]; 5] = [[80, 40], [160, 80], [320, 160], [640, 320], [1024, 512]];
