@@ -349,17 +349,14 @@ pub fn sweep_all(sweeps: &[Job], o: &Options) -> Result<Vec<Outcome>> {
             .collect::<Result<_>>()?;
         all.push((runs, folders, states));
     }
-    let pending = |k: usize| -> Vec<usize> {
-        (0..all[k].0.len())
-            .filter(|&i| all[k].2[i] != Status::Complete)
-            .collect()
-    };
     let mut outcomes = vec![];
     let mut queue: Vec<Task> = vec![];
     let mut done = 0;
     for (k, job) in sweeps.iter().enumerate() {
         let (runs, folders, states) = &all[k];
-        let todo = pending(k);
+        let todo: Vec<usize> = (0..runs.len())
+            .filter(|&i| states[i] != Status::Complete)
+            .collect();
         let mut outcome = Outcome {
             runs: runs.len(),
             ran: 0,
