@@ -134,6 +134,17 @@ impl Profile {
     }
 }
 
+/// What [`Flow::drag`] reads: the disks' positions, velocities and species, the drag
+/// coefficient 6 pi eta r of each species byte, and the time.
+#[derive(Debug, Clone, Copy)]
+pub struct DragInput<'a> {
+    pub pos: &'a [Vec2],
+    pub vel: &'a [Vec2],
+    pub kind: &'a [u8],
+    pub gamma: &'a [f64; 256],
+    pub time: f64,
+}
+
 /// A background flow.
 pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
     /// The name in configs (`fluid.flow`).
@@ -142,11 +153,23 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
     /// The fluid velocity u at point `x` and time `t`.
     fn velocity(&self, x: Vec2, t: f64) -> Vec2;
 
-    /// u at every point of `pos` into `out` (a solved fluid interpolates them in one pass and
-    /// keeps the weights for the [`couple`](Self::couple) that follows).
+    /// u at every point of `pos` into `out`.
     fn velocities(&self, pos: &[Vec2], t: f64, out: &mut [Vec2]) {
         for (o, x) in out.iter_mut().zip(pos) {
             *o = self.velocity(*x, t);
+        }
+    }
+
+    /// The Stokes drag gamma_k (u(x_i) - v_i) on every disk into `out`, gamma_k =
+    /// `gamma[kind[i]]`, for a flow that is not a profile (the drag term's compiled passes
+    /// serve those): by default from [`velocities`](Self::velocities). A solved fluid
+    /// interpolates, and spreads the drag's reaction for the [`couple`](Self::couple) that
+    /// follows, in the same pass.
+    fn drag(&self, d: DragInput<'_>, out: &mut [Vec2]) {
+        self.velocities(d.pos, d.time, out);
+        for (f, (v, k)) in out.iter_mut().zip(d.vel.iter().zip(d.kind)) {
+            let (g, u) = (d.gamma[*k as usize], *f);
+            *f = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
         }
     }
 
@@ -201,7 +224,8 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
     }
 
     /// A solved fluid takes the drag on each disk after a force evaluation (`force_on_disks`,
-    /// at `pos`): the opposite force enters it as a point force until the next evaluation.
+    /// at `pos`): the opposite force enters it as a point force until the next evaluation
+    /// (when its own [`drag`](Self::drag) at these positions spread it already, that).
     fn couple(&mut self, pos: &[Vec2], force_on_disks: &[Vec2]) {
         let _ = (pos, force_on_disks);
     }

@@ -17,10 +17,18 @@
 //!
 //! LAMMPS has no 2D Navier-Stokes fluid: exporting a config with a solved fluid is refused.
 
-use super::{Flow, FlowEntry, FlowParams, Profile, Shape};
+use super::{DragInput, Flow, FlowEntry, FlowParams, Profile, Shape};
 use crate::boundary::{BoundaryKind, Vec2};
 use crate::error::{Error, Result};
-use crate::fluid::{FluidBoundary, FluidParams, NavierStokes, Stencil};
+use crate::fluid::{FluidBoundary, FluidParams, NavierStokes, PointForces};
+
+/// The drag's reaction spread onto the fluid's point-force arrays, and the points it was
+/// spread from.
+#[derive(Debug, Default)]
+struct Reaction {
+    points: Vec<Vec2>,
+    forces: PointForces,
+}
 
 /// Which solved flow.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -41,9 +49,9 @@ pub struct SolvedFluid {
     pub u_centre: f64,
     /// Re = rho u_c (L/2) / eta.
     pub reynolds: f64,
-    /// The points of the last [`Flow::velocities`] and their stencils, which the coupling that
-    /// follows (at the same points) reuses.
-    last: std::sync::Mutex<(Vec<Vec2>, Vec<Stencil>)>,
+    /// The reaction the last [`Flow::drag`] spread, for the coupling that follows at the same
+    /// points.
+    reaction: std::sync::Mutex<Reaction>,
 }
 
 impl Clone for SolvedFluid {
@@ -54,7 +62,7 @@ impl Clone for SolvedFluid {
             substeps: self.substeps,
             u_centre: self.u_centre,
             reynolds: self.reynolds,
-            last: Default::default(),
+            reaction: Default::default(),
         }
     }
 }
@@ -227,7 +235,7 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         substeps: p.substeps,
         u_centre,
         reynolds: density * u_centre * (height / 2.0) / eta,
-        last: Default::default(),
+        reaction: Default::default(),
     }))
 }
 
@@ -284,16 +292,18 @@ impl Flow for SolvedFluid {
     }
 
     fn velocities(&self, pos: &[Vec2], _t: f64, out: &mut [Vec2]) {
-        let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
-        let (points, stencils) = &mut *last;
-        points.clear();
-        points.extend_from_slice(pos);
-        stencils.clear();
         for (o, x) in out.iter_mut().zip(pos) {
-            let s = self.ns.stencil(*x);
-            *o = self.ns.velocity_of(&s);
-            stencils.push(s);
+            *o = self.ns.velocity_at(*x);
         }
+    }
+
+    fn drag(&self, d: DragInput<'_>, out: &mut [Vec2]) {
+        let mut r = self.reaction.lock().unwrap_or_else(|p| p.into_inner());
+        let Reaction { points, forces } = &mut *r;
+        points.clear();
+        points.extend_from_slice(d.pos);
+        self.ns
+            .drag(d.pos, d.vel, |i| d.gamma[d.kind[i] as usize], out, forces);
     }
 
     fn profile(&self) -> Option<Profile> {
@@ -350,18 +360,17 @@ impl Flow for SolvedFluid {
     }
 
     fn couple(&mut self, pos: &[Vec2], force_on_disks: &[Vec2]) {
-        self.ns.clear_point_forces();
-        let last = std::mem::take(self.last.get_mut().unwrap_or_else(|p| p.into_inner()));
-        if last.0 == pos {
-            for (s, f) in last.1.iter().zip(force_on_disks) {
-                self.ns.add_force_at(s, -*f);
-            }
+        let r = self.reaction.get_mut().unwrap_or_else(|p| p.into_inner());
+        if !r.points.is_empty() && r.points == pos {
+            // The drag of this evaluation spread its reaction already.
+            self.ns.swap_point_forces(&mut r.forces);
+            r.points.clear();
         } else {
+            self.ns.clear_point_forces();
             for (x, f) in pos.iter().zip(force_on_disks) {
                 self.ns.add_point_force(*x, -*f);
             }
         }
-        *self.last.get_mut().unwrap_or_else(|p| p.into_inner()) = last;
     }
 
     fn advance(&mut self, dt: f64) {

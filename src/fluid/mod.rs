@@ -71,6 +71,188 @@ impl Stencil {
             tx * ty,
         ]
     }
+
+    /// The interpolation of a component's nodes.
+    #[inline(always)]
+    fn interpolate(nodes: &[f64], k: [u32; 3], weights: [f64; 4]) -> f64 {
+        let mut a = 0.0;
+        for (k, w) in Self::nodes(k).into_iter().zip(weights) {
+            a += w * nodes[k];
+        }
+        a
+    }
+
+    /// Add the force per unit area (fx, fy) at the stencil's point to the point-force arrays,
+    /// with the interpolation's weights.
+    #[inline(always)]
+    fn spread(&self, (fx, fy): (f64, f64), f_u: &mut [f64], f_v: &mut [f64]) {
+        for (k, w) in Self::nodes(self.u).into_iter().zip(self.wu) {
+            f_u[k] += w * fx;
+        }
+        for (k, w) in Self::nodes(self.v).into_iter().zip(self.wv) {
+            f_v[k] += w * fy;
+        }
+    }
+}
+
+/// Where a point lies on the grid: the numbers of [`NavierStokes::stencil`], by value (a loop
+/// keeps them in registers).
+#[derive(Debug, Clone, Copy)]
+struct Locator {
+    inv_h: f64,
+    nx: i32,
+    ny: i32,
+    walls: bool,
+}
+
+impl Locator {
+    /// The stencil of a point. Points lie within a period of the box in x (the disks are
+    /// wrapped at the list's builds; one farther off is wrapped here), between the walls in y.
+    #[inline(always)]
+    fn stencil(self, x: Vec2) -> Stencil {
+        let near = if self.walls {
+            self.place::<true, false>(x)
+        } else {
+            self.place::<false, false>(x)
+        };
+        match (near, self.walls) {
+            ((s, false), _) => s,
+            (_, true) => self.place::<true, true>(x).0,
+            (_, false) => self.place::<false, true>(x).0,
+        }
+    }
+
+    /// The stencils of the points into `out`; the rare point beyond a period of the box is
+    /// redone after the loop, which has no branch a point's position decides.
+    fn stencils(self, pos: &[Vec2], out: &mut Vec<Stencil>) {
+        out.clear();
+        let far = if self.walls {
+            self.place_all::<true>(pos, out)
+        } else {
+            self.place_all::<false>(pos, out)
+        };
+        if far {
+            for (s, x) in out.iter_mut().zip(pos) {
+                *s = self.stencil(*x);
+            }
+        }
+    }
+
+    /// [`place`](Self::place) every point; whether one lay beyond a period.
+    #[inline(always)]
+    fn place_all<const WALLS: bool>(self, pos: &[Vec2], out: &mut Vec<Stencil>) -> bool {
+        // A plain loop: in `extend` the flag went through memory at every point.
+        out.reserve(pos.len());
+        let mut far = false;
+        for x in pos {
+            let (s, beyond) = self.place::<WALLS, false>(*x);
+            far |= beyond;
+            out.push(s);
+        }
+        far
+    }
+
+    /// The stencil of a point between walls (`WALLS`) or in a periodic box, and whether its
+    /// cell lay beyond a period of the box: then, unless `WRAP` wraps its cell into the grid
+    /// (a division), the stencil is clamped into the arrays but wrong. The u and v nodes are
+    /// half a cell apart in each direction, so one floor per direction serves both.
+    ///
+    /// Which side of a node a disk lies on is a coin toss: every such choice is a select, not
+    /// a branch, which mispredicted half the time cost more than the rest of the stencil (perf
+    /// of the paper's channel, docs/navier-stokes.md#performance).
+    #[inline(always)]
+    fn place<const WALLS: bool, const WRAP: bool>(self, x: Vec2) -> (Stencil, bool) {
+        let Locator { inv_h, nx, ny, .. } = self;
+        let nyf = ny as f64;
+        use std::hint::select_unpredictable as pick;
+        let mut far = false;
+        // A cell index within a period each way of the grid's.
+        let mut within = |i: i32, n: i32| {
+            if WRAP {
+                i.rem_euclid(n)
+            } else {
+                far |= i < -n || i >= 2 * n;
+                i.max(-n).min(2 * n - 1)
+            }
+        };
+        // Into the grid: one wrap each way.
+        let wrap = |i: i32, n: i32| i + pick(i < 0, n, 0) - pick(i >= n, n, 0);
+        // The offset to the next node, with the wrap at the last.
+        let next = |i: i32, n: i32, step: i32| pick(i + 1 == n, (1 - n) * step, step);
+        // The node below a point on the grid shifted by half a cell, and the fraction there,
+        // from the node i below it on the unshifted grid and the fraction t: (i, t - 1/2) for
+        // t >= 1/2, else (i - 1, t + 1/2). The -+1/2 is 1/2 with the sign of 1/2 - t (t - 1/2
+        // is +0 at t = 1/2): a select of two floats becomes a branch on x86.
+        let half = |i: i32, t: f64| (pick(t >= 0.5, i, i - 1), t + -(0.5f64).copysign(t - 0.5));
+        // x: the u nodes at i h, the v nodes at (i + 1/2) h.
+        let gx = x.x * inv_h;
+        let fx = gx.floor();
+        let tu = gx - fx;
+        let iu = wrap(within(fx as i32, nx), nx);
+        let (iv, tv) = half(iu, tu);
+        let iv = wrap(iv, nx);
+        let gy = x.y * inv_h;
+        // y: (lower row, its offset to the upper, fraction) of u (at (j + 1/2) h) and of v
+        // (at j h).
+        let ((ju, su, ty_u), (jv, sv, ty_v)) = if WALLS {
+            // v rows 0..=ny (the walls' at 0 and ny); u node rows: the bottom wall's (0, at
+            // y = 0), the field's rows j + 1 at (j + 1/2) h, the top wall's (ny + 1, at L).
+            let fy = gy.clamp(0.0, nyf);
+            let jvf = fy.floor().min(nyf - 1.0);
+            let t = fy - jvf;
+            let jv = jvf as i32;
+            let (ju, tu_y) = half(jv + 1, t);
+            // Within half a cell of a wall, u between the wall's node and the first row's.
+            let (bottom, top) = (fy < 0.5, fy > nyf - 0.5);
+            let ju = pick(bottom, 0, pick(top, ny, ju));
+            let tu_y = if bottom {
+                2.0 * fy
+            } else if top {
+                2.0 * (fy - (nyf - 0.5))
+            } else {
+                tu_y
+            };
+            ((ju, nx, tu_y), (jv, nx, t))
+        } else {
+            let fy = gy.floor();
+            let t = gy - fy;
+            let jv = wrap(within(fy as i32, ny), ny);
+            let (ju, tu_y) = half(jv, t);
+            let ju = wrap(ju, ny);
+            ((ju, next(ju, ny, nx), tu_y), (jv, next(jv, ny, nx), t))
+        };
+        let k = |r: i32, i: i32, up: i32| [(r * nx + i) as u32, next(i, nx, 1) as u32, up as u32];
+        let s = Stencil {
+            u: k(ju, iu, su),
+            v: k(jv, iv, sv),
+            wu: Stencil::weights(tu, ty_u),
+            wv: Stencil::weights(tv, ty_v),
+        };
+        (s, far)
+    }
+}
+
+/// Point forces per unit area at the u nodes (between walls with a row for each wall, whose
+/// share goes to the wall) and at the v nodes, as the fluid holds them.
+#[derive(Debug, Clone, Default)]
+pub struct PointForces {
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    /// The stencils they were spread with (scratch of [`NavierStokes::drag`]).
+    stencils: Vec<Stencil>,
+}
+
+/// Run `f(i - 1, i, i + 1)` for i in 0..n (n >= 3) with the neighbours wrapped periodically:
+/// the two ends apart, so that the loop between them has no wrap to test and vectorises (each
+/// cell's arithmetic unchanged; with the Thomas sweeps over all wavenumbers at once, the
+/// solver alone took 75 instead of 89 us a step on 80 x 40 cells, docs/navier-stokes.md).
+#[inline(always)]
+fn periodic_row(n: usize, mut f: impl FnMut(usize, usize, usize)) {
+    f(n - 1, 0, 1);
+    for i in 1..n - 1 {
+        f(i - 1, i, i + 1);
+    }
+    f(n - 2, n - 1, 0);
 }
 
 /// The fluid's boundary in y.
@@ -137,8 +319,9 @@ pub struct NavierStokes {
     /// The advection terms of the last step (Adams-Bashforth history; empty before the first).
     n_u: Vec<f64>,
     n_v: Vec<f64>,
-    /// Force per unit area from point forces at the u nodes (laid out as [`Self::u_nodes`]) and
-    /// the v nodes (set by the coupling, held over the steps until changed).
+    /// Force per unit area from point forces at the u nodes (between walls with a row for each
+    /// wall, whose share goes to the wall) and the v nodes (set by the coupling, held over the
+    /// steps until changed).
     f_u: Vec<f64>,
     f_v: Vec<f64>,
     /// u with the walls' velocity rows below and above (walls; empty for a periodic box): the
@@ -194,7 +377,7 @@ impl NavierStokes {
             FluidBoundary::Periodic => (ny, ny),
             FluidBoundary::Walls { .. } => (ny + 1, ny + 2),
         };
-        NavierStokes {
+        let mut ns = NavierStokes {
             params,
             u: vec![0.0; nx * ny],
             v: vec![0.0; nx * v_rows],
@@ -209,7 +392,9 @@ impl NavierStokes {
             steps: 0,
             solvers: None,
             work: Work::default(),
-        }
+        };
+        ns.refresh_nodes();
+        ns
     }
 
     /// Width and height of the box.
@@ -331,88 +516,31 @@ impl NavierStokes {
     }
 
     /// The interpolation stencil of a point (bilinear in the staggered grid; see [`Stencil`]).
-    /// Points lie within a period of the box in x (the disks are wrapped at the list's
-    /// builds), between the walls in y. The u and v nodes are half a cell apart in each
-    /// direction, so one floor per direction serves both.
     #[inline(always)]
     pub fn stencil(&self, x: Vec2) -> Stencil {
+        self.locator().stencil(x)
+    }
+
+    /// The grid's numbers that [`Locator::stencil`] needs, by value (a loop keeps them in
+    /// registers).
+    #[inline(always)]
+    fn locator(&self) -> Locator {
         let p = &self.params;
-        let (nx, ny) = (p.nx as i32, p.ny as i32);
-        let nyf = ny as f64;
-        let inv_h = self.inv_h;
-        // Within a period: one wrap each way.
-        let wrap = |i: i32, n: i32| {
-            let i = if i < 0 { i + n } else { i };
-            if i >= n { i - n } else { i }
-        };
-        let right = |i: i32, n: i32| if i + 1 == n { 1 - n } else { 1 };
-        // The node below a point on the grid shifted by half a cell, and the fraction there,
-        // from the node i below it on the unshifted grid and the fraction t.
-        let half = |i: i32, t: f64, n: i32| {
-            if t >= 0.5 {
-                (i, t - 0.5)
-            } else {
-                (wrap(i - 1, n), t + 0.5)
-            }
-        };
-        // x: the u nodes at i h, the v nodes at (i + 1/2) h.
-        let gx = x.x * inv_h;
-        let fx = gx.floor();
-        let tu = gx - fx;
-        let iu = wrap(fx as i32, nx);
-        let (iv, tv) = half(iu, tu, nx);
-        let gy = x.y * inv_h;
-        // y: rows (lower row, its offset to the upper in rows, fraction), u at (j + 1/2) h, v
-        // at j h.
-        let (ru, su, ty_u, rv, sv, ty_v) = match p.boundary {
-            FluidBoundary::Periodic => {
-                let fy = gy.floor();
-                let t = gy - fy;
-                let jv = wrap(fy as i32, ny);
-                let (ju, tu_y) = half(jv, t, ny);
-                (ju, right(ju, ny), tu_y, jv, right(jv, ny), t)
-            }
-            FluidBoundary::Walls { .. } => {
-                // v rows 0..=ny (the walls' at 0 and ny); u node rows: the bottom wall's (0, at
-                // y = 0), the field's rows j + 1 at (j + 1/2) h, the top wall's (ny + 1, at L).
-                let fy = gy.clamp(0.0, nyf);
-                let jv = (fy.floor() as i32).min(ny - 1);
-                let t = fy - jv as f64;
-                let (ju, tu_y) = if fy < 0.5 {
-                    (0, 2.0 * fy)
-                } else if fy > nyf - 0.5 {
-                    (ny, 2.0 * (fy - (nyf - 0.5)))
-                } else if t >= 0.5 {
-                    (jv + 1, t - 0.5)
-                } else {
-                    (jv, t + 0.5)
-                };
-                (ju, 1, tu_y, jv, 1, t)
-            }
-        };
-        let k =
-            |r: i32, i: i32, dy: i32| [(r * nx + i) as u32, right(i, nx) as u32, (dy * nx) as u32];
-        Stencil {
-            u: k(ru, iu, su),
-            v: k(rv, iv, sv),
-            wu: Stencil::weights(tu, ty_u),
-            wv: Stencil::weights(tv, ty_v),
+        Locator {
+            inv_h: self.inv_h,
+            nx: p.nx as i32,
+            ny: p.ny as i32,
+            walls: self.walls().is_some(),
         }
     }
 
     /// The fluid velocity of a stencil's point.
     #[inline(always)]
     pub fn velocity_of(&self, s: &Stencil) -> Vec2 {
-        let un = self.u_nodes();
-        let mut u = 0.0;
-        for (k, w) in Stencil::nodes(s.u).into_iter().zip(s.wu) {
-            u += w * un[k];
-        }
-        let mut v = 0.0;
-        for (k, w) in Stencil::nodes(s.v).into_iter().zip(s.wv) {
-            v += w * self.v[k];
-        }
-        Vec2::new(u, v)
+        Vec2::new(
+            Stencil::interpolate(self.u_nodes(), s.u, s.wu),
+            Stencil::interpolate(&self.v, s.v, s.wv),
+        )
     }
 
     /// The fluid velocity at `x`, interpolated bilinearly from the u and v nodes (the walls'
@@ -433,13 +561,63 @@ impl NavierStokes {
     #[inline(always)]
     pub fn add_force_at(&mut self, s: &Stencil, f: Vec2) {
         let inv_area = 1.0 / (self.params.h * self.params.h);
-        let (fx, fy) = (f.x * inv_area, f.y * inv_area);
-        for (k, w) in Stencil::nodes(s.u).into_iter().zip(s.wu) {
-            self.f_u[k] += w * fx;
+        let per_area = (f.x * inv_area, f.y * inv_area);
+        s.spread(per_area, &mut self.f_u, &mut self.f_v);
+    }
+
+    /// The Stokes drag gamma_i (u(x_i) - v_i) on each point into `out` (gamma_i =
+    /// `gamma(i)`), and its opposite spread onto `forces` (cleared first): the coupling's
+    /// interpolation and spreading in one call, whose forces
+    /// [`swap_point_forces`](Self::swap_point_forces) then hands to the fluid. The same bits as [`velocity_at`](Self::velocity_at) followed
+    /// by [`add_point_force`](Self::add_point_force) of minus the drag at each point in turn.
+    pub fn drag(
+        &self,
+        pos: &[Vec2],
+        vel: &[Vec2],
+        gamma: impl Fn(usize) -> f64,
+        out: &mut [Vec2],
+        forces: &mut PointForces,
+    ) {
+        for (f, len) in [
+            (&mut forces.u, self.f_u.len()),
+            (&mut forces.v, self.f_v.len()),
+        ] {
+            f.clear();
+            f.resize(len, 0.0);
         }
-        for (k, w) in Stencil::nodes(s.v).into_iter().zip(s.wv) {
-            self.f_v[k] += w * fy;
+        // Three passes: the stencils, the interpolation with the drag, the spreading. As one
+        // loop (or the first two as one) it ran out of registers and took 20% longer.
+        self.locator().stencils(pos, &mut forces.stencils);
+        let (un, vn) = (self.u_nodes(), &self.v[..]);
+        for (i, (o, (s, v))) in out
+            .iter_mut()
+            .zip(forces.stencils.iter().zip(vel))
+            .enumerate()
+        {
+            let u = Vec2::new(
+                Stencil::interpolate(un, s.u, s.wu),
+                Stencil::interpolate(vn, s.v, s.wv),
+            );
+            let g = gamma(i);
+            *o = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
         }
+        let inv_area = 1.0 / (self.params.h * self.params.h);
+        for (s, f) in forces.stencils.iter().zip(out.iter()) {
+            let r = -*f;
+            let per_area = (r.x * inv_area, r.y * inv_area);
+            s.spread(per_area, &mut forces.u, &mut forces.v);
+        }
+    }
+
+    /// Exchange the fluid's point forces with `forces` (of the same layout, as
+    /// [`drag`](Self::drag) fills them).
+    pub fn swap_point_forces(&mut self, forces: &mut PointForces) {
+        debug_assert_eq!(
+            (forces.u.len(), forces.v.len()),
+            (self.f_u.len(), self.f_v.len())
+        );
+        std::mem::swap(&mut self.f_u, &mut forces.u);
+        std::mem::swap(&mut self.f_v, &mut forces.v);
     }
 
     /// [`add_force_at`](Self::add_force_at) the point `x`.
@@ -492,10 +670,7 @@ impl NavierStokes {
             let jn = if j + 1 == vr { 0 } else { j + 1 };
             let (ur, vr0, vr1) = (&u[j * nx..][..nx], &v[j * nx..][..nx], &v[jn * nx..][..nx]);
             let o = &mut out[j * nx..][..nx];
-            for i in 0..nx {
-                let ip = if i + 1 == nx { 0 } else { i + 1 };
-                o[i] = (ur[ip] - ur[i]) + (vr1[i] - vr0[i]);
-            }
+            periodic_row(nx, |_, i, ip| o[i] = (ur[ip] - ur[i]) + (vr1[i] - vr0[i]));
         }
     }
 
@@ -506,8 +681,6 @@ impl NavierStokes {
         let walls = self.walls().is_some();
         let vr = v.len() / nx;
         let inv_h = 1.0 / h;
-        let im = |i: usize| if i == 0 { nx - 1 } else { i - 1 };
-        let ip = |i: usize| if i + 1 == nx { 0 } else { i + 1 };
         // uv at the corners (i h, j h), j in 0..=ny (zero on walls, where v = 0; periodic: row
         // ny is row 0).
         let corners = &mut w.corners;
@@ -525,9 +698,9 @@ impl NavierStokes {
                 &u[jc * nx..][..nx],
                 &v[jv * nx..][..nx],
             );
-            for i in 0..nx {
-                row[i] = 0.25 * (us[i] + un[i]) * (vv[im(i)] + vv[i]);
-            }
+            periodic_row(nx, |im, i, _| {
+                row[i] = 0.25 * (us[i] + un[i]) * (vv[im] + vv[i]);
+            });
         }
         for j in 0..ny {
             let (ur, c0, c1) = (
@@ -536,11 +709,11 @@ impl NavierStokes {
                 &corners[(j + 1) * nx..][..nx],
             );
             let o = &mut w.adv_u[j * nx..][..nx];
-            for i in 0..nx {
-                let uc = 0.5 * (ur[i] + ur[ip(i)]);
-                let uc_w = 0.5 * (ur[im(i)] + ur[i]);
+            periodic_row(nx, |im, i, ip| {
+                let uc = 0.5 * (ur[i] + ur[ip]);
+                let uc_w = 0.5 * (ur[im] + ur[i]);
                 o[i] = ((uc * uc - uc_w * uc_w) + (c1[i] - c0[i])) * inv_h;
-            }
+            });
         }
         for j in 0..vr {
             let o = &mut w.adv_v[j * nx..][..nx];
@@ -552,11 +725,11 @@ impl NavierStokes {
             let jn = if j + 1 == vr { 0 } else { j + 1 };
             let (vs, vc, vn) = (&v[js * nx..][..nx], &v[j * nx..][..nx], &v[jn * nx..][..nx]);
             let c = &corners[j * nx..][..nx];
-            for i in 0..nx {
+            periodic_row(nx, |_, i, ip| {
                 let vc_n = 0.5 * (vc[i] + vn[i]);
                 let vc_s = 0.5 * (vs[i] + vc[i]);
-                o[i] = ((c[ip(i)] - c[i]) + (vc_n * vc_n - vc_s * vc_s)) * inv_h;
-            }
+                o[i] = ((c[ip] - c[i]) + (vc_n * vc_n - vc_s * vc_s)) * inv_h;
+            });
         }
     }
 
@@ -582,13 +755,11 @@ impl NavierStokes {
                 Some(_) => (1.0, j - 1, -2.0, 1.0, j + 1, 0.0),
             };
             let (b, a) = (&u[below * nx..][..nx], &u[above * nx..][..nx]);
-            for i in 0..nx {
-                let im = if i == 0 { nx - 1 } else { i - 1 };
-                let ip = if i + 1 == nx { 0 } else { i + 1 };
+            periodic_row(nx, |im, i, ip| {
                 let lx = c[ip] - 2.0 * c[i] + c[im];
                 let ly = wa * a[i] + wc * c[i] + wb * b[i] + k;
                 o[i] = (lx + ly) * inv_h2;
-            }
+            });
         }
     }
 
@@ -609,13 +780,11 @@ impl NavierStokes {
                 if j + 1 == vr { 0 } else { j + 1 },
             );
             let (c, b, a) = (&v[j * nx..][..nx], &v[js * nx..][..nx], &v[jn * nx..][..nx]);
-            for i in 0..nx {
-                let im = if i == 0 { nx - 1 } else { i - 1 };
-                let ip = if i + 1 == nx { 0 } else { i + 1 };
+            periodic_row(nx, |im, i, ip| {
                 let lx = c[ip] - 2.0 * c[i] + c[im];
                 let ly = a[i] - 2.0 * c[i] + b[i];
                 o[i] = (lx + ly) * inv_h2;
-            }
+            });
         }
     }
 
@@ -644,13 +813,11 @@ impl NavierStokes {
                 )
             };
             let (rb, ra) = (&p[b * nx..][..nx], &p[a * nx..][..nx]);
-            for i in 0..nx {
-                let im = if i == 0 { nx - 1 } else { i - 1 };
-                let ip = if i + 1 == nx { 0 } else { i + 1 };
+            periodic_row(nx, |im, i, ip| {
                 let lx = c[ip] - 2.0 * c[i] + c[im];
                 let ly = wa * (ra[i] - c[i]) + wb * (rb[i] - c[i]);
                 o[i] = (lx + ly) * inv_h2;
-            }
+            });
         }
     }
 
@@ -728,13 +895,12 @@ impl NavierStokes {
                 &self.u[r.clone()],
             );
             let ru = &mut w.ru[r];
-            for i in 0..nx {
-                let pm = if i == 0 { pr[nx - 1] } else { pr[i - 1] };
-                let gp = (pr[i] - pm) * inv_h;
+            periodic_row(nx, |im, i, _| {
+                let gp = (pr[i] - pr[im]) * inv_h;
                 let a = 1.5 * adv[i] - 0.5 * old[i];
                 let fi = (p.body_force[0] + f[i]) * inv_rho;
                 ru[i] = u[i] + dt * (-a - gp * inv_rho + 0.5 * nu * lap[i] + fi) + wall_u;
-            }
+            });
         }
         let (v_first, v_last) = if walls.is_some() {
             (1, ny - 1)
@@ -778,10 +944,7 @@ impl NavierStokes {
         for j in 0..ny {
             let (ph, us) = (&phi[j * nx..][..nx], &w.ru[j * nx..][..nx]);
             let u = &mut self.u[j * nx..][..nx];
-            for i in 0..nx {
-                let pm = if i == 0 { ph[nx - 1] } else { ph[i - 1] };
-                u[i] = us[i] - g * (ph[i] - pm);
-            }
+            periodic_row(nx, |im, i, _| u[i] = us[i] - g * (ph[i] - ph[im]));
         }
         for j in 0..vr {
             let row = &mut self.v[j * nx..][..nx];
@@ -790,8 +953,13 @@ impl NavierStokes {
                 continue;
             }
             let (jc, jm) = (j % ny, if j == 0 { ny - 1 } else { j - 1 });
+            let (vs, pc, pm) = (
+                &w.vs[j * nx..][..nx],
+                &phi[jc * nx..][..nx],
+                &phi[jm * nx..][..nx],
+            );
             for i in 0..nx {
-                row[i] = w.vs[j * nx + i] - g * (phi[jc * nx + i] - phi[jm * nx + i]);
+                row[i] = vs[i] - g * (pc[i] - pm[i]);
             }
         }
         // p^(n+1/2) = p^(n-1/2) + rho (phi - nu dt/2 lap phi) (phi is the kinematic pressure).
@@ -823,6 +991,74 @@ mod tests {
                 top: 0.0,
             },
         })
+    }
+
+    /// The coupling's batch pass ([`NavierStokes::drag`]) gives the bits of interpolating and
+    /// spreading point by point, between walls and periodic, with points on nodes and half
+    /// nodes (where the branchless choices flip), at the walls, a period off and farther off
+    /// (the pass's redo); a point farther off sees the fluid of its image in the box.
+    #[test]
+    fn batch_drag_is_point_by_point() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (nx, ny, h) = (10, 8, 1.5);
+        let (lx, ly) = (nx as f64 * h, ny as f64 * h);
+        let periodic = |ns: &mut NavierStokes| {
+            ns.params.boundary = FluidBoundary::Periodic;
+            *ns = NavierStokes::new(ns.params);
+        };
+        for walls in [true, false] {
+            let mut ns = channel(nx, ny, h);
+            if !walls {
+                periodic(&mut ns);
+            }
+            let (kx, ky) = (std::f64::consts::TAU / lx, std::f64::consts::TAU / ly);
+            ns.set_field(|p| {
+                Vec2::new(
+                    0.3 + (kx * p.x).sin() * (ky * p.y).cos(),
+                    -0.2 * (kx * p.x).cos() + 0.1 * (ky * p.y).sin(),
+                )
+            });
+            let mut pos: Vec<Vec2> = (0..400)
+                .map(|_| {
+                    let y = if walls {
+                        rng.random::<f64>() * ly
+                    } else {
+                        (3.0 * rng.random::<f64>() - 1.0) * ly
+                    };
+                    Vec2::new((3.0 * rng.random::<f64>() - 1.0) * lx, y)
+                })
+                .collect();
+            for (i, j) in [(0.0, 0.0), (0.5, 0.5), (3.0, 2.5), (9.5, 7.5), (10.0, 8.0)] {
+                pos.push(Vec2::new(i * h, j * h));
+            }
+            pos.push(Vec2::new(0.25 * h, 0.25 * h));
+            pos.push(Vec2::new(-0.3 * h, (ny as f64 - 0.2) * h));
+            let far = [Vec2::new(7.3 * lx + 2.0, 5.0), Vec2::new(-4.0 * lx - 1.0, 3.0)];
+            pos.extend(far);
+            let vel: Vec<Vec2> = (0..pos.len())
+                .map(|_| Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5))
+                .collect();
+            let gamma = |i: usize| 0.1 + 0.01 * (i % 3) as f64;
+            let mut out = vec![Vec2::zeros(); pos.len()];
+            let mut forces = PointForces::default();
+            ns.drag(&pos, &vel, gamma, &mut out, &mut forces);
+            let mut one = ns.clone();
+            one.clear_point_forces();
+            for (i, (x, v)) in pos.iter().zip(&vel).enumerate() {
+                let u = ns.velocity_at(*x);
+                let g = gamma(i);
+                let f = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
+                assert_eq!(out[i], f, "point {i} at {x:?} (walls {walls})");
+                one.add_point_force(*x, -f);
+            }
+            assert_eq!((&forces.u, &forces.v), (&one.f_u, &one.f_v));
+            for x in far {
+                let image = Vec2::new(x.x - (x.x / lx).floor() * lx, x.y);
+                let (a, b) = (ns.velocity_at(x), ns.velocity_at(image));
+                assert!((a - b).norm() < 1e-12, "{x:?}: {a:?} against {b:?}");
+            }
+        }
     }
 
     /// Point forces spread with the interpolation's weights: the nodes' forces sum to the force

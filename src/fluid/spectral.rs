@@ -67,10 +67,13 @@ pub struct Spectral {
     /// Periodic rows: the column FFTs and the full operator's eigenvalues (k-major); a zero
     /// eigenvalue (the mean of a Poisson problem) gives zero.
     columns: Option<Columns>,
-    /// Walls: per wavenumber the Thomas factors of each row, (c'_m, 1 / denominator_m), and the
-    /// lower coefficients.
-    thomas: Vec<Vec<[f64; 3]>>,
+    /// Walls: the Thomas factors (c'_m, 1 / denominator_m) and the lower coefficient of each
+    /// row m and wavenumber k, at m nk + k (the sweeps go over the rows, every wavenumber at
+    /// once: a loop over k that vectorises).
+    thomas: Vec<[f64; 3]>,
     spectrum: Vec<Complex<f64>>,
+    /// A row of zeros of the wavenumbers (the sweeps' values beyond the first and last rows).
+    zero: Vec<Complex<f64>>,
     row: Vec<f64>,
     scratch: Vec<Complex<f64>>,
     column: Vec<Complex<f64>>,
@@ -97,7 +100,7 @@ impl Spectral {
             -4.0 * inv_h2 * s * s
         };
         let mut columns = None;
-        let mut thomas = vec![];
+        let mut thomas = vec![[0.0; 3]; nk * rows];
         if bc == Rows::Periodic {
             let mut cp = FftPlanner::<f64>::new();
             let (fwd, inv) = (cp.plan_fft_forward(rows), cp.plan_fft_inverse(rows));
@@ -113,7 +116,6 @@ impl Spectral {
         } else {
             let ops = y_operator(bc, rows);
             for k in 0..nk {
-                let mut f = Vec::with_capacity(rows);
                 let mut c_prev = 0.0;
                 for (m, &[a, b, c]) in ops.iter().enumerate() {
                     let (mut lo, mut di, mut up) = (
@@ -130,10 +132,9 @@ impl Spectral {
                     }
                     let denom = di - lo * c_prev;
                     let cp = up / denom;
-                    f.push([cp, 1.0 / denom, lo]);
+                    thomas[m * nk + k] = [cp, 1.0 / denom, lo];
                     c_prev = cp;
                 }
-                thomas.push(f);
             }
         }
         Spectral {
@@ -142,6 +143,7 @@ impl Spectral {
             bc,
             scratch: forward.make_scratch_vec(),
             spectrum: vec![Complex::new(0.0, 0.0); nk * rows],
+            zero: vec![Complex::new(0.0, 0.0); nk],
             row: vec![0.0; nx],
             column: vec![Complex::new(0.0, 0.0); rows],
             forward,
@@ -185,20 +187,31 @@ impl Spectral {
                 }
             }
             None => {
-                for (k, f) in self.thomas.iter().enumerate() {
-                    // Forward sweep: d'_m = (d_m - lo_m d'_{m-1}) / denom_m.
-                    let mut prev = Complex::new(0.0, 0.0);
-                    for (m, &[_, inv_denom, lo]) in f.iter().enumerate() {
-                        let d = &mut self.spectrum[m * nk + k];
-                        *d = (*d - prev * lo) * inv_denom;
-                        prev = *d;
+                // Forward sweep: d'_m = (d_m - lo_m d'_{m-1}) / denom_m (d'_{-1} = 0).
+                let zero = &self.zero[..];
+                for m in 0..rows {
+                    let (done, rest) = self.spectrum.split_at_mut(m * nk);
+                    let prev = if m == 0 {
+                        zero
+                    } else {
+                        &done[(m - 1) * nk..]
+                    };
+                    let f = &self.thomas[m * nk..][..nk];
+                    for ((d, p), &[_, inv_denom, lo]) in rest[..nk].iter_mut().zip(prev).zip(f) {
+                        *d = (*d - *p * lo) * inv_denom;
                     }
-                    // Back substitution: x_m = d'_m - c'_m x_{m+1}.
-                    let mut next = Complex::new(0.0, 0.0);
-                    for m in (0..rows).rev() {
-                        let d = &mut self.spectrum[m * nk + k];
-                        *d -= next * f[m][0];
-                        next = *d;
+                }
+                // Back substitution: x_m = d'_m - c'_m x_{m+1} (x_rows = 0).
+                for m in (0..rows).rev() {
+                    let (cur, after) = self.spectrum[m * nk..].split_at_mut(nk);
+                    let next = if m + 1 == rows {
+                        zero
+                    } else {
+                        &after[..nk]
+                    };
+                    let f = &self.thomas[m * nk..][..nk];
+                    for ((d, n), &[cp, ..]) in cur.iter_mut().zip(next).zip(f) {
+                        *d -= *n * cp;
                     }
                 }
             }

@@ -26,6 +26,8 @@ pub struct Drag {
     /// eta r_k and push_k = gamma_k * the profile's amplitude (the coefficient of `fix
     /// addforce`): indexed by a disk's byte without a bounds check.
     by_kind: Box<[[f64; 2]; 256]>,
+    /// gamma_k alone at every species byte (for [`Flow::drag`](crate::flow::Flow::drag)).
+    gamma: Box<[f64; 256]>,
     /// The species radii (for LAMMPS's `scale` keywords).
     radii: Vec<f64>,
 }
@@ -129,10 +131,15 @@ impl Drag {
             let gamma = six_pi_eta * s.radius;
             *c = [gamma, gamma * amplitude];
         }
+        let mut gamma = Box::new([0.0; 256]);
+        for (g, c) in gamma.iter_mut().zip(by_kind.iter()) {
+            *g = c[0];
+        }
         Drag {
             six_pi_eta,
             profile,
             by_kind,
+            gamma,
             radii: species.iter().map(|s| s.radius).collect(),
         }
     }
@@ -183,16 +190,17 @@ impl ForceTerm for Drag {
             Some(drag) => {
                 crate::parallel::blocks(tuning, data, |_, (f, v, x, k)| drag.set(f, v, x, k));
             }
+            // A field: the flow computes the drag in one call (a solved fluid interpolates
+            // and spreads the reaction for its coupling in the same pass).
             None => {
-                // The flow's velocity at every disk in one call (a solved fluid interpolates
-                // and keeps the weights for its coupling), then the drag.
-                let mut u = vec![Vec2::zeros(); sys.len()];
-                flow.velocities(&sys.pos, sys.time, &mut u);
-                let (f, v, _, k) = data;
-                for (f, ((v, u), k)) in f.iter_mut().zip(v.iter().zip(&u).zip(k)) {
-                    let g = self.by_kind[*k as usize][0];
-                    *f = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
-                }
+                let d = crate::flow::DragInput {
+                    pos: &sys.pos,
+                    vel: &sys.vel,
+                    kind: &sys.kind,
+                    gamma: &self.gamma,
+                    time: sys.time,
+                };
+                flow.drag(d, data.0);
             }
         }
     }
