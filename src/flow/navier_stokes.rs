@@ -52,6 +52,13 @@ pub struct SolvedFluid {
     /// The reaction the last [`Flow::drag`] spread, for the coupling that follows at the same
     /// points.
     reaction: std::sync::Mutex<Reaction>,
+    /// The channel's reference profile's centre velocity: u_c Q / Q_0, Q the fluid's flow
+    /// rate and Q_0 that of the laminar profile on the grid's rows (the parabola of the
+    /// fluid's flow rate, which the pure fluid's steady state gives exactly), updated after
+    /// every step (see [`reference_profile`](Flow::reference_profile)).
+    reference_centre: f64,
+    /// Q_0.
+    laminar_rate: f64,
 }
 
 impl Clone for SolvedFluid {
@@ -63,6 +70,8 @@ impl Clone for SolvedFluid {
             u_centre: self.u_centre,
             reynolds: self.reynolds,
             reaction: Default::default(),
+            reference_centre: self.reference_centre,
+            laminar_rate: self.laminar_rate,
         }
     }
 }
@@ -229,14 +238,19 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         boundary,
     });
     ns.set_profile(|y| laminar(kind, u_centre, height, y));
-    Ok(Box::new(SolvedFluid {
+    let mut fluid = SolvedFluid {
         kind,
         ns,
         substeps: p.substeps,
         u_centre,
         reynolds: density * u_centre * (height / 2.0) / eta,
         reaction: Default::default(),
-    }))
+        reference_centre: u_centre,
+        laminar_rate: 0.0,
+    };
+    fluid.laminar_rate = fluid.flow_rate();
+    fluid.follow_flow_rate();
+    Ok(Box::new(fluid))
 }
 
 /// The pure fluid's laminar profile u(y) in a box of height `height`: the channel's parabola
@@ -260,6 +274,13 @@ impl SolvedFluid {
         self.ns.mean_profile().iter().sum::<f64>() * self.ns.params.h
     }
 
+    /// Set the channel's reference centre velocity from the fluid's flow rate.
+    fn follow_flow_rate(&mut self) {
+        if self.kind == Kind::Channel && self.laminar_rate != 0.0 {
+            self.reference_centre = self.u_centre * (self.flow_rate() / self.laminar_rate);
+        }
+    }
+
     /// The pure fluid's laminar flow rate under the same driving (channel: 2/3 u_c L).
     pub fn laminar_flow_rate(&self) -> f64 {
         let height = self.ns.size().1;
@@ -276,7 +297,9 @@ impl Flow for SolvedFluid {
     }
 
     fn restore(&mut self, json: &str) -> std::result::Result<(), String> {
-        self.ns.restore(crate::checkpoint::from_json(json)?)
+        self.ns.restore(crate::checkpoint::from_json(json)?)?;
+        self.follow_flow_rate();
+        Ok(())
     }
 
     fn name(&self) -> &'static str {
@@ -310,12 +333,20 @@ impl Flow for SolvedFluid {
         None
     }
 
-    /// The pure fluid's laminar profile.
+    /// The channel: the parabola of the fluid's flow rate, centre velocity u_c Q / Q_0 (Q_0
+    /// the flow rate of the laminar profile on the grid's rows, which the pure fluid keeps).
+    /// The disks slow the fluid (at the paper's c = 0.6 to about 70% of the pure fluid's flow
+    /// rate): against the pure fluid's parabola the list of the paper's run was built 2067
+    /// times, twice as often as with the fixed profile (1000); against this one 936 times, and
+    /// the run took 2.0 s instead of 2.3 s. Couette: the walls' line. Any profile is correct
+    /// for the list, also one that changes from step to step (the list measures the
+    /// displacements since its build against the profile of the moment and bounds its shear by
+    /// the profile's largest slope).
     fn reference_profile(&self) -> Option<Profile> {
         let height = self.ns.size().1;
         match self.kind {
             Kind::Channel => Some(Profile {
-                amplitude: self.u_centre,
+                amplitude: self.reference_centre,
                 shape: Shape::parabolic(0.5 * height, height),
             }),
             Kind::Couette => Some(Profile {
@@ -378,6 +409,7 @@ impl Flow for SolvedFluid {
         for _ in 0..self.substeps {
             self.ns.step(dt_f);
         }
+        self.follow_flow_rate();
     }
 
     fn check(&self, dt: f64) -> std::result::Result<(), String> {

@@ -1034,7 +1034,10 @@ mod tests {
             }
             pos.push(Vec2::new(0.25 * h, 0.25 * h));
             pos.push(Vec2::new(-0.3 * h, (ny as f64 - 0.2) * h));
-            let far = [Vec2::new(7.3 * lx + 2.0, 5.0), Vec2::new(-4.0 * lx - 1.0, 3.0)];
+            let far = [
+                Vec2::new(7.3 * lx + 2.0, 5.0),
+                Vec2::new(-4.0 * lx - 1.0, 3.0),
+            ];
             pos.extend(far);
             let vel: Vec<Vec2> = (0..pos.len())
                 .map(|_| Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5))

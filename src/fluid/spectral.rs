@@ -191,11 +191,7 @@ impl Spectral {
                 let zero = &self.zero[..];
                 for m in 0..rows {
                     let (done, rest) = self.spectrum.split_at_mut(m * nk);
-                    let prev = if m == 0 {
-                        zero
-                    } else {
-                        &done[(m - 1) * nk..]
-                    };
+                    let prev = if m == 0 { zero } else { &done[(m - 1) * nk..] };
                     let f = &self.thomas[m * nk..][..nk];
                     for ((d, p), &[_, inv_denom, lo]) in rest[..nk].iter_mut().zip(prev).zip(f) {
                         *d = (*d - *p * lo) * inv_denom;
@@ -204,11 +200,7 @@ impl Spectral {
                 // Back substitution: x_m = d'_m - c'_m x_{m+1} (x_rows = 0).
                 for m in (0..rows).rev() {
                     let (cur, after) = self.spectrum[m * nk..].split_at_mut(nk);
-                    let next = if m + 1 == rows {
-                        zero
-                    } else {
-                        &after[..nk]
-                    };
+                    let next = if m + 1 == rows { zero } else { &after[..nk] };
                     let f = &self.thomas[m * nk..][..nk];
                     for ((d, n), &[cp, ..]) in cur.iter_mut().zip(next).zip(f) {
                         *d -= *n * cp;
