@@ -569,9 +569,32 @@ fn every_file_a_run_writes_reads_back_by_lanes_and_chemfiles() {
                 let own = dump::read_frames(&path).unwrap();
                 let n = dump::frame_count_chemfiles(&path).unwrap();
                 assert_eq!(n, own.len(), "{name}");
+                // One opening for all frames reads what an opening per frame reads.
+                let mut once = dump::ChemfilesDump::open(&path).unwrap();
+                assert_eq!(once.len(), n, "{name}");
                 for (k, f) in own.iter().enumerate() {
                     let c = dump::read_frame_chemfiles(&path, k).unwrap();
                     assert_eq!(c.id.len(), f.id.len(), "{name} frame {k}");
+                    let d = once.read(k).unwrap();
+                    assert_eq!(
+                        (
+                            d.timestep,
+                            &d.pos,
+                            &d.vel,
+                            &d.radius,
+                            d.cell.lx,
+                            d.cell.tilt
+                        ),
+                        (
+                            c.timestep,
+                            &c.pos,
+                            &c.vel,
+                            &c.radius,
+                            c.cell.lx,
+                            c.cell.tilt
+                        ),
+                        "{name} frame {k}"
+                    );
                 }
                 lanes::io::initial_state(&path, &fit).unwrap();
                 lanes::analysis::analyze_dump(&path).unwrap();

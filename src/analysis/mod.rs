@@ -349,7 +349,8 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
         velocity: false,
     };
     crate::io::dump::check(path, needs)?;
-    let n = crate::io::dump::frame_count_chemfiles(path)?;
+    let mut dump = crate::io::dump::ChemfilesDump::open(path)?;
+    let n = dump.len();
     let mut frames = vec![];
     let mut profiles: Vec<Vec<f64>> = vec![];
     let mut species_names = vec![];
@@ -357,7 +358,7 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
     let window = n - (n / 5).max(1);
     let mut counted = 0usize;
     for index in 0..n {
-        let f = crate::io::dump::read_frame_chemfiles(path, index)?;
+        let f = dump.read(index)?;
         let radius = f.radius.clone().ok_or_else(|| {
             Error::parse(
                 path,

@@ -462,6 +462,53 @@ pub fn frame_count_chemfiles(path: &Path) -> Result<usize> {
     Ok(open_chemfiles(path)?.nsteps())
 }
 
+/// A LAMMPS dump opened once with chemfiles, its frames read by index
+/// ([`read_frame_chemfiles`] for each): chemfiles finds the frames when it opens a file, by
+/// reading all of it, so that reading every frame of a dump through one opening is linear in
+/// its size (opened again per frame, `lanes analyze` of 300 frames took 7.6 s, of 75 frames
+/// 0.96 s).
+pub struct ChemfilesDump {
+    path: std::path::PathBuf,
+    traj: chemfiles::Trajectory,
+    /// The box origin of the first frame, read when a frame first needs it.
+    origin: Option<(f64, f64)>,
+}
+
+impl ChemfilesDump {
+    /// Open a dump (check it first with [`check`]: chemfiles trusts its input).
+    pub fn open(path: &Path) -> Result<ChemfilesDump> {
+        Ok(ChemfilesDump {
+            path: path.to_path_buf(),
+            traj: open_chemfiles(path)?,
+            origin: None,
+        })
+    }
+
+    /// The number of frames.
+    pub fn len(&mut self) -> usize {
+        self.traj.nsteps()
+    }
+
+    /// Whether the dump has no frame.
+    pub fn is_empty(&mut self) -> bool {
+        self.len() == 0
+    }
+
+    /// Frame `index`, corrected as [`read_frame_chemfiles`] says.
+    pub fn read(&mut self, index: usize) -> Result<Frame> {
+        let path = self.path.clone();
+        let mut frame = chemfiles::Frame::new();
+        self.traj
+            .read_step(index, &mut frame)
+            .map_err(|e| chemfiles_error(&path, e))?;
+        let origin = &mut self.origin;
+        corrected(&path, &frame, || match origin {
+            Some(o) => Ok(*o),
+            None => Ok(*origin.insert(box_origin(&path)?)),
+        })
+    }
+}
+
 /// Read frame `index` of a LAMMPS dump through chemfiles, correcting what chemfiles 0.10 gets
 /// wrong for a triclinic box: it takes W = xhi_bound - xlo_bound as the cell width, and when the
 /// dump has image columns it "unwraps" positions with that W (x + ix*W + iy*xy). The cell is
@@ -469,10 +516,16 @@ pub fn frame_count_chemfiles(path: &Path) -> Result<usize> {
 /// origin is read from the file's first BOX BOUNDS). chemfiles' number parser is not always
 /// correctly rounded: values can be a few ulps off (measured in tests/interop.rs).
 pub fn read_frame_chemfiles(path: &Path, index: usize) -> Result<Frame> {
-    let mut traj = open_chemfiles(path)?;
-    let mut frame = chemfiles::Frame::new();
-    traj.read_step(index, &mut frame)
-        .map_err(|e| chemfiles_error(path, e))?;
+    ChemfilesDump::open(path)?.read(index)
+}
+
+/// A frame chemfiles read from `path`, corrected (see [`read_frame_chemfiles`]); `origin` gives
+/// the box origin of the file's first frame.
+fn corrected(
+    path: &Path,
+    frame: &chemfiles::Frame,
+    origin: impl FnOnce() -> Result<(f64, f64)>,
+) -> Result<Frame> {
     let m = frame.cell().matrix();
     // chemfiles' matrix: a = (xhi_bound - xlo_bound, 0, 0), b = (xy, yhi - ylo, 0).
     let tilt = m[0][1];
@@ -486,7 +539,7 @@ pub fn read_frame_chemfiles(path: &Path, index: usize) -> Result<Frame> {
         .map(|p| Vec2::new(p[0], p[1]))
         .collect();
     if let Some(chemfiles::Property::Bool(true)) = frame.get("is_unwrapped") {
-        let (xlo, ylo) = box_origin(path)?;
+        let (xlo, ylo) = origin()?;
         for p in &mut pos {
             let iy = ((p.y - ylo) / ly).floor();
             p.y -= iy * ly;

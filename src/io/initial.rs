@@ -79,11 +79,12 @@ pub fn initial_state(path: &Path, fit: &Fit) -> Result<System> {
                 velocity: true,
             },
         )?;
-        let n = dump::frame_count_chemfiles(path)?;
+        let mut frames = dump::ChemfilesDump::open(path)?;
+        let n = frames.len();
         if n == 0 {
             return Err(Error::parse(path, 1, "dump holds no frame"));
         }
-        let f = dump::read_frame_chemfiles(path, n - 1)?;
+        let f = frames.read(n - 1)?;
         let radius = f.radius.ok_or_else(|| {
             Error::parse(
                 path,
