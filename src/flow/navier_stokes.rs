@@ -274,10 +274,14 @@ impl SolvedFluid {
         self.ns.mean_profile().iter().sum::<f64>() * self.ns.params.h
     }
 
-    /// Set the channel's reference centre velocity from the fluid's flow rate.
+    /// Set the channel's reference centre velocity from the fluid's flow rate (kept when that
+    /// is not finite: a fluid gone unstable, which the health check stops).
     fn follow_flow_rate(&mut self) {
         if self.kind == Kind::Channel && self.laminar_rate != 0.0 {
-            self.reference_centre = self.u_centre * (self.flow_rate() / self.laminar_rate);
+            let centre = self.u_centre * (self.flow_rate() / self.laminar_rate);
+            if centre.is_finite() {
+                self.reference_centre = centre;
+            }
         }
     }
 
