@@ -41,23 +41,32 @@ fn bench_reports_rates_builds_and_the_json_keys() {
     }
 }
 
+/// A scaling benchmark small enough for a test: 300 and 600 disks, 6000 particle-steps a
+/// size, on `threads` threads for `repeat` rounds, LAMMPS up to `lammps_max` disks if given.
+fn small_scaling(
+    threads: usize,
+    repeat: usize,
+    lammps_max: Option<usize>,
+) -> lanes::bench::ScalingOptions {
+    lanes::bench::ScalingOptions {
+        sizes: vec![300, 600],
+        particle_steps: 6000.0,
+        min_steps: 15,
+        warmup_steps: 10,
+        threads,
+        repeat,
+        states: None,
+        with_lammps: lammps_max.is_some(),
+        lammps_max: lammps_max.unwrap_or(100_000),
+    }
+}
+
 /// The scaling benchmark: every size timed in every round, the spread the fastest size's rate
 /// over the slowest's within each round, and the parallel runs only from
 /// PARALLEL_MIN_PARTICLES disks.
 #[test]
 fn scaling_times_every_size_in_every_round() {
-    let r = lanes::bench::scaling(&lanes::bench::ScalingOptions {
-        sizes: vec![300, 600],
-        particle_steps: 6000.0,
-        min_steps: 15,
-        warmup_steps: 10,
-        threads: 2,
-        repeat: 3,
-        states: None,
-        with_lammps: false,
-        lammps_max: 100_000,
-    })
-    .unwrap();
+    let r = lanes::bench::scaling(&small_scaling(2, 3, None)).unwrap();
     assert_eq!((r.rows.len(), r.repeat, r.cost_spread.len()), (2, 3, 3));
     for row in &r.rows {
         assert_eq!(row.verlet.len(), 3);
@@ -186,18 +195,7 @@ fn fluid_bench_times_the_coupled_step_and_every_grid() {
 fn live_scaling_times_lammps_up_to_its_largest_size() {
     let runner = lanes::lammps::runner::lmp_available();
     assert!(runner, "{}", lanes::lammps::runner::missing_lmp());
-    let r = lanes::bench::scaling(&lanes::bench::ScalingOptions {
-        sizes: vec![300, 600],
-        particle_steps: 6000.0,
-        min_steps: 15,
-        warmup_steps: 10,
-        threads: 1,
-        repeat: 2,
-        states: None,
-        with_lammps: true,
-        lammps_max: 400,
-    })
-    .unwrap();
+    let r = lanes::bench::scaling(&small_scaling(1, 2, Some(400))).unwrap();
     let (small, large) = (&r.rows[0], &r.rows[1]);
     assert_eq!(small.lammps.len(), 2);
     assert!(lanes::bench::SCALING_SKINS.contains(&small.lammps_skin.unwrap()));

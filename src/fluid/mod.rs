@@ -82,10 +82,11 @@ impl Stencil {
         a
     }
 
-    /// Add the force per unit area (fx, fy) at the stencil's point to the point-force arrays,
-    /// with the interpolation's weights.
+    /// Add the force `f` at the stencil's point to the point-force arrays as forces per unit
+    /// area (`inv_area` = 1 / h^2), with the interpolation's weights.
     #[inline(always)]
-    fn spread(&self, (fx, fy): (f64, f64), f_u: &mut [f64], f_v: &mut [f64]) {
+    fn spread(&self, f: Vec2, inv_area: f64, f_u: &mut [f64], f_v: &mut [f64]) {
+        let (fx, fy) = (f.x * inv_area, f.y * inv_area);
         for (k, w) in Self::nodes(self.u).into_iter().zip(self.wu) {
             f_u[k] += w * fx;
         }
@@ -561,15 +562,15 @@ impl NavierStokes {
     #[inline(always)]
     pub fn add_force_at(&mut self, s: &Stencil, f: Vec2) {
         let inv_area = 1.0 / (self.params.h * self.params.h);
-        let per_area = (f.x * inv_area, f.y * inv_area);
-        s.spread(per_area, &mut self.f_u, &mut self.f_v);
+        s.spread(f, inv_area, &mut self.f_u, &mut self.f_v);
     }
 
     /// The Stokes drag gamma_i (u(x_i) - v_i) on each point into `out` (gamma_i =
     /// `gamma(i)`), and its opposite spread onto `forces` (cleared first): the coupling's
     /// interpolation and spreading in one call, whose forces
-    /// [`swap_point_forces`](Self::swap_point_forces) then hands to the fluid. The same bits as [`velocity_at`](Self::velocity_at) followed
-    /// by [`add_point_force`](Self::add_point_force) of minus the drag at each point in turn.
+    /// [`swap_point_forces`](Self::swap_point_forces) then hands to the fluid. The same bits
+    /// as [`velocity_at`](Self::velocity_at) followed by
+    /// [`add_point_force`](Self::add_point_force) of minus the drag at each point in turn.
     pub fn drag(
         &self,
         pos: &[Vec2],
@@ -588,24 +589,18 @@ impl NavierStokes {
         // Three passes: the stencils, the interpolation with the drag, the spreading. As one
         // loop (or the first two as one) it ran out of registers and took 20% longer.
         self.locator().stencils(pos, &mut forces.stencils);
-        let (un, vn) = (self.u_nodes(), &self.v[..]);
         for (i, (o, (s, v))) in out
             .iter_mut()
             .zip(forces.stencils.iter().zip(vel))
             .enumerate()
         {
-            let u = Vec2::new(
-                Stencil::interpolate(un, s.u, s.wu),
-                Stencil::interpolate(vn, s.v, s.wv),
-            );
+            let u = self.velocity_of(s);
             let g = gamma(i);
             *o = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
         }
         let inv_area = 1.0 / (self.params.h * self.params.h);
         for (s, f) in forces.stencils.iter().zip(out.iter()) {
-            let r = -*f;
-            let per_area = (r.x * inv_area, r.y * inv_area);
-            s.spread(per_area, &mut forces.u, &mut forces.v);
+            s.spread(-*f, inv_area, &mut forces.u, &mut forces.v);
         }
     }
 

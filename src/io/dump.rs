@@ -496,15 +496,13 @@ impl ChemfilesDump {
 
     /// Frame `index`, corrected as [`read_frame_chemfiles`] says.
     pub fn read(&mut self, index: usize) -> Result<Frame> {
-        let path = self.path.clone();
+        let ChemfilesDump { path, traj, origin } = self;
         let mut frame = chemfiles::Frame::new();
-        self.traj
-            .read_step(index, &mut frame)
-            .map_err(|e| chemfiles_error(&path, e))?;
-        let origin = &mut self.origin;
-        corrected(&path, &frame, || match origin {
+        traj.read_step(index, &mut frame)
+            .map_err(|e| chemfiles_error(path, e))?;
+        corrected(path, &frame, || match origin {
             Some(o) => Ok(*o),
-            None => Ok(*origin.insert(box_origin(&path)?)),
+            None => Ok(*origin.insert(box_origin(path)?)),
         })
     }
 }
