@@ -448,6 +448,14 @@ fn pm(s: &Stats) -> String {
     format!("{:.*} ± {:.*}", digits, s.mean, digits, s.se)
 }
 
+/// Fig. 6's series (constant gdot, constant eta: parameter, zeta_paper, delta_inf) and the
+/// common-curve test.
+type Fig6 = (
+    Vec<(f64, f64, Stats)>,
+    Vec<(f64, f64, Stats)>,
+    Option<stats::NestedF>,
+);
+
 /// The labelled curves of a plot with their spreads, all drawn alike (crosses or lines).
 fn spreads<L: std::fmt::Display>(curves: &[(L, Vec<Bar>)], markers: bool) -> Vec<Spread<'_>> {
     (curves.iter())
@@ -463,7 +471,6 @@ impl Figures<'_> {
     fn draw(&self, by: &Done) -> Result<Reproduction> {
         let s = &self.scale;
         let mut r = String::from("# lanes reproduce: Santra, Schwarzer, Herrmann\n\n");
-        let (eta_sweep, eta_dir) = by.get("shear_eta");
         let n =
             crate::config::Config::load(None, &[format!("system.box=[{0:?},{0:?}]", s.box_size)])?
                 .species_counts()
@@ -478,7 +485,41 @@ impl Figures<'_> {
         );
         let mut claims = vec![];
 
-        // Figs. 3 and 4: the snapshot sequences.
+        self.snapshots(by, &mut r)?;
+        self.fig5(by, &mut r, &mut claims)?;
+        let (by_eta, by_gdot, collapse) = self.fig6(by, &mut r, &mut claims)?;
+        self.fig7(by, &mut r, &mut claims)?;
+        self.navier_stokes(by, &mut r, &mut claims)?;
+
+        if s.extended {
+            self.appendix_b(by, &mut r, &mut claims)?;
+            self.species(by, &mut r)?;
+        }
+
+        r.push_str("\n## The paper's claims\n\n| claim | the paper | lanes measured | agrees |\n| --- | --- | --- | --- |\n");
+        for c in &claims {
+            let _ = writeln!(
+                r,
+                "| {} | {} | {} | {} |",
+                c.claim,
+                c.paper,
+                c.measured,
+                if c.agrees { "yes" } else { "no" }
+            );
+        }
+        r.push_str("\nEach point's runs are in the sweep folders (`shear_eta/`, `shear_gdot/`, `channel/`, `fig3/`, `fig4/`, `fig8_ns/`, `fig8_fixed/`), with `sweep.csv` and `summary.csv`.\n");
+        write_atomic(&self.dir.join("report.md"), r.as_bytes())?;
+        Ok(Reproduction {
+            report: r,
+            claims,
+            by_eta,
+            by_gdot,
+            collapse,
+        })
+    }
+
+    /// Figs. 3 and 4: the snapshot sequences as panels.
+    fn snapshots(&self, by: &Done, r: &mut String) -> Result<()> {
         for (fig, strains) in [("fig3", vec![0, 195]), ("fig4", vec![0, 20, 70, 110, 220])] {
             let run = sweep::run_folder(&by.get(fig).1, "seed=1");
             let paths: Vec<PathBuf> = (strains.iter())
@@ -490,8 +531,14 @@ impl Figures<'_> {
             panels(&paths, &self.dir.join(format!("{fig}_snapshots.png")), true)?;
         }
         r.push_str("## Figs. 3 and 4: snapshots\n\n`fig3_snapshots.png` (eta = 0.001, gdot t = 0 and 195) and `fig4_snapshots.png` (eta = 0.01, gdot t = 0, 20, 70, 110, 220), seed 1.\n\n");
+        Ok(())
+    }
 
-        // Fig. 5: delta(t), mean over seeds with a band of one standard deviation.
+    /// Fig. 5: delta(t), mean over seeds with a band of one standard deviation, and the claims
+    /// on its zeta values, saturation, bands and segregation at large zeta.
+    fn fig5(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
+        let s = &self.scale;
+        let (eta_sweep, eta_dir) = by.get("shear_eta");
         let mut bands = vec![];
         let mut csv = String::from("eta,zeta_paper,strain,delta_mean,delta_std\n");
         r.push_str("## Fig. 5: delta(t), gdot = 0.01\n\n| eta | zeta | delta at start | delta_inf | std over seeds | std / delta_inf |\n| --- | --- | --- | --- | --- | --- |\n");
@@ -604,8 +651,14 @@ impl Figures<'_> {
                 agrees: gain.mean < 2.0 * gain.se,
             });
         }
+        Ok(())
+    }
 
-        // Fig. 6: delta_inf against zeta, both series, and the collapse test.
+    /// Fig. 6: delta_inf against zeta, both series, and the collapse test; gives the two
+    /// series and the test.
+    fn fig6(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<Fig6> {
+        let s = &self.scale;
+        let (eta_sweep, _) = by.get("shear_eta");
         let (gdot_sweep, _) = by.get("shear_gdot");
         let by_eta: Vec<(f64, f64, Stats)> = (eta_sweep.points.iter())
             .map(|p| (value(p, 0), p.zeta_paper, p.delta_inf))
@@ -772,8 +825,12 @@ impl Figures<'_> {
                 agrees: rho < 0.0 && w.difference > 2.0 * w.se,
             });
         }
+        Ok((by_eta, by_gdot, collapse))
+    }
 
-        // Fig. 7: the channel.
+    /// Fig. 7: the channel's profiles, snapshots and claims.
+    fn fig7(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
+        let s = &self.scale;
         let (ch, ch_dir) = by.get("channel");
         r.push_str("\n## Fig. 7: Poiseuille channel, eta = 0.01, gdot(L/4) = 0.01\n\n| c | area fraction, middle fifth | within L/10 of the walls | small-disk share of the area in the 3 strips at each wall | overall |\n| --- | --- | --- | --- | --- |\n");
         let mut snaps = vec![];
@@ -836,34 +893,7 @@ impl Figures<'_> {
                 .join("; "),
             agrees: gathering.iter().all(|(_, mid, wall, edge, all)| mid > wall && edge > all),
         });
-
-        self.navier_stokes(by, &mut r, &mut claims)?;
-
-        if s.extended {
-            self.appendix_b(by, &mut r, &mut claims)?;
-            self.species(by, &mut r)?;
-        }
-
-        r.push_str("\n## The paper's claims\n\n| claim | the paper | lanes measured | agrees |\n| --- | --- | --- | --- |\n");
-        for c in &claims {
-            let _ = writeln!(
-                r,
-                "| {} | {} | {} | {} |",
-                c.claim,
-                c.paper,
-                c.measured,
-                if c.agrees { "yes" } else { "no" }
-            );
-        }
-        r.push_str("\nEach point's runs are in the sweep folders (`shear_eta/`, `shear_gdot/`, `channel/`, `fig3/`, `fig4/`, `fig8_ns/`, `fig8_fixed/`), with `sweep.csv` and `summary.csv`.\n");
-        write_atomic(&self.dir.join("report.md"), r.as_bytes())?;
-        Ok(Reproduction {
-            report: r,
-            claims,
-            by_eta,
-            by_gdot,
-            collapse,
-        })
+        Ok(())
     }
 
     /// Appendix B: delta_inf for c = 0.4 ... 0.7 against zeta and against zeta / ell, ell / r =
