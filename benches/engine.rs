@@ -1,6 +1,10 @@
 //! criterion benchmarks of the hot paths on the paper's standard case (1455 disks): the contact
-//! force loop, the neighbour-list build and a full production step with each integrator.
-//! Run with `cargo bench`; `lanes bench` gives the end-to-end rates against LAMMPS.
+//! force loop, the neighbour-list build and a full production step with each integrator; and
+//! of the solved fluid's parts on the paper's Navier-Stokes channel (466 disks, 22 x 11 cells):
+//! the coupling's drag (stencils, interpolation, spreading), the fluid's step (explicit
+//! viscosity, the default there, and Crank-Nicolson), a coupled step and a particle-only step
+//! of the same disks toward the fixed parabola.
+//! Run with `cargo bench`; `lanes bench` (`--fluid`) gives the end-to-end rates.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use lanes::config::IntegratorKind;
@@ -55,11 +59,70 @@ fn engine(c: &mut Criterion) {
     g.finish();
 }
 
+fn ns_channel(c: &mut Criterion) {
+    let cfg = lanes::config::Config::from_toml_str(
+        lanes::config::NS_CHANNEL,
+        "configs/ns_channel.toml",
+        &[],
+    )
+    .expect("config");
+    let state = recipe::prepare(&cfg).expect("state");
+    let stage = Stage {
+        restitution: cfg.contact.restitution,
+        fluid: true,
+        steps: 0,
+    };
+    let mut g = c.benchmark_group("ns_channel");
+    g.throughput(Throughput::Elements(state.len() as u64));
+    let flow = recipe::flow(&cfg, &state.cell).expect("flow");
+    let mut gamma = [0.0; 256];
+    for (g, s) in gamma.iter_mut().zip(&state.species) {
+        *g = 6.0 * std::f64::consts::PI * cfg.fluid.viscosity * s.radius;
+    }
+    let mut out = vec![lanes::boundary::Vec2::zeros(); state.len()];
+    g.bench_function("drag", |b| {
+        b.iter(|| {
+            let d = lanes::flow::DragInput {
+                pos: &state.pos,
+                vel: &state.vel,
+                kind: &state.kind,
+                gamma: &gamma,
+                time: 0.0,
+            };
+            flow.drag(d, &mut out)
+        })
+    });
+    g.bench_function("fluid_step", |b| {
+        let mut f = flow.clone();
+        b.iter(|| f.advance(cfg.integrator.dt))
+    });
+    // The same with the viscosity by Crank-Nicolson (two Helmholtz solves more).
+    let mut cn = cfg.clone();
+    cn.fluid.viscous_scheme = Some(lanes::fluid::ViscousScheme::CrankNicolson);
+    g.bench_function("fluid_step_crank_nicolson", |b| {
+        let mut f = recipe::flow(&cn, &state.cell).expect("flow");
+        b.iter(|| f.advance(cfg.integrator.dt))
+    });
+    g.bench_function("coupled_step", |b| {
+        let mut sim = recipe::simulation(&cfg, state.clone(), stage);
+        b.iter(|| sim.advance(1))
+    });
+    // The same disks dragged toward the fixed parabola (what `lanes bench --fluid` compares).
+    let mut fixed = cfg.clone();
+    fixed.fluid.flow = "poiseuille".into();
+    fixed.fluid.reynolds = None;
+    g.bench_function("particle_step", |b| {
+        let mut sim = recipe::simulation(&fixed, state.clone(), stage);
+        b.iter(|| sim.advance(1))
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     // No HTML plots: criterion's plotters backend finds no font next to the project's own
     // plotters build (ab_glyph); the numbers are printed.
     config = Criterion::default().without_plots();
-    targets = engine
+    targets = engine, ns_channel
 }
 criterion_main!(benches);

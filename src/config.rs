@@ -115,6 +115,11 @@ pub struct FluidConfig {
     pub grid_spacing: Option<f64>,
     /// A solved fluid only: fluid steps per particle step (default 1).
     pub substeps: u64,
+    /// A solved fluid only: the viscous term's time stepping, `explicit` (Adams-Bashforth 2,
+    /// nu dt / h^2 <= 0.1) or `crank_nicolson` (implicit); unset: explicit within that limit,
+    /// else Crank-Nicolson.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscous_scheme: Option<crate::fluid::ViscousScheme>,
 }
 
 /// Integrator choice.
@@ -277,6 +282,7 @@ impl Default for FluidConfig {
             reynolds: None,
             grid_spacing: None,
             substeps: 1,
+            viscous_scheme: None,
         }
     }
 }
@@ -570,6 +576,13 @@ impl Config {
                 return Err(Error::config(
                     "fluid.substeps",
                     f.substeps,
+                    "only applies to a solved fluid (fluid.flow = \"ns_...\")",
+                ));
+            }
+            if let Some(v) = f.viscous_scheme {
+                return Err(Error::config(
+                    "fluid.viscous_scheme",
+                    format!("\"{}\"", v.name()),
                     "only applies to a solved fluid (fluid.flow = \"ns_...\")",
                 ));
             }

@@ -429,14 +429,20 @@ fn dispatch(cmd: Command) -> Result<()> {
                     r.particle_step_seconds * 1e6,
                     r.coupled_cost
                 );
-                println!("  solver alone:     grid   us/step   ns/cell   ns/(cell log2 cells)");
+                println!(
+                    "  solver alone:   viscosity explicit (default)      | Crank-Nicolson\n                  \
+                     grid   us/step   ns/cell   ns/(cell log2 cells) | us/step   ns/cell   ns/(cell log2 cells)"
+                );
                 for g in &r.scaling {
                     println!(
-                        "  {:>15} {:>9.1} {:>9.2} {:>9.3}",
+                        "  {:>15} {:>9.1} {:>9.2} {:>9.3}              | {:>7.1} {:>9.2} {:>9.3}",
                         format!("{} x {}", g.nx, g.ny),
                         g.step_seconds * 1e6,
                         g.ns_per_cell,
-                        g.ns_per_cell_log
+                        g.ns_per_cell_log,
+                        g.crank_nicolson_step_seconds * 1e6,
+                        g.crank_nicolson_ns_per_cell,
+                        g.crank_nicolson_ns_per_cell_log
                     );
                 }
                 if let Some(s) = r.stolen_seconds {

@@ -182,7 +182,10 @@ fn fluid_bench_times_the_coupled_step_and_every_grid() {
     assert_eq!(grids, lanes::bench::fluid::GRIDS);
     for g in &r.scaling {
         assert!(
-            g.step_seconds > 0.0 && g.ns_per_cell_log.is_finite(),
+            g.step_seconds > 0.0
+                && g.ns_per_cell_log.is_finite()
+                && g.crank_nicolson_step_seconds > 0.0
+                && g.crank_nicolson_ns_per_cell_log.is_finite(),
             "{g:?}"
         );
     }

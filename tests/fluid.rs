@@ -5,13 +5,22 @@
 //! every projection at rounding.
 
 use lanes::boundary::Vec2;
-use lanes::fluid::{FluidBoundary, FluidParams, NavierStokes};
+use lanes::fluid::{EXPLICIT_LIMIT, FluidBoundary, FluidParams, NavierStokes, ViscousScheme};
 use std::f64::consts::PI;
 
 const ETA: f64 = 0.01;
 const RHO: f64 = 0.25;
 
-fn fluid(nx: usize, ny: usize, h: f64, g: f64, boundary: FluidBoundary) -> NavierStokes {
+const SCHEMES: [ViscousScheme; 2] = [ViscousScheme::CrankNicolson, ViscousScheme::Explicit];
+
+fn fluid_with(
+    viscous: ViscousScheme,
+    nx: usize,
+    ny: usize,
+    h: f64,
+    g: f64,
+    boundary: FluidBoundary,
+) -> NavierStokes {
     NavierStokes::new(FluidParams {
         nx,
         ny,
@@ -20,7 +29,14 @@ fn fluid(nx: usize, ny: usize, h: f64, g: f64, boundary: FluidBoundary) -> Navie
         viscosity: ETA,
         body_force: [g, 0.0],
         boundary,
+        viscous,
     })
+}
+
+/// The largest time step of the explicit viscosity on cells of side h (nu dt / h^2 at the
+/// limit).
+fn explicit_dt(h: f64) -> f64 {
+    EXPLICIT_LIMIT * h * h * RHO / ETA
 }
 
 const WALLS_AT_REST: FluidBoundary = FluidBoundary::Walls {
@@ -57,27 +73,72 @@ fn to_steady(ns: &mut NavierStokes, dt: f64, max: u64) -> u64 {
 fn steady_channel_and_couette_are_the_analytic_profiles() {
     let (nx, ny, h) = (8, 16, 2.5);
     let height = ny as f64 * h;
-    // Channel: G = 8 eta u_c / H^2 gives u = 4 u_c y (H - y) / H^2.
-    let uc = 0.2;
-    let g = 8.0 * ETA * uc / (height * height);
-    let mut ns = fluid(nx, ny, h, g, WALLS_AT_REST);
-    let steps = to_steady(&mut ns, 40.0, 20_000);
-    let exact = |y: f64| 4.0 * uc * y * (height - y) / (height * height);
-    let e = profile_error(&ns, exact);
-    eprintln!("steady channel after {steps} steps: largest relative error {e:.2e}");
-    assert!(e < 1e-10, "channel: {e:e}");
-    assert!(ns.v.iter().all(|v| v.abs() < 1e-15));
-    // Couette: walls at -U and +U give u = U (2 y / H - 1).
-    let wall = 0.4;
-    let walls = FluidBoundary::Walls {
-        bottom: -wall,
-        top: wall,
-    };
-    let mut ns = fluid(nx, ny, h, 0.0, walls);
-    let steps = to_steady(&mut ns, 40.0, 20_000);
-    let e = profile_error(&ns, |y| wall * (2.0 * y / height - 1.0));
-    eprintln!("steady Couette after {steps} steps: largest relative error {e:.2e}");
-    assert!(e < 1e-10, "Couette: {e:e}");
+    for viscous in SCHEMES {
+        // Crank-Nicolson takes any step; the explicit scheme at its limit (nu dt / h^2 = 0.1).
+        let dt = match viscous {
+            ViscousScheme::CrankNicolson => 40.0,
+            ViscousScheme::Explicit => explicit_dt(h),
+        };
+        // Channel: G = 8 eta u_c / H^2 gives u = 4 u_c y (H - y) / H^2.
+        let uc = 0.2;
+        let g = 8.0 * ETA * uc / (height * height);
+        let mut ns = fluid_with(viscous, nx, ny, h, g, WALLS_AT_REST);
+        let steps = to_steady(&mut ns, dt, 40_000);
+        let exact = |y: f64| 4.0 * uc * y * (height - y) / (height * height);
+        let e = profile_error(&ns, exact);
+        eprintln!(
+            "{viscous:?}: steady channel after {steps} steps: largest relative error {e:.2e}"
+        );
+        assert!(e < 1e-10, "{viscous:?} channel: {e:e}");
+        assert!(ns.v.iter().all(|v| v.abs() < 1e-15));
+        // Couette: walls at -U and +U give u = U (2 y / H - 1).
+        let wall = 0.4;
+        let walls = FluidBoundary::Walls {
+            bottom: -wall,
+            top: wall,
+        };
+        let mut ns = fluid_with(viscous, nx, ny, h, 0.0, walls);
+        let steps = to_steady(&mut ns, dt, 40_000);
+        let e = profile_error(&ns, |y| wall * (2.0 * y / height - 1.0));
+        eprintln!(
+            "{viscous:?}: steady Couette after {steps} steps: largest relative error {e:.2e}"
+        );
+        assert!(e < 1e-10, "{viscous:?} Couette: {e:e}");
+    }
+}
+
+/// Both schemes are second order in time: on a fixed grid (the spatial error the same at every
+/// step size) the start-up of channel flow with dt halved from near the explicit limit, the
+/// differences of successive solutions fall by 4 (the orders are printed).
+#[test]
+fn channel_startup_is_second_order_in_time() {
+    let height = 40.0;
+    let g = 8.0 * ETA * 0.2 / (height * height);
+    let ny = 16;
+    let h = height / ny as f64;
+    let t_end = 200.0;
+    for viscous in SCHEMES {
+        let mut fields = vec![];
+        for k in 0..5 {
+            // dt from 6.25 (nu dt / h^2 = 0.04) to 0.39.
+            let steps = 32u64 << k;
+            let dt = t_end / steps as f64;
+            assert!(dt <= explicit_dt(h), "dt {dt} past the explicit limit");
+            let mut ns = fluid_with(viscous, 2, ny, h, g, WALLS_AT_REST);
+            for _ in 0..steps {
+                ns.step(dt);
+            }
+            fields.push(ns.u.clone());
+        }
+        let diffs: Vec<f64> = (fields.windows(2))
+            .map(|w| (w[0].iter().zip(&w[1])).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())))
+            .collect();
+        let o = orders(&diffs);
+        eprintln!("{viscous:?}: start-up, dt halved: differences {diffs:?}, orders {o:?}");
+        for x in &o {
+            assert!((x - 2.0).abs() < 0.15, "{viscous:?}: order {x}");
+        }
+    }
 }
 
 /// Start-up of channel flow from rest: u(y, t) = G/(2 eta) y (H - y) minus the series
@@ -108,28 +169,38 @@ fn channel_startup_converges_at_second_order() {
     // 1.6, 1.8 for 8 to 64 rows). The time step adds errors below those of space here
     // (dt = 0.1 h gives the same errors to three digits).
     let t_end = 4000.0;
-    let mut errors = vec![];
-    for ny in [16, 32, 64, 128] {
-        let h = height / ny as f64;
-        let dt = 2.0 * h;
-        let mut ns = fluid(2, ny, h, g, WALLS_AT_REST);
-        let steps = (t_end / dt).round() as u64;
-        for _ in 0..steps {
-            ns.step(dt);
+    for viscous in SCHEMES {
+        let mut errors = vec![];
+        for ny in [16, 32, 64, 128] {
+            let h = height / ny as f64;
+            // dt = 2 h; the explicit scheme within its limit (from 64 rows on dt ~ h^2).
+            let dt_max = match viscous {
+                ViscousScheme::CrankNicolson => 2.0 * h,
+                ViscousScheme::Explicit => (2.0 * h).min(explicit_dt(h)),
+            };
+            let steps = (t_end / dt_max).ceil() as u64;
+            let dt = t_end / steps as f64;
+            let mut ns = fluid_with(viscous, 2, ny, h, g, WALLS_AT_REST);
+            for _ in 0..steps {
+                ns.step(dt);
+            }
+            let scale = 0.2;
+            let e = (ns.u.iter().enumerate())
+                .map(|(k, u)| {
+                    let y = ((k / 2) as f64 + 0.5) * h;
+                    (u - startup_exact(g, height, y, t_end)).abs() / scale
+                })
+                .fold(0.0f64, f64::max);
+            errors.push(e);
         }
-        let scale = 0.2;
-        let e = (ns.u.iter().enumerate())
-            .map(|(k, u)| {
-                let y = ((k / 2) as f64 + 0.5) * h;
-                (u - startup_exact(g, height, y, t_end)).abs() / scale
-            })
-            .fold(0.0f64, f64::max);
-        errors.push(e);
+        let o = orders(&errors);
+        eprintln!("{viscous:?}: channel start-up: errors {errors:?}, orders {o:?}");
+        assert!(o.iter().all(|&x| x > 1.75), "{viscous:?}: orders {o:?}");
+        assert!(
+            (o[o.len() - 1] - 2.0).abs() < 0.1,
+            "{viscous:?}: orders {o:?}"
+        );
     }
-    let o = orders(&errors);
-    eprintln!("channel start-up: errors {errors:?}, orders {o:?}");
-    assert!(o.iter().all(|&x| x > 1.75), "orders {o:?}");
-    assert!((o[o.len() - 1] - 2.0).abs() < 0.1, "orders {o:?}");
 }
 
 #[test]
@@ -146,32 +217,35 @@ fn taylor_green_vortex_decays_at_second_order() {
             d * (k * p.x).sin() * (k * p.y).cos(),
         )
     };
-    let mut errors = vec![];
-    for n in [8, 16, 32, 64] {
-        let h = l / n as f64;
-        let dt = 1.0 * h;
-        let mut ns = fluid(n, n, h, 0.0, FluidBoundary::Periodic);
-        ns.set_field(|p| exact(p, 0.0));
-        let steps = (t_end / dt).round() as u64;
-        let mut div = 0.0f64;
-        for _ in 0..steps {
-            ns.step(dt);
-            div = div.max(ns.divergence_max() / u0);
-        }
-        assert!(div < 1e-12, "divergence {div:e} (units of U/h)");
-        let mut e = 0.0f64;
-        for j in 0..n {
-            for i in 0..n {
-                let p = Vec2::new(i as f64 * h, (j as f64 + 0.5) * h);
-                e = e.max((ns.u[j * n + i] - exact(p, t_end).x).abs() / u0);
+    for viscous in SCHEMES {
+        let mut errors = vec![];
+        for n in [8, 16, 32, 64] {
+            let h = l / n as f64;
+            // (nu dt / h^2 up to 0.064 at 64 cells: within the explicit limit)
+            let dt = 1.0 * h;
+            let mut ns = fluid_with(viscous, n, n, h, 0.0, FluidBoundary::Periodic);
+            ns.set_field(|p| exact(p, 0.0));
+            let steps = (t_end / dt).round() as u64;
+            let mut div = 0.0f64;
+            for _ in 0..steps {
+                ns.step(dt);
+                div = div.max(ns.divergence_max() / u0);
             }
+            assert!(div < 1e-12, "divergence {div:e} (units of U/h)");
+            let mut e = 0.0f64;
+            for j in 0..n {
+                for i in 0..n {
+                    let p = Vec2::new(i as f64 * h, (j as f64 + 0.5) * h);
+                    e = e.max((ns.u[j * n + i] - exact(p, t_end).x).abs() / u0);
+                }
+            }
+            errors.push(e);
         }
-        errors.push(e);
-    }
-    let o = orders(&errors);
-    eprintln!("Taylor-Green: errors {errors:?}, orders {o:?}");
-    for x in &o {
-        assert!((x - 2.0).abs() < 0.25, "order {x}");
+        let o = orders(&errors);
+        eprintln!("{viscous:?}: Taylor-Green: errors {errors:?}, orders {o:?}");
+        for x in &o {
+            assert!((x - 2.0).abs() < 0.25, "{viscous:?}: order {x}");
+        }
     }
 }
 

@@ -3,7 +3,9 @@
 //! step of the same disks with the drag toward the fixed parabola (`fluid.flow = "poiseuille"`,
 //! the same eta and centre velocity), in rounds that time both back to back; (2) the solver
 //! alone (no disks) on grids from 80 x 40 to 1024 x 512 cells of the same box, with the time per
-//! cell and per cell and log2(cells): an FFT solver's cost grows as N log N.
+//! cell and per cell and log2(cells), with the viscosity explicit (the default there: one
+//! Poisson solve a step) and by Crank-Nicolson (two Helmholtz solves more): an FFT solver's cost
+//! grows as N log N.
 
 use super::{median, stolen_cpu_seconds, stolen_since};
 use crate::config::{Config, NS_CHANNEL};
@@ -44,6 +46,10 @@ pub struct GridRow {
     pub ns_per_cell: f64,
     /// Nanoseconds per cell, step and log2(cells).
     pub ns_per_cell_log: f64,
+    /// The same three with the viscosity by Crank-Nicolson (the default there is explicit).
+    pub crank_nicolson_step_seconds: f64,
+    pub crank_nicolson_ns_per_cell: f64,
+    pub crank_nicolson_ns_per_cell_log: f64,
 }
 
 /// The shortest of the rounds' times.
@@ -90,23 +96,28 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
     }
     let mut scaling = vec![];
     let mut times = vec![vec![]; GRIDS.len()];
+    let mut times_cn = vec![vec![]; GRIDS.len()];
     let fluid_steps = |nx: usize| (steps * 80 / nx as u64).max(20);
     for _ in 0..repeat {
         for (k, &[nx, _]) in GRIDS.iter().enumerate() {
             let h = coupled.system.box_size[0] / nx as f64;
             // No disks; a dense fluid (Re 1e5: rho 1000 times the channel's) so that the point-force limit, checked for the species
             // whatever their number, allows the finest grid (the cost does not depend on it).
-            let cfg = channel(&[
-                "system.area_fraction=0.0",
-                "fluid.reynolds=1.0e5",
-                &format!("fluid.grid_spacing={h}"),
-            ])?;
+            let spacing = format!("fluid.grid_spacing={h}");
+            let keys = ["system.area_fraction=0.0", "fluid.reynolds=1.0e5", &spacing];
+            let cfg = channel(&keys)?;
             let empty = recipe::prepare(&cfg)?;
             times[k].push(time_steps(&cfg, &empty, fluid_steps(nx)));
+            let mut cn = cfg.clone();
+            cn.fluid.viscous_scheme = Some(crate::fluid::ViscousScheme::CrankNicolson);
+            times_cn[k].push(time_steps(&cn, &empty, fluid_steps(nx)));
         }
     }
     for (k, &[nx, ny]) in GRIDS.iter().enumerate() {
-        let t = fastest(times[k].iter().copied());
+        let (t, t_cn) = (
+            fastest(times[k].iter().copied()),
+            fastest(times_cn[k].iter().copied()),
+        );
         let cells = (nx * ny) as f64;
         scaling.push(GridRow {
             nx,
@@ -115,6 +126,9 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
             step_seconds: t,
             ns_per_cell: t / cells * 1e9,
             ns_per_cell_log: t / (cells * cells.log2()) * 1e9,
+            crank_nicolson_step_seconds: t_cn,
+            crank_nicolson_ns_per_cell: t_cn / cells * 1e9,
+            crank_nicolson_ns_per_cell_log: t_cn / (cells * cells.log2()) * 1e9,
         });
     }
     let flow = recipe::flow(&coupled, &state.cell)?;

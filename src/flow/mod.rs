@@ -299,6 +299,7 @@ pub struct FlowParams {
     pub reynolds: Option<f64>,
     pub grid_spacing: Option<f64>,
     pub substeps: u64,
+    pub viscous_scheme: Option<crate::fluid::ViscousScheme>,
     pub dt: f64,
     pub r_max: f64,
 }
@@ -315,6 +316,7 @@ impl FlowParams {
             reynolds: None,
             grid_spacing: None,
             substeps: 1,
+            viscous_scheme: None,
             dt: 0.0,
             r_max: 0.0,
         }

@@ -13,14 +13,19 @@
 //! grid's cells are squares of side `fluid.grid_spacing` (default: about the largest disk
 //! radius, L_y / round(L_y / r_max)), which must divide both box sides. The fluid takes
 //! `fluid.substeps` steps per particle step; the limits: advective CFL u dt_f / h <= 0.5, and
-//! the drag's relaxation of a cell dt_f 6 pi eta r_max / (rho h^2) <= 0.5.
+//! the drag's relaxation of a cell dt_f 6 pi eta r_max / (rho h^2) <= 0.5. The viscous term is
+//! explicit (Adams-Bashforth 2, no Helmholtz solves) when nu dt_f / h^2 <= 0.1, else
+//! Crank-Nicolson; `fluid.viscous_scheme` (`explicit`, `crank_nicolson`) chooses.
+//! (The paper's channel: nu dt_f / h^2 = 4.5e-4.)
 //!
 //! LAMMPS has no 2D Navier-Stokes fluid: exporting a config with a solved fluid is refused.
 
 use super::{DragInput, Flow, FlowEntry, FlowParams, Profile, Shape};
 use crate::boundary::{BoundaryKind, Vec2};
 use crate::error::{Error, Result};
-use crate::fluid::{FluidBoundary, FluidParams, NavierStokes, PointForces};
+use crate::fluid::{
+    EXPLICIT_LIMIT, FluidBoundary, FluidParams, NavierStokes, PointForces, ViscousScheme,
+};
 
 /// The drag's reaction spread onto the fluid's point-force arrays, and the points it was
 /// spread from.
@@ -211,6 +216,23 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
             ),
         ));
     }
+    let nu_number = dt_f * eta / (density * h * h);
+    let viscous = match p.viscous_scheme {
+        Some(ViscousScheme::Explicit) if nu_number > EXPLICIT_LIMIT => {
+            return Err(Error::config(
+                "fluid.viscous_scheme",
+                "\"explicit\"",
+                format!(
+                    "explicit viscosity needs nu dt / (substeps h^2) <= {EXPLICIT_LIMIT}, here \
+                     {nu_number:.3}: use \"crank_nicolson\" (or leave the key unset), lower \
+                     integrator.dt or raise fluid.substeps"
+                ),
+            ));
+        }
+        Some(s) => s,
+        None if nu_number <= EXPLICIT_LIMIT => ViscousScheme::Explicit,
+        None => ViscousScheme::CrankNicolson,
+    };
     let (boundary, body_force) = match kind {
         Kind::Channel => (
             FluidBoundary::Walls {
@@ -236,6 +258,7 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         viscosity: eta,
         body_force: [body_force, 0.0],
         boundary,
+        viscous,
     });
     ns.set_profile(|y| laminar(kind, u_centre, height, y));
     let mut fluid = SolvedFluid {
@@ -429,5 +452,73 @@ impl Flow for SolvedFluid {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's channel with a time step `dt` and disks of radius `r_max`.
+    fn params(dt: f64, r_max: f64, scheme: Option<ViscousScheme>) -> FlowParams {
+        FlowParams {
+            shear_rate: 0.01,
+            lx: 80.0,
+            ly: 40.0,
+            viscosity: 0.01,
+            density: None,
+            reynolds: Some(100.0),
+            grid_spacing: None,
+            substeps: 1,
+            viscous_scheme: scheme,
+            dt,
+            r_max,
+        }
+    }
+
+    fn scheme_of(p: &FlowParams) -> Result<ViscousScheme> {
+        let f = build(p, Kind::Channel)?;
+        let s: &SolvedFluid = f.as_any().downcast_ref().expect("solved");
+        Ok(s.ns.params.viscous)
+    }
+
+    /// Unset, the viscous scheme is explicit within its limit (the paper's channel: nu dt / h^2
+    /// = 4.5e-4) and Crank-Nicolson past it; asked for past it, explicit is refused naming the
+    /// key. Past the limit the drag's is broken first unless the disks are small (radius 0.05
+    /// here; a config's disks have radii >= 1).
+    #[test]
+    fn the_viscous_scheme_follows_its_limit() {
+        assert_eq!(
+            scheme_of(&params(0.15, 1.8, None)).unwrap(),
+            ViscousScheme::Explicit
+        );
+        assert_eq!(
+            scheme_of(&params(0.15, 1.8, Some(ViscousScheme::CrankNicolson))).unwrap(),
+            ViscousScheme::CrankNicolson
+        );
+        // A light fluid, nu = eta / rho = 10, on cells of 40/11: nu dt / h^2 = 0.113 at dt =
+        // 0.15, 0.057 with two substeps.
+        let past = FlowParams {
+            density: Some(0.001),
+            reynolds: None,
+            grid_spacing: Some(40.0 / 11.0),
+            ..params(0.15, 0.05, None)
+        };
+        assert_eq!(scheme_of(&past).unwrap(), ViscousScheme::CrankNicolson);
+        let e = scheme_of(&FlowParams {
+            viscous_scheme: Some(ViscousScheme::Explicit),
+            ..past
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("fluid.viscous_scheme") && e.contains("0.113"),
+            "{e}"
+        );
+        let within = FlowParams {
+            substeps: 2,
+            ..past
+        };
+        assert_eq!(scheme_of(&within).unwrap(), ViscousScheme::Explicit);
     }
 }

@@ -10,16 +10,23 @@
 //!   velocity enters by quadratic extrapolation to the ghost row (exact for a parabola: the
 //!   steady channel is the analytic profile to rounding), v = 0 on the wall's faces.
 //! - advection in conservative form (Harlow and Welch), which conserves momentum exactly in a
-//!   periodic box, by Adams-Bashforth 2 (Euler for the first step); viscosity by Crank-Nicolson;
-//!   the pressure by an incremental projection (Brown, Cortez and Minion 2001):
+//!   periodic box, by Adams-Bashforth 2 (Euler for the first step); the viscosity by
+//!   Crank-Nicolson or, explicit, by Adams-Bashforth 2 with the advection ([`ViscousScheme`]);
+//!   the pressure by an incremental projection (Brown, Cortez and Minion 2001). Crank-Nicolson:
 //!   (u* - u^n)/dt = -(3/2 N^n - 1/2 N^(n-1)) - grad p^(n-1/2) + nu/2 lap (u* + u^n) + f/rho,
-//!   lap phi = div u* / dt, u^(n+1) = u* - dt grad phi, p^(n+1/2) = p^(n-1/2) + phi - nu dt/2 lap phi.
+//!   lap phi = div u* / dt, u^(n+1) = u* - dt grad phi, p^(n+1/2) = p^(n-1/2) + phi - nu dt/2 lap phi;
+//!   explicit: N = (u.grad) u - nu lap u in the Adams-Bashforth terms, no lap (u* + u^n) (so no
+//!   Helmholtz solve: the pressure's Poisson equation is the step's only solve) and
+//!   p^(n+1/2) = p^(n-1/2) + phi.
 //! - every linear solve direct and exact to rounding ([`spectral`]: FFT in x, tridiagonal in y),
 //!   so the projected field is divergence-free to rounding after every step.
 //!
 //! Stability: the advection is explicit, |u| dt / h <= 0.5 ([`NavierStokes::cfl`]); the
-//! viscosity is implicit (no limit); a point force is explicit, its relaxation of the cell it
-//! acts on, dt gamma / (rho h^2), must stay <= 0.5 (checked by the coupling's builder).
+//! viscosity, Crank-Nicolson, has no limit, explicit nu dt / h^2 <= [`EXPLICIT_LIMIT`]; a
+//! point force is explicit, its relaxation of the cell it acts on, dt gamma / (rho h^2), must
+//! stay <= 0.5 (checked by the coupling's builder). With gamma = 6 pi eta r this last gives
+//! nu dt / h^2 <= 0.5 / (6 pi r): below the explicit limit for every disk of radius above
+//! 0.27 (lanes' radii are >= 1), so a coupled run can always take the explicit scheme.
 //!
 //! Coupling (see `crate::flow::navier_stokes`): a disk at x feels the drag toward u(x), u
 //! interpolated bilinearly from the staggered components ([`NavierStokes::velocity_at`]);
@@ -72,28 +79,125 @@ impl Stencil {
         ]
     }
 
-    /// The interpolation of a component's nodes.
+    /// The interpolation of a component's nodes, read by `at`, with their weights.
     #[inline(always)]
-    fn interpolate(nodes: &[f64], k: [u32; 3], weights: [f64; 4]) -> f64 {
+    fn interpolate(nodes: [usize; 4], weights: [f64; 4], at: impl Fn(usize) -> f64) -> f64 {
         let mut a = 0.0;
-        for (k, w) in Self::nodes(k).into_iter().zip(weights) {
-            a += w * nodes[k];
+        for (k, w) in nodes.into_iter().zip(weights) {
+            a += w * at(k);
         }
         a
     }
 
-    /// Add the force `f` at the stencil's point to the point-force arrays as forces per unit
-    /// area (`inv_area` = 1 / h^2), with the interpolation's weights.
+    /// Add the force `f` at a point as forces per unit area (`inv_area` = 1 / h^2) with the
+    /// interpolation's nodes and weights of u (`u`) and v (`v`): `add_u(k, x)` adds x to u
+    /// node k, `add_v` to v's.
     #[inline(always)]
-    fn spread(&self, f: Vec2, inv_area: f64, f_u: &mut [f64], f_v: &mut [f64]) {
+    fn spread(
+        f: Vec2,
+        inv_area: f64,
+        u: ([usize; 4], [f64; 4]),
+        v: ([usize; 4], [f64; 4]),
+        mut add_u: impl FnMut(usize, f64),
+        mut add_v: impl FnMut(usize, f64),
+    ) {
         let (fx, fy) = (f.x * inv_area, f.y * inv_area);
-        for (k, w) in Self::nodes(self.u).into_iter().zip(self.wu) {
-            f_u[k] += w * fx;
+        for (k, w) in u.0.into_iter().zip(u.1) {
+            add_u(k, w * fx);
         }
-        for (k, w) in Self::nodes(self.v).into_iter().zip(self.wv) {
-            f_v[k] += w * fy;
+        for (k, w) in v.0.into_iter().zip(v.1) {
+            add_v(k, w * fy);
         }
     }
+}
+
+/// The stencils of a batch of points, four points to a block and lane by lane within it (the
+/// scratch of [`NavierStokes::drag`]): the placing of four points in f64x4 lanes writes a block
+/// at once, the passes that read them need no bounds checks.
+#[derive(Debug, Clone, Default)]
+pub struct Stencils {
+    blocks: Vec<Four>,
+    len: usize,
+}
+
+/// The stencils of four points: for each its four u nodes and four v nodes (indices into the
+/// node arrays, in the order of [`Stencil`]'s weights) and their eight weights, by lane.
+#[derive(Debug, Clone, Copy, Default)]
+struct Four {
+    /// u's four nodes, then v's.
+    nodes: [[u32; 4]; 8],
+    /// u's four weights, then v's.
+    weights: [[f64; 4]; 8],
+}
+
+impl Four {
+    /// Lane `l`'s u nodes, u weights, v nodes and v weights.
+    #[inline(always)]
+    fn get(&self, l: usize) -> ([usize; 4], [f64; 4], [usize; 4], [f64; 4]) {
+        let l = l & 3;
+        let k = |c: usize| std::array::from_fn(|m| self.nodes[4 * c + m][l] as usize);
+        let w = |c: usize| std::array::from_fn(|m| self.weights[4 * c + m][l]);
+        (k(0), w(0), k(1), w(1))
+    }
+}
+
+impl Stencils {
+    fn resize(&mut self, n: usize) {
+        self.blocks.resize(n.div_ceil(4), Four::default());
+        self.len = n;
+    }
+
+    /// Point `i`'s stencil.
+    fn set(&mut self, i: usize, s: &Stencil) {
+        let (b, l) = (&mut self.blocks[i / 4], i % 4);
+        let nodes = Stencil::nodes(s.u).into_iter().chain(Stencil::nodes(s.v));
+        for (a, k) in b.nodes.iter_mut().zip(nodes) {
+            a[l] = k as u32;
+        }
+        for (a, w) in b.weights.iter_mut().zip(s.wu.into_iter().chain(s.wv)) {
+            a[l] = w;
+        }
+    }
+
+    /// `f(i, stencil)` for each point i in order, the stencil as its u nodes, u weights, v
+    /// nodes and v weights (whole blocks four lanes at a time, unrolled: an iterator over the
+    /// points cost the passes of `NavierStokes::drag` a fifth more instructions).
+    #[inline(always)]
+    fn for_each(&self, f: impl FnMut(usize, ([usize; 4], [f64; 4], [usize; 4], [f64; 4]))) {
+        self.for_each_from(0, f);
+    }
+
+    /// [`for_each`](Self::for_each) from point `start` (a multiple of 4) on.
+    #[inline(always)]
+    fn for_each_from(
+        &self,
+        start: usize,
+        mut f: impl FnMut(usize, ([usize; 4], [f64; 4], [usize; 4], [f64; 4])),
+    ) {
+        let full = self.len / 4;
+        for (b, four) in self.blocks[..full].iter().enumerate().skip(start / 4) {
+            for l in 0..4 {
+                f(4 * b + l, four.get(l));
+            }
+        }
+        if let Some(four) = self.blocks.get(full) {
+            for l in 0..self.len % 4 {
+                f(4 * full + l, four.get(l));
+            }
+        }
+    }
+}
+
+/// The x components of four vectors.
+#[inline(always)]
+fn v4_x(v: &[Vec2]) -> [f64; 4] {
+    std::array::from_fn(|l| v[l].x)
+}
+
+/// The y components of four vectors.
+#[inline(always)]
+fn v4_y(v: &[Vec2]) -> [f64; 4] {
+    std::array::from_fn(|l| v[l].y)
 }
 
 /// Where a point lies on the grid: the numbers of [`NavierStokes::stencil`], by value (a loop
@@ -106,75 +210,181 @@ struct Locator {
     walls: bool,
 }
 
+/// How [`Locator::place`] brings a point's cell within a period each way of the grid's.
+mod reach {
+    /// The caller checked that it lies there ([`Locator::all_near`](super::Locator::all_near)).
+    pub const KNOWN: u8 = 0;
+    /// Clamped there, and flagged when it was not (the stencil is then wrong).
+    pub const CLAMP: u8 = 1;
+    /// Wrapped there by a division.
+    pub const WRAP: u8 = 2;
+}
+
 impl Locator {
     /// The stencil of a point. Points lie within a period of the box in x (the disks are
     /// wrapped at the list's builds; one farther off is wrapped here), between the walls in y.
     #[inline(always)]
     fn stencil(self, x: Vec2) -> Stencil {
         let near = if self.walls {
-            self.place::<true, false>(x)
+            self.place::<true, { reach::CLAMP }>(x)
         } else {
-            self.place::<false, false>(x)
+            self.place::<false, { reach::CLAMP }>(x)
         };
         match (near, self.walls) {
             ((s, false), _) => s,
-            (_, true) => self.place::<true, true>(x).0,
-            (_, false) => self.place::<false, true>(x).0,
+            (_, true) => self.place::<true, { reach::WRAP }>(x).0,
+            (_, false) => self.place::<false, { reach::WRAP }>(x).0,
         }
     }
 
-    /// The stencils of the points into `out`; the rare point beyond a period of the box is
-    /// redone after the loop, which has no branch a point's position decides.
-    fn stencils(self, pos: &[Vec2], out: &mut Vec<Stencil>) {
-        out.clear();
-        let far = if self.walls {
-            self.place_all::<true>(pos, out)
-        } else {
-            self.place_all::<false>(pos, out)
-        };
-        if far {
-            for (s, x) in out.iter_mut().zip(pos) {
-                *s = self.stencil(*x);
+    /// Whether every point's cell lies within a period each way of the grid's (in x, and in y
+    /// when periodic): then [`place`](Self::place) needs neither clamp nor flag. A NaN is not
+    /// near.
+    fn all_near(self, pos: &[Vec2]) -> bool {
+        let (nx, ny) = (f64::from(self.nx), f64::from(self.ny));
+        // floor(g) >= -n and < 2 n exactly when g >= -n and g < 2 n (n an integer).
+        let near = |g: f64, n: f64| (g >= -n) & (g < 2.0 * n);
+        pos.iter().fold(true, |all, x| {
+            let (gx, gy) = (x.x * self.inv_h, x.y * self.inv_h);
+            all & near(gx, nx) & (self.walls | near(gy, ny))
+        })
+    }
+
+    /// The stencils of the points into `out`. One pass checks that every point lies within a
+    /// period of the box; then the points are placed without clamps or flags, between walls
+    /// four at a time in f64x4 lanes ([`place4`](Self::place4)); else each point with its own
+    /// check.
+    fn stencils(self, pos: &[Vec2], out: &mut Stencils) {
+        out.resize(pos.len());
+        let near = self.all_near(pos);
+        let mut done = 0;
+        if near && self.walls {
+            for (b, x) in out.blocks.iter_mut().zip(pos.chunks_exact(4)) {
+                *b = self.place4(x);
             }
+            done = pos.len() / 4 * 4;
+        }
+        for (i, x) in pos.iter().enumerate().skip(done) {
+            let s = match (near, self.walls) {
+                (true, true) => self.place::<true, { reach::KNOWN }>(*x).0,
+                (true, false) => self.place::<false, { reach::KNOWN }>(*x).0,
+                (false, _) => self.stencil(*x),
+            };
+            out.set(i, &s);
         }
     }
 
-    /// [`place`](Self::place) every point; whether one lay beyond a period.
+    /// [`place`](Self::place) four points between walls, all known to lie within a period, in
+    /// f64x4 lanes: each lane's arithmetic is the scalar's, the
+    /// same bits (the cell indices are exact small integers in the lanes; a clamp and a min
+    /// written as selects keep the scalar's signed zeros). The stencils of the paper's
+    /// channel: 110 instructions a disk in the scalar loop, 45 so (cachegrind).
     #[inline(always)]
-    fn place_all<const WALLS: bool>(self, pos: &[Vec2], out: &mut Vec<Stencil>) -> bool {
-        // A plain loop: in `extend` the flag went through memory at every point.
-        out.reserve(pos.len());
-        let mut far = false;
-        for x in pos {
-            let (s, beyond) = self.place::<WALLS, false>(*x);
-            far |= beyond;
-            out.push(s);
+    fn place4(self, x: &[Vec2]) -> Four {
+        use wide::f64x4 as F;
+        let Locator { inv_h, nx, ny, .. } = self;
+        let (nxf, nyf) = (F::splat(f64::from(nx)), F::splat(f64::from(ny)));
+        let (zero, one, half) = (F::splat(0.0), F::splat(1.0), F::splat(0.5));
+        let lanes = |f: fn(&Vec2) -> f64| F::from([f(&x[0]), f(&x[1]), f(&x[2]), f(&x[3])]);
+        // Into the grid: one wrap each way; the next column, wrapped.
+        let wrap = |i: F| i + i.simd_lt(zero).select(nxf, zero) - i.simd_ge(nxf).select(nxf, zero);
+        let next = |i: F| (i + one).simd_ge(nxf).select(zero, i + one);
+        // The half-cell shift ([`place`]): t - 1/2 with the sign of t - 1/2 is t + -(1/2).
+        let shift = |i: F, t: F| {
+            (
+                t.simd_ge(half).select(i, i - one),
+                t - half.copysign(t - half),
+            )
+        };
+        let weights = |tx: F, ty: F| {
+            let (ox, oy) = (one - tx, one - ty);
+            [ox * oy, tx * oy, ox * ty, tx * ty]
+        };
+        // x: the u nodes at i h, the v nodes at (i + 1/2) h.
+        let gx = lanes(|p| p.x) * F::splat(inv_h);
+        let fx = gx.floor();
+        let tu = gx - fx;
+        let iu = wrap(fx);
+        let (iv, tv) = shift(iu, tu);
+        let iv = wrap(iv);
+        // y between the walls: as [`place`]'s, f64::clamp and f64::min as selects.
+        let gy = lanes(|p| p.y) * F::splat(inv_h);
+        let fy = gy
+            .simd_lt(zero)
+            .select(zero, gy.simd_gt(nyf).select(nyf, gy));
+        let last = nyf - one;
+        let jvf = fy.floor();
+        let jv = jvf.simd_gt(last).select(last, jvf);
+        let t = fy - jv;
+        let (ju, tu_y) = shift(jv + one, t);
+        let top_edge = nyf - half;
+        let (bottom, top) = (fy.simd_lt(half), fy.simd_gt(top_edge));
+        let ju = bottom.select(zero, top.select(nyf, ju));
+        let two = F::splat(2.0);
+        let tu_y = bottom.select(two * fy, top.select(two * (fy - top_edge), tu_y));
+        // The lower-left and lower-right nodes of u and of v; the upper ones a row (nx) on.
+        let corner = [
+            ju * nxf + iu,
+            ju * nxf + next(iu),
+            jv * nxf + iv,
+            jv * nxf + next(iv),
+        ];
+        // The indices to integers: an exact integer k in [0, 2^52) plus 2^52 has k in its low
+        // bits (a float-to-int cast per lane, saturating, took a fifth of the loop).
+        let magic = F::splat(4_503_599_627_370_496.0);
+        // (Arrays written out: `[T; N]::map` here was not always inlined.)
+        let int = |k: F| {
+            let b = (k + magic).to_bits().to_array();
+            [b[0] as u32, b[1] as u32, b[2] as u32, b[3] as u32]
+        };
+        let [u0, u1, v0, v1] = [
+            int(corner[0]),
+            int(corner[1]),
+            int(corner[2]),
+            int(corner[3]),
+        ];
+        let nx = nx as u32;
+        let up = |k: [u32; 4]| [k[0] + nx, k[1] + nx, k[2] + nx, k[3] + nx];
+        let [wu, wv] = [weights(tu, tu_y), weights(tv, t)];
+        let w = [wu[0], wu[1], wu[2], wu[3], wv[0], wv[1], wv[2], wv[3]];
+        Four {
+            nodes: [u0, u1, up(u0), up(u1), v0, v1, up(v0), up(v1)],
+            weights: [
+                w[0].to_array(),
+                w[1].to_array(),
+                w[2].to_array(),
+                w[3].to_array(),
+                w[4].to_array(),
+                w[5].to_array(),
+                w[6].to_array(),
+                w[7].to_array(),
+            ],
         }
-        far
     }
 
     /// The stencil of a point between walls (`WALLS`) or in a periodic box, and whether its
-    /// cell lay beyond a period of the box: then, unless `WRAP` wraps its cell into the grid
-    /// (a division), the stencil is clamped into the arrays but wrong. The u and v nodes are
-    /// half a cell apart in each direction, so one floor per direction serves both.
+    /// cell lay beyond a period of the box (`REACH`: known not to, clamped and flagged, or
+    /// wrapped into the grid by a division; clamped, the stencil lies in the arrays but is
+    /// wrong). The u and v nodes are half a cell apart in each direction, so one floor per
+    /// direction serves both.
     ///
     /// Which side of a node a disk lies on is a coin toss: every such choice is a select, not
     /// a branch, which mispredicted half the time cost more than the rest of the stencil (perf
     /// of the paper's channel, docs/navier-stokes.md#performance).
     #[inline(always)]
-    fn place<const WALLS: bool, const WRAP: bool>(self, x: Vec2) -> (Stencil, bool) {
+    fn place<const WALLS: bool, const REACH: u8>(self, x: Vec2) -> (Stencil, bool) {
         let Locator { inv_h, nx, ny, .. } = self;
         let nyf = ny as f64;
         use std::hint::select_unpredictable as pick;
         let mut far = false;
         // A cell index within a period each way of the grid's.
-        let mut within = |i: i32, n: i32| {
-            if WRAP {
-                i.rem_euclid(n)
-            } else {
+        let mut within = |i: i32, n: i32| match REACH {
+            reach::WRAP => i.rem_euclid(n),
+            reach::CLAMP => {
                 far |= i < -n || i >= 2 * n;
                 i.max(-n).min(2 * n - 1)
             }
+            _ => i,
         };
         // Into the grid: one wrap each way.
         let wrap = |i: i32, n: i32| i + pick(i < 0, n, 0) - pick(i >= n, n, 0);
@@ -185,6 +395,8 @@ impl Locator {
         // t >= 1/2, else (i - 1, t + 1/2). The -+1/2 is 1/2 with the sign of 1/2 - t (t - 1/2
         // is +0 at t = 1/2): a select of two floats becomes a branch on x86.
         let half = |i: i32, t: f64| (pick(t >= 0.5, i, i - 1), t + -(0.5f64).copysign(t - 0.5));
+        // A select of two floats by their bits (a cmov, not a branch).
+        let pick_f = |c: bool, a: f64, b: f64| f64::from_bits(pick(c, a.to_bits(), b.to_bits()));
         // x: the u nodes at i h, the v nodes at (i + 1/2) h.
         let gx = x.x * inv_h;
         let fx = gx.floor();
@@ -206,13 +418,11 @@ impl Locator {
             // Within half a cell of a wall, u between the wall's node and the first row's.
             let (bottom, top) = (fy < 0.5, fy > nyf - 0.5);
             let ju = pick(bottom, 0, pick(top, ny, ju));
-            let tu_y = if bottom {
-                2.0 * fy
-            } else if top {
-                2.0 * (fy - (nyf - 0.5))
-            } else {
-                tu_y
-            };
+            let tu_y = pick_f(
+                bottom,
+                2.0 * fy,
+                pick_f(top, 2.0 * (fy - (nyf - 0.5)), tu_y),
+            );
             ((ju, nx, tu_y), (jv, nx, t))
         } else {
             let fy = gy.floor();
@@ -240,7 +450,7 @@ pub struct PointForces {
     pub u: Vec<f64>,
     pub v: Vec<f64>,
     /// The stencils they were spread with (scratch of [`NavierStokes::drag`]).
-    stencils: Vec<Stencil>,
+    stencils: Stencils,
 }
 
 /// Run `f(i - 1, i, i + 1)` for i in 0..n (n >= 3) with the neighbours wrapped periodically:
@@ -280,7 +490,41 @@ pub struct FluidParams {
     /// Force per unit area on the fluid (a channel's driving pressure gradient).
     pub body_force: [f64; 2],
     pub boundary: FluidBoundary,
+    /// The viscous term's time stepping (Crank-Nicolson in a checkpoint without it).
+    #[serde(default)]
+    pub viscous: ViscousScheme,
 }
+
+/// How the viscous term advances in time; both second order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ViscousScheme {
+    /// Crank-Nicolson: implicit, no time-step limit, a Helmholtz solve for u and one for v
+    /// every step.
+    #[default]
+    CrankNicolson,
+    /// Adams-Bashforth 2 with the advection: explicit, stable for nu dt / h^2 <=
+    /// [`EXPLICIT_LIMIT`]; the pressure's is the step's only solve.
+    Explicit,
+}
+
+impl ViscousScheme {
+    /// The name in configs (`fluid.viscous_scheme`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ViscousScheme::CrankNicolson => "crank_nicolson",
+            ViscousScheme::Explicit => "explicit",
+        }
+    }
+}
+
+/// The explicit viscosity's limit on nu dt / h^2. Adams-Bashforth 2 is stable for real
+/// eigenvalues lambda dt in [-1, 0]; the discrete Laplacian's most negative eigenvalue is
+/// -8 nu / h^2 periodic and -8.92 nu / h^2 between walls (x: -4; y: -4.92 for 3 rows with the
+/// quadratic extrapolation to the wall, -4.62 for many), so nu dt / h^2 <= 0.112; 0.1 leaves a
+/// margin. With the advection added (|u| dt / h <= 0.5) the largest amplification of a Fourier
+/// mode is within 8% of Crank-Nicolson's up to this limit (docs/navier-stokes.md).
+pub const EXPLICIT_LIMIT: f64 = 0.1;
 
 /// Scratch arrays of a step, kept between steps.
 #[derive(Debug, Default)]
@@ -291,6 +535,8 @@ struct Work {
     lap_u: Vec<f64>,
     lap_v: Vec<f64>,
     ru: Vec<f64>,
+    /// A row's pressure gradient.
+    grad: Vec<f64>,
     rv: Vec<f64>,
     vs: Vec<f64>,
     phi: Vec<f64>,
@@ -431,6 +677,16 @@ impl NavierStokes {
     /// Adams-Bashforth history, the point forces, time and steps), keeping this fluid's solvers;
     /// the parameters must be the same.
     pub fn restore(&mut self, saved: NavierStokes) -> Result<(), String> {
+        if saved.params.viscous != self.params.viscous {
+            // (A checkpoint written before the key existed is Crank-Nicolson's.)
+            return Err(format!(
+                "the checkpoint's fluid was advanced with fluid.viscous_scheme = \"{}\", the \
+                 config's takes \"{}\": set fluid.viscous_scheme = \"{}\" to continue it",
+                saved.params.viscous.name(),
+                self.params.viscous.name(),
+                saved.params.viscous.name()
+            ));
+        }
         if saved.params != self.params {
             return Err(format!(
                 "the checkpoint's fluid has parameters {:?}, the config's {:?}",
@@ -538,9 +794,10 @@ impl NavierStokes {
     /// The fluid velocity of a stencil's point.
     #[inline(always)]
     pub fn velocity_of(&self, s: &Stencil) -> Vec2 {
+        let (u, v) = (self.u_nodes(), &self.v[..]);
         Vec2::new(
-            Stencil::interpolate(self.u_nodes(), s.u, s.wu),
-            Stencil::interpolate(&self.v, s.v, s.wv),
+            Stencil::interpolate(Stencil::nodes(s.u), s.wu, |k| u[k]),
+            Stencil::interpolate(Stencil::nodes(s.v), s.wv, |k| v[k]),
         )
     }
 
@@ -562,7 +819,9 @@ impl NavierStokes {
     #[inline(always)]
     pub fn add_force_at(&mut self, s: &Stencil, f: Vec2) {
         let inv_area = 1.0 / (self.params.h * self.params.h);
-        s.spread(f, inv_area, &mut self.f_u, &mut self.f_v);
+        let (f_u, f_v) = (&mut self.f_u, &mut self.f_v);
+        let (u, v) = ((Stencil::nodes(s.u), s.wu), (Stencil::nodes(s.v), s.wv));
+        Stencil::spread(f, inv_area, u, v, |k, x| f_u[k] += x, |k, x| f_v[k] += x);
     }
 
     /// The Stokes drag gamma_i (u(x_i) - v_i) on each point into `out` (gamma_i =
@@ -589,19 +848,93 @@ impl NavierStokes {
         // Three passes: the stencils, the interpolation with the drag, the spreading. As one
         // loop (or the first two as one) it ran out of registers and took 20% longer.
         self.locator().stencils(pos, &mut forces.stencils);
-        for (i, (o, (s, v))) in out
-            .iter_mut()
-            .zip(forces.stencils.iter().zip(vel))
-            .enumerate()
-        {
-            let u = self.velocity_of(s);
-            let g = gamma(i);
-            *o = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
+        // The nodes are read and written without bounds checks (they took a third of the
+        // instructions of the two passes below: 153 -> 98 a disk, cachegrind of the paper's
+        // channel). SAFETY: the stencils were placed just now by this grid's `Locator`, and
+        // every node it places lies in the node and force arrays, for any position, NaN and
+        // infinities included: the cell index is wrapped into 0..nx (clamped or wrapped first
+        // when it lies beyond a period, `Locator::place`), the row into the rows of u's nodes
+        // (0..=ny + 1 between walls, 0..ny periodic) and of v (0..=ny, 0..ny), and the offsets
+        // lead to the neighbouring column and row, wrapped; `forces` has the node arrays'
+        // lengths (above). Checked in debug builds and by `batch_drag_is_point_by_point`.
+        let (u_nodes, v_nodes) = (self.u_nodes(), &self.v[..]);
+        let (f_u, f_v) = (&mut forces.u[..], &mut forces.v[..]);
+        let st = &forces.stencils;
+        if cfg!(debug_assertions) {
+            let (lu, lv) = (u_nodes.len().min(f_u.len()), v_nodes.len().min(f_v.len()));
+            st.for_each(|_, (ku, _, kv, _)| {
+                assert!(ku.iter().all(|&k| k < lu) && kv.iter().all(|&k| k < lv));
+            });
+            assert!(st.len == pos.len() && out.len() == pos.len() && vel.len() == pos.len());
         }
+        // The interpolation and the drag of whole blocks in f64x4 lanes (each lane the scalar's
+        // arithmetic in the scalar's order: the same bits), the rest point by point.
+        use wide::f64x4 as F;
+        let full = st.len / 4;
+        let blocks = (st.blocks[..full].iter())
+            .zip(out.chunks_exact_mut(4).zip(vel.chunks_exact(4)))
+            .enumerate();
+        for (b, (four, (o4, v4))) in blocks {
+            let interpolate = |nodes: &[f64], c: usize| {
+                let mut a = F::splat(0.0);
+                for m in 4 * c..4 * c + 4 {
+                    // SAFETY: see above.
+                    let k = four.nodes[m];
+                    let at = |l: usize| unsafe { *nodes.get_unchecked(k[l] as usize) };
+                    let at = [at(0), at(1), at(2), at(3)];
+                    a += F::from(four.weights[m]) * F::from(at);
+                }
+                a
+            };
+            let (ux, uy) = (interpolate(u_nodes, 0), interpolate(v_nodes, 1));
+            let g = F::from(std::array::from_fn(|l| gamma(4 * b + l)));
+            let (vx, vy) = (F::from(v4_x(v4)), F::from(v4_y(v4)));
+            let (fx, fy) = ((g * (ux - vx)).to_array(), (g * (uy - vy)).to_array());
+            for (l, o) in o4.iter_mut().enumerate() {
+                *o = Vec2::new(fx[l & 3], fy[l & 3]);
+            }
+        }
+        st.for_each_from(4 * full, |i, (ku, wu, kv, wv)| {
+            // SAFETY: see above.
+            let u = Vec2::new(
+                Stencil::interpolate(ku, wu, |k| unsafe { *u_nodes.get_unchecked(k) }),
+                Stencil::interpolate(kv, wv, |k| unsafe { *v_nodes.get_unchecked(k) }),
+            );
+            let (g, v) = (gamma(i), vel[i]);
+            out[i] = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
+        });
         let inv_area = 1.0 / (self.params.h * self.params.h);
-        for (s, f) in forces.stencils.iter().zip(out.iter()) {
-            s.spread(-*f, inv_area, &mut forces.u, &mut forces.v);
+        // The spreading: the weighted forces of whole blocks in lanes, then added to the nodes
+        // point by point in the points' order (the order of each node's sum, its bits).
+        for (four, o4) in st.blocks[..full].iter().zip(out.chunks_exact(4)) {
+            let area = F::splat(inv_area);
+            let f = [-o4[0], -o4[1], -o4[2], -o4[3]];
+            let (fx, fy) = (F::from(v4_x(&f)) * area, F::from(v4_y(&f)) * area);
+            let w = |m: usize, f: F| (F::from(four.weights[m]) * f).to_array();
+            let pu = [w(0, fx), w(1, fx), w(2, fx), w(3, fx)];
+            let pv = [w(4, fy), w(5, fy), w(6, fy), w(7, fy)];
+            for l in 0..4 {
+                for (k, p) in four.nodes[..4].iter().zip(&pu) {
+                    // SAFETY: see above.
+                    unsafe { *f_u.get_unchecked_mut(k[l] as usize) += p[l] };
+                }
+                for (k, p) in four.nodes[4..].iter().zip(&pv) {
+                    // SAFETY: see above.
+                    unsafe { *f_v.get_unchecked_mut(k[l] as usize) += p[l] };
+                }
+            }
         }
+        st.for_each_from(4 * full, |i, (ku, wu, kv, wv)| {
+            // SAFETY: see above.
+            Stencil::spread(
+                -out[i],
+                inv_area,
+                (ku, wu),
+                (kv, wv),
+                |k, x| unsafe { *f_u.get_unchecked_mut(k) += x },
+                |k, x| unsafe { *f_v.get_unchecked_mut(k) += x },
+            );
+        });
     }
 
     /// Exchange the fluid's point forces with `forces` (of the same layout, as
@@ -860,16 +1193,25 @@ impl NavierStokes {
             buf.resize(len, 0.0);
         }
         self.advection(&self.u, &self.v, &mut w);
+        self.laplacian_u(&self.u, &mut w.lap_u);
+        self.laplacian_v(&self.v, &mut w.lap_v);
+        let explicit = p.viscous == ViscousScheme::Explicit;
+        if explicit {
+            // N = advection - nu lap: the viscous term joins the Adams-Bashforth terms.
+            for (n, l) in [(&mut w.adv_u, &w.lap_u), (&mut w.adv_v, &w.lap_v)] {
+                n.iter_mut().zip(l.iter()).for_each(|(n, l)| *n -= nu * l);
+            }
+        }
         if self.n_u.is_empty() {
             self.n_u = w.adv_u.clone();
             self.n_v = w.adv_v.clone();
         }
-        self.laplacian_u(&self.u, &mut w.lap_u);
-        self.laplacian_v(&self.v, &mut w.lap_v);
         let inv_h = 1.0 / h;
-        // The predictor's right-hand sides: u^n + dt (-AB2 advection - grad p / rho + nu/2 lap
-        // u^n + f / rho), and the implicit half's wall terms.
-        let wall_term = 0.5 * nu * dt * 8.0 / 3.0 / (h * h);
+        // The predictor's right-hand sides: u^n + dt (-AB2 N - grad p / rho + nu/2 lap u^n +
+        // f / rho), and the implicit half's wall terms (Crank-Nicolson; explicit: neither, the
+        // viscous term being in N).
+        let half_nu = if explicit { 0.0 } else { 0.5 * nu };
+        let wall_term = half_nu * dt * 8.0 / 3.0 / (h * h);
         // The u forces' rows: after the bottom wall's node row between walls.
         let f_off = if walls.is_some() { nx } else { 0 };
         for j in 0..ny {
@@ -890,12 +1232,17 @@ impl NavierStokes {
                 &self.u[r.clone()],
             );
             let ru = &mut w.ru[r];
-            periodic_row(nx, |im, i, _| {
-                let gp = (pr[i] - pr[im]) * inv_h;
-                let a = 1.5 * adv[i] - 0.5 * old[i];
-                let fi = (p.body_force[0] + f[i]) * inv_rho;
-                ru[i] = u[i] + dt * (-a - gp * inv_rho + 0.5 * nu * lap[i] + fi) + wall_u;
-            });
+            // The pressure gradient first, then a loop without neighbours: as one closure in
+            // `periodic_row` this was not inlined (a call per cell, 17% of the fluid's step).
+            let grad = &mut w.grad;
+            grad.resize(nx, 0.0);
+            periodic_row(nx, |im, i, _| grad[i] = (pr[i] - pr[im]) * inv_h);
+            let rows = ru.iter_mut().zip(u).zip(adv.iter().zip(old));
+            for ((((ru, u), (adv, old)), (f, lap)), gp) in rows.zip(f.iter().zip(lap)).zip(&*grad) {
+                let a = 1.5 * adv - 0.5 * old;
+                let fi = (p.body_force[0] + f) * inv_rho;
+                *ru = u + dt * (-a - gp * inv_rho + half_nu * lap + fi) + wall_u;
+            }
         }
         let (v_first, v_last) = if walls.is_some() {
             (1, ny - 1)
@@ -918,14 +1265,16 @@ impl NavierStokes {
                 let gp = (pc[i] - pm[i]) * inv_h;
                 let a = 1.5 * adv[i] - 0.5 * old[i];
                 let fi = (p.body_force[1] + f[i]) * inv_rho;
-                rv[i] = v[i] + dt * (-a - gp * inv_rho + 0.5 * nu * lap[i] + fi);
+                rv[i] = v[i] + dt * (-a - gp * inv_rho + half_nu * lap[i] + fi);
             }
         }
         std::mem::swap(&mut self.n_u, &mut w.adv_u);
         std::mem::swap(&mut self.n_v, &mut w.adv_v);
-        let s = self.solvers(dt);
-        s.helm_u.solve(&mut w.ru);
-        s.helm_v.solve(&mut w.rv);
+        if !explicit {
+            let s = self.solvers(dt);
+            s.helm_u.solve(&mut w.ru);
+            s.helm_v.solve(&mut w.rv);
+        }
         // u* = ru, v* = vs (wall rows zero).
         w.vs.fill(0.0);
         w.vs[v_first * nx..(v_last + 1) * nx].copy_from_slice(&w.rv);
@@ -957,10 +1306,17 @@ impl NavierStokes {
                 row[i] = vs[i] - g * (pc[i] - pm[i]);
             }
         }
-        // p^(n+1/2) = p^(n-1/2) + rho (phi - nu dt/2 lap phi) (phi is the kinematic pressure).
-        self.laplacian_p(&w.phi, &mut w.lap_phi);
-        for ((p_, ph), l) in self.p.iter_mut().zip(&w.phi).zip(&w.lap_phi) {
-            *p_ += p.density * (ph - 0.5 * nu * dt * l);
+        // p^(n+1/2) = p^(n-1/2) + rho (phi - nu dt/2 lap phi) (phi is the kinematic pressure;
+        // explicit viscosity: p^(n-1/2) + rho phi).
+        if explicit {
+            for (p_, ph) in self.p.iter_mut().zip(&w.phi) {
+                *p_ += p.density * ph;
+            }
+        } else {
+            self.laplacian_p(&w.phi, &mut w.lap_phi);
+            for ((p_, ph), l) in self.p.iter_mut().zip(&w.phi).zip(&w.lap_phi) {
+                *p_ += p.density * (ph - 0.5 * nu * dt * l);
+            }
         }
         self.work = w;
         self.refresh_nodes();
@@ -985,6 +1341,7 @@ mod tests {
                 bottom: 0.0,
                 top: 0.0,
             },
+            viscous: ViscousScheme::CrankNicolson,
         })
     }
 
@@ -1029,34 +1386,74 @@ mod tests {
             }
             pos.push(Vec2::new(0.25 * h, 0.25 * h));
             pos.push(Vec2::new(-0.3 * h, (ny as f64 - 0.2) * h));
+            // The walls' half-cell edges, a signed zero, just beyond the walls (clamped).
+            for (i, j) in [
+                (2.2, 0.5),
+                (4.7, ny as f64 - 0.5),
+                (-0.0, -0.0),
+                (6.1, -0.2),
+            ] {
+                pos.push(Vec2::new(i * h, j * h));
+            }
+            pos.push(Vec2::new(1.3 * h, ly + 0.3 * h));
+            pos.push(Vec2::new(8.0 * h, 3.0 * h));
             let far = [
                 Vec2::new(7.3 * lx + 2.0, 5.0),
                 Vec2::new(-4.0 * lx - 1.0, 3.0),
             ];
-            pos.extend(far);
-            let vel: Vec<Vec2> = (0..pos.len())
-                .map(|_| Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5))
-                .collect();
-            let gamma = |i: usize| 0.1 + 0.01 * (i % 3) as f64;
-            let mut out = vec![Vec2::zeros(); pos.len()];
-            let mut forces = PointForces::default();
-            ns.drag(&pos, &vel, gamma, &mut out, &mut forces);
-            let mut one = ns.clone();
-            one.clear_point_forces();
-            for (i, (x, v)) in pos.iter().zip(&vel).enumerate() {
-                let u = ns.velocity_at(*x);
-                let g = gamma(i);
-                let f = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
-                assert_eq!(out[i], f, "point {i} at {x:?} (walls {walls})");
-                one.add_point_force(*x, -f);
+            // With points beyond a period (each point placed with its own check) and without
+            // (between walls four at a time in lanes; 413 points, one placed alone).
+            for with_far in [true, false] {
+                let mut pos = pos.clone();
+                if with_far {
+                    pos.extend(far);
+                }
+                let vel: Vec<Vec2> = (0..pos.len())
+                    .map(|_| Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5))
+                    .collect();
+                let gamma = |i: usize| 0.1 + 0.01 * (i % 3) as f64;
+                let mut out = vec![Vec2::zeros(); pos.len()];
+                let mut forces = PointForces::default();
+                ns.drag(&pos, &vel, gamma, &mut out, &mut forces);
+                let mut one = ns.clone();
+                one.clear_point_forces();
+                for (i, (x, v)) in pos.iter().zip(&vel).enumerate() {
+                    let u = ns.velocity_at(*x);
+                    let g = gamma(i);
+                    let f = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
+                    assert_eq!(out[i], f, "point {i} at {x:?} (walls {walls})");
+                    one.add_point_force(*x, -f);
+                }
+                assert_eq!((&forces.u, &forces.v), (&one.f_u, &one.f_v));
             }
-            assert_eq!((&forces.u, &forces.v), (&one.f_u, &one.f_v));
             for x in far {
                 let image = Vec2::new(x.x - (x.x / lx).floor() * lx, x.y);
                 let (a, b) = (ns.velocity_at(x), ns.velocity_at(image));
                 assert!((a - b).norm() < 1e-12, "{x:?}: {a:?} against {b:?}");
             }
         }
+    }
+
+    /// A checkpoint keeps its viscous scheme: one written before the key existed reads as
+    /// Crank-Nicolson, and a fluid of the other scheme refuses it with the key to set.
+    #[test]
+    fn a_checkpoint_keeps_its_viscous_scheme() {
+        let cn = channel(6, 5, 1.0);
+        let mut json: serde_json::Value = serde_json::to_value(&cn).unwrap();
+        json["params"].as_object_mut().unwrap().remove("viscous");
+        let old: NavierStokes = serde_json::from_value(json).unwrap();
+        assert_eq!(old.params.viscous, ViscousScheme::CrankNicolson);
+        let mut explicit = NavierStokes::new(FluidParams {
+            viscous: ViscousScheme::Explicit,
+            ..cn.params
+        });
+        let e = explicit.restore(old).unwrap_err();
+        assert!(
+            e.contains("fluid.viscous_scheme = \"crank_nicolson\" to continue"),
+            "{e}"
+        );
+        let mut same = channel(6, 5, 1.0);
+        same.restore(cn.clone()).unwrap();
     }
 
     /// Point forces spread with the interpolation's weights: the nodes' forces sum to the force
