@@ -119,16 +119,20 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
             fastest(times_cn[k].iter().copied()),
         );
         let cells = (nx * ny) as f64;
+        // Nanoseconds per cell, and per cell and log2(cells), of a step of t seconds.
+        let per_cell = |t: f64| (t / cells * 1e9, t / (cells * cells.log2()) * 1e9);
+        let ((ns_per_cell, ns_per_cell_log), (cn_per_cell, cn_per_cell_log)) =
+            (per_cell(t), per_cell(t_cn));
         scaling.push(GridRow {
             nx,
             ny,
             steps: fluid_steps(nx),
             step_seconds: t,
-            ns_per_cell: t / cells * 1e9,
-            ns_per_cell_log: t / (cells * cells.log2()) * 1e9,
+            ns_per_cell,
+            ns_per_cell_log,
             crank_nicolson_step_seconds: t_cn,
-            crank_nicolson_ns_per_cell: t_cn / cells * 1e9,
-            crank_nicolson_ns_per_cell_log: t_cn / (cells * cells.log2()) * 1e9,
+            crank_nicolson_ns_per_cell: cn_per_cell,
+            crank_nicolson_ns_per_cell_log: cn_per_cell_log,
         });
     }
     let flow = recipe::flow(&coupled, &state.cell)?;

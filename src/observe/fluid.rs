@@ -19,7 +19,7 @@ pub struct FluidSummary {
     pub grid_spacing: f64,
     pub grid_cells: [usize; 2],
     /// The viscous term's time stepping: "explicit" or "crank_nicolson".
-    pub viscous_scheme: &'static str,
+    pub viscous_scheme: crate::fluid::ViscousScheme,
     /// The mean flow rate (integral of u_x over y, per unit depth) over the last half.
     pub flow_rate: f64,
     /// The pure fluid's laminar flow rate under the same driving, on the same grid (h times the
@@ -150,7 +150,7 @@ impl FluidRecorder {
             fluid_density: f.ns.params.density,
             grid_spacing: h,
             grid_cells: [f.ns.params.nx, ny],
-            viscous_scheme: f.ns.params.viscous.name(),
+            viscous_scheme: f.ns.params.viscous,
             flow_rate: q_mean,
             flow_rate_pure: ys.iter().map(|&y| f.laminar(y)).sum::<f64>() * h,
             stationarity: if q_mean != 0.0 {
