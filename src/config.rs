@@ -124,6 +124,12 @@ pub struct FluidConfig {
     /// else Crank-Nicolson.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscous_scheme: Option<crate::fluid::ViscousScheme>,
+    /// A solved fluid only: the drag's coupling, `uncorrected` (default: toward the
+    /// interpolated velocity, the disk's own disturbance included) or `undisturbed` (toward
+    /// the velocity without the disk's own disturbance, for disks near their wakes; see
+    /// fluid/selfinduced.rs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<crate::fluid::selfinduced::Coupling>,
     /// The flows' own tables, `[fluid.<flow>]`, each read
     /// and checked by its flow (any other key is refused: [`Config::check_tables`]).
     #[serde(flatten)]
@@ -131,7 +137,7 @@ pub struct FluidConfig {
 }
 
 /// The keys of `[fluid]` beside the flows' tables (for the message of an unknown one).
-const FLUID_KEYS: [&str; 9] = [
+const FLUID_KEYS: [&str; 10] = [
     "viscosity",
     "flow",
     "shear_rate",
@@ -141,6 +147,7 @@ const FLUID_KEYS: [&str; 9] = [
     "grid_spacing",
     "substeps",
     "viscous_scheme",
+    "coupling",
 ];
 
 /// The keys of `[contact]` beside the laws' tables.
@@ -308,6 +315,7 @@ impl Default for FluidConfig {
             grid_spacing: None,
             substeps: 1,
             viscous_scheme: None,
+            coupling: None,
             tables: Default::default(),
         }
     }
@@ -693,6 +701,13 @@ impl Config {
                 return Err(Error::config(
                     "fluid.viscous_scheme",
                     format!("\"{}\"", v.name()),
+                    "only applies to a solved fluid (fluid.flow = \"ns_...\")",
+                ));
+            }
+            if let Some(c) = f.coupling {
+                return Err(Error::config(
+                    "fluid.coupling",
+                    format!("\"{}\"", c.name()),
                     "only applies to a solved fluid (fluid.flow = \"ns_...\")",
                 ));
             }

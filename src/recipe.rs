@@ -78,6 +78,7 @@ pub fn flow(config: &Config, cell: &Cell) -> Result<Box<dyn Flow>> {
         grid_spacing: f.grid_spacing,
         substeps: f.substeps,
         viscous_scheme: f.viscous_scheme,
+        coupling: f.coupling,
         dt: config.integrator.dt,
         r_max: config.scaled_radii().iter().cloned().fold(0.0, f64::max),
         table: config.flow_table(),

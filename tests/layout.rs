@@ -38,8 +38,15 @@ fn no_run_output_is_tracked_outside_reference() {
     };
     let stray: Vec<&str> = listed
         .lines()
-        .filter(|f| RUN_FILES.iter().any(|r| f.ends_with(&format!("/{r}")) || f == r))
+        .filter(|f| {
+            RUN_FILES
+                .iter()
+                .any(|r| f.ends_with(&format!("/{r}")) || f == r)
+        })
         .filter(|f| !(f.starts_with("reference/") || f.starts_with("tests/")))
         .collect();
-    assert!(stray.is_empty(), "run outputs tracked outside reference/: {stray:?}");
+    assert!(
+        stray.is_empty(),
+        "run outputs tracked outside reference/: {stray:?}"
+    );
 }

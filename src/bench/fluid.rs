@@ -105,7 +105,13 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
             // No disks; a dense fluid (Re 1e5: rho 1000 times the channel's) so that the point-force limit, checked for the species
             // whatever their number, allows the finest grid (the cost does not depend on it).
             let spacing = format!("fluid.grid_spacing={h}");
-            let keys = ["system.area_fraction=0.0", "fluid.reynolds=1.0e5", &spacing];
+            // The solver alone: no disks, so no coupling's correction to measure.
+            let keys = [
+                "system.area_fraction=0.0",
+                "fluid.reynolds=1.0e5",
+                "fluid.coupling=\"uncorrected\"",
+                &spacing,
+            ];
             let cfg = channel(&keys)?;
             let empty = recipe::prepare(&cfg)?;
             times[k].push(time_steps(&cfg, &empty, fluid_steps(nx)));

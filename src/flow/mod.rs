@@ -281,6 +281,12 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
         let _ = json;
         Err(format!("the flow {} keeps no state", self.name()))
     }
+
+    /// Follow a renumbering of the disks (`order[k]` is the old index of the new disk k): a
+    /// solved fluid's per-disk state.
+    fn reorder(&mut self, order: &[u32]) {
+        let _ = order;
+    }
 }
 
 /// Boxed copies of flows (every `Flow + Clone` has one), and the flow as `Any` (to reach a
@@ -328,6 +334,7 @@ pub struct FlowParams<'a> {
     pub grid_spacing: Option<f64>,
     pub substeps: u64,
     pub viscous_scheme: Option<crate::fluid::ViscousScheme>,
+    pub coupling: Option<crate::fluid::selfinduced::Coupling>,
     pub dt: f64,
     pub r_max: f64,
     /// `[fluid.<name>]`, when the config gives it.
@@ -347,6 +354,7 @@ impl FlowParams<'static> {
             grid_spacing: None,
             substeps: 1,
             viscous_scheme: None,
+            coupling: None,
             dt: 0.0,
             r_max: 0.0,
             table: None,

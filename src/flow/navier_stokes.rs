@@ -23,9 +23,27 @@
 use super::{DragInput, Flow, FlowEntry, FlowParams, Profile, Shape};
 use crate::boundary::{BoundaryKind, Vec2};
 use crate::error::{Error, Result};
+use crate::fluid::selfinduced::{Coupling, SelfInduced};
 use crate::fluid::{
     EXPLICIT_LIMIT, FluidBoundary, FluidParams, NavierStokes, PointForces, ViscousScheme,
 };
+
+/// A solved fluid's state in a checkpoint: its fields, the coupling, the disks' histories of
+/// their own disturbances.
+#[derive(serde::Serialize)]
+struct SavedFluid<'a> {
+    fluid: &'a NavierStokes,
+    coupling: Coupling,
+    history: Option<&'a Vec<crate::fluid::selfinduced::Memory>>,
+}
+
+/// [`SavedFluid`] read back.
+#[derive(serde::Deserialize)]
+struct LoadedFluid {
+    fluid: NavierStokes,
+    coupling: Coupling,
+    history: Option<Vec<crate::fluid::selfinduced::Memory>>,
+}
 
 /// The drag's reaction spread onto the fluid's point-force arrays, and the points it was
 /// spread from.
@@ -64,6 +82,12 @@ pub struct SolvedFluid {
     reference_centre: f64,
     /// Q_0.
     laminar_rate: f64,
+    /// How the drag reads the fluid: toward the velocity without the disk's own disturbance
+    /// (`correction` removes it), or the interpolated velocity.
+    pub coupling: Coupling,
+    pub correction: Option<SelfInduced>,
+    /// The disks' drag coefficients of the last drag (for the slip of their memories).
+    gammas: std::sync::Mutex<Vec<f64>>,
 }
 
 impl Clone for SolvedFluid {
@@ -77,6 +101,9 @@ impl Clone for SolvedFluid {
             reaction: Default::default(),
             reference_centre: self.reference_centre,
             laminar_rate: self.laminar_rate,
+            coupling: self.coupling,
+            correction: self.correction.clone(),
+            gammas: Default::default(),
         }
     }
 }
@@ -90,6 +117,7 @@ impl PartialEq for SolvedFluid {
             self.u_centre,
             self.reynolds,
         ) == (o.kind, &o.ns, o.substeps, o.u_centre, o.reynolds)
+            && (self.coupling, &self.correction) == (o.coupling, &o.correction)
     }
 }
 
@@ -278,6 +306,24 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         viscous,
     });
     ns.set_profile(|y| laminar(kind, u_centre, height, y));
+    let coupling = p.coupling.unwrap_or_default();
+    let correction = match coupling {
+        Coupling::Undisturbed => {
+            let cost = crate::fluid::selfinduced::Tables::measure_cost(&ns.params);
+            if cost > crate::fluid::selfinduced::MEASURE_LIMIT {
+                return Err(Error::config(
+                    "fluid.coupling",
+                    "\"undisturbed\"",
+                    format!(
+                        "measuring the {nx} x {ny} grid's response would take {cost:.1e} cell updates (allowed {:.0e}, about half a minute): choose a coarser fluid.grid_spacing or fluid.coupling = \"uncorrected\"",
+                        crate::fluid::selfinduced::MEASURE_LIMIT
+                    ),
+                ));
+            }
+            Some(SelfInduced::cached(&ns.params, p.dt))
+        }
+        Coupling::Uncorrected => None,
+    };
     let mut fluid = SolvedFluid {
         kind,
         ns,
@@ -287,6 +333,9 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         reaction: Default::default(),
         reference_centre: u_centre,
         laminar_rate: 0.0,
+        coupling,
+        correction,
+        gammas: Default::default(),
     };
     fluid.laminar_rate = fluid.flow_rate();
     fluid.follow_flow_rate();
@@ -337,13 +386,53 @@ impl SolvedFluid {
 
 impl Flow for SolvedFluid {
     fn save(&self) -> crate::error::Result<Option<String>> {
-        crate::checkpoint::to_json(&self.ns).map(Some)
+        let saved = SavedFluid {
+            fluid: &self.ns,
+            coupling: self.coupling,
+            history: self.correction.as_ref().map(|c| &c.history),
+        };
+        crate::checkpoint::to_json(&saved).map(Some)
     }
 
     fn restore(&mut self, json: &str) -> std::result::Result<(), String> {
-        self.ns.restore(crate::checkpoint::from_json(json)?)?;
+        // A checkpoint of an older lanes holds the fluid alone, with the uncorrected coupling.
+        let saved: LoadedFluid = match crate::checkpoint::from_json::<LoadedFluid>(json) {
+            Ok(s) => s,
+            Err(_) => LoadedFluid {
+                fluid: crate::checkpoint::from_json(json)?,
+                coupling: Coupling::Uncorrected,
+                history: None,
+            },
+        };
+        if saved.coupling != self.coupling {
+            return Err(format!(
+                "the checkpoint's fluid was coupled with fluid.coupling = \"{}\", the config's is \"{}\": set fluid.coupling = \"{}\" to continue it",
+                saved.coupling.name(),
+                self.coupling.name(),
+                saved.coupling.name()
+            ));
+        }
+        self.ns.restore(saved.fluid)?;
+        if let (Some(c), Some(h)) = (self.correction.as_mut(), saved.history) {
+            let finite = |m: &crate::fluid::selfinduced::Memory| {
+                m.slip
+                    .iter()
+                    .chain(m.modes.iter().flatten())
+                    .all(|x| x.is_finite())
+            };
+            if !h.iter().all(finite) {
+                return Err("the coupling's history holds a number that is not finite".into());
+            }
+            c.history = h;
+        }
         self.follow_flow_rate();
         Ok(())
+    }
+
+    fn reorder(&mut self, order: &[u32]) {
+        if let Some(c) = self.correction.as_mut() {
+            c.reorder(order);
+        }
     }
 
     fn name(&self) -> &'static str {
@@ -369,8 +458,14 @@ impl Flow for SolvedFluid {
         let Reaction { points, forces } = &mut *r;
         points.clear();
         points.extend_from_slice(d.pos);
-        self.ns
-            .drag(d.pos, d.vel, |i| d.gamma[d.kind[i] as usize], out, forces);
+        let gamma = |i: usize| d.gamma[d.kind[i] as usize];
+        (self.ns).drag(d.pos, d.vel, gamma, self.correction.as_ref(), out, forces);
+        // The disks' drag coefficients, for the slip their memories follow.
+        if self.correction.is_some() {
+            let mut g = self.gammas.lock().unwrap_or_else(|p| p.into_inner());
+            g.clear();
+            g.extend((0..d.pos.len()).map(gamma));
+        }
     }
 
     fn profile(&self) -> Option<Profile> {
@@ -445,6 +540,13 @@ impl Flow for SolvedFluid {
             for (x, f) in pos.iter().zip(force_on_disks) {
                 self.ns.add_point_force(*x, -*f);
             }
+            self.ns.fold_own_wall_shares();
+        }
+        // The fluid takes these forces for the next step: into each disk's own history.
+        if let Some(c) = self.correction.as_mut() {
+            let gamma = self.gammas.get_mut().unwrap_or_else(|p| p.into_inner());
+            let g = |i: usize| gamma.get(i).copied().unwrap_or(0.0);
+            c.deposit(force_on_disks.iter().map(|f| -*f), g);
         }
     }
 
@@ -488,6 +590,7 @@ mod tests {
             grid_spacing: None,
             substeps: 1,
             viscous_scheme: scheme,
+            coupling: None,
             dt,
             r_max,
             table: None,

@@ -34,6 +34,7 @@
 //! transpose, [`NavierStokes::add_point_force`]), so that in a periodic box the momentum of the
 //! disks and the fluid is conserved to rounding.
 
+pub mod selfinduced;
 pub mod spectral;
 
 use crate::boundary::Vec2;
@@ -451,6 +452,8 @@ pub struct PointForces {
     pub v: Vec<f64>,
     /// The stencils they were spread with (scratch of [`NavierStokes::drag`]).
     stencils: Stencils,
+    /// The disks' self-induced velocities (scratch of [`NavierStokes::drag`]).
+    self_velocity: Vec<Vec2>,
 }
 
 /// Run `f(i - 1, i, i + 1)` for i in 0..n (n >= 3) with the neighbours wrapped periodically:
@@ -842,6 +845,7 @@ impl NavierStokes {
         pos: &[Vec2],
         vel: &[Vec2],
         gamma: impl Fn(usize) -> f64,
+        correction: Option<&selfinduced::SelfInduced>,
         out: &mut [Vec2],
         forces: &mut PointForces,
     ) {
@@ -874,6 +878,15 @@ impl NavierStokes {
             });
             assert!(st.len == pos.len() && out.len() == pos.len() && vel.len() == pos.len());
         }
+        // The disks' own disturbances, removed from the interpolated velocity (the undisturbed
+        // coupling; zero without a correction).
+        let sv = &mut forces.self_velocity;
+        sv.clear();
+        if let Some(c) = correction {
+            sv.resize(pos.len(), Vec2::zeros());
+            st.for_each(|i, (ku, wu, kv, wv)| sv[i] = c.velocity(i, ku, wu, kv, wv));
+        }
+        let sv = &forces.self_velocity;
         // The interpolation and the drag of whole blocks in f64x4 lanes (each lane the scalar's
         // arithmetic in the scalar's order: the same bits), the rest point by point.
         use wide::f64x4 as F;
@@ -893,7 +906,12 @@ impl NavierStokes {
                 }
                 a
             };
-            let (ux, uy) = (interpolate(u_nodes, 0), interpolate(v_nodes, 1));
+            let (mut ux, mut uy) = (interpolate(u_nodes, 0), interpolate(v_nodes, 1));
+            if !sv.is_empty() {
+                let s = &sv[4 * b..4 * b + 4];
+                ux -= F::from(v4_x(s));
+                uy -= F::from(v4_y(s));
+            }
             let g = F::from(std::array::from_fn(|l| gamma(4 * b + l)));
             let (vx, vy) = (F::from(v4_x(v4)), F::from(v4_y(v4)));
             let (fx, fy) = ((g * (ux - vx)).to_array(), (g * (uy - vy)).to_array());
@@ -903,10 +921,13 @@ impl NavierStokes {
         }
         st.for_each_from(4 * full, |i, (ku, wu, kv, wv)| {
             // SAFETY: see above.
-            let u = Vec2::new(
+            let mut u = Vec2::new(
                 Stencil::interpolate(ku, wu, |k| unsafe { *u_nodes.get_unchecked(k) }),
                 Stencil::interpolate(kv, wv, |k| unsafe { *v_nodes.get_unchecked(k) }),
             );
+            if let Some(s) = sv.get(i) {
+                u -= *s;
+            }
             let (g, v) = (gamma(i), vel[i]);
             out[i] = Vec2::new(g * (u.x - v.x), g * (u.y - v.y));
         });
@@ -942,6 +963,36 @@ impl NavierStokes {
                 |k, x| unsafe { *f_v.get_unchecked_mut(k) += x },
             );
         });
+        self.fold_wall_shares(&mut forces.u, &mut forces.v);
+    }
+
+    /// Give the shares of point forces that fell on the walls' rows of nodes (u's rows of the
+    /// walls' velocity, v's rows on the walls, which the fluid does not take) to the interior
+    /// node of their column: the forces the fluid takes then sum to the forces spread, next to
+    /// the walls too (momentum kept exactly). Nothing to do in a periodic box.
+    pub fn fold_wall_shares(&self, f_u: &mut [f64], f_v: &mut [f64]) {
+        if self.walls().is_none() {
+            return;
+        }
+        let (nx, ny) = (self.params.nx, self.params.ny);
+        let fold = |f: &mut [f64], wall: usize, inner: usize| {
+            for i in 0..nx {
+                let x = std::mem::take(&mut f[wall * nx + i]);
+                f[inner * nx + i] += x;
+            }
+        };
+        // u: rows 0 and ny + 1 are the walls', 1..=ny the fluid's; v: rows 0 and ny on the walls.
+        fold(f_u, 0, 1);
+        fold(f_u, ny + 1, ny);
+        fold(f_v, 0, 1);
+        fold(f_v, ny, ny - 1);
+    }
+
+    /// [`fold_wall_shares`](Self::fold_wall_shares) of the fluid's own point forces.
+    pub fn fold_own_wall_shares(&mut self) {
+        let (mut f_u, mut f_v) = (std::mem::take(&mut self.f_u), std::mem::take(&mut self.f_v));
+        self.fold_wall_shares(&mut f_u, &mut f_v);
+        (self.f_u, self.f_v) = (f_u, f_v);
     }
 
     /// Exchange the fluid's point forces with `forces` (of the same layout, as
@@ -1421,7 +1472,7 @@ mod tests {
                 let gamma = |i: usize| 0.1 + 0.01 * (i % 3) as f64;
                 let mut out = vec![Vec2::zeros(); pos.len()];
                 let mut forces = PointForces::default();
-                ns.drag(&pos, &vel, gamma, &mut out, &mut forces);
+                ns.drag(&pos, &vel, gamma, None, &mut out, &mut forces);
                 let mut one = ns.clone();
                 one.clear_point_forces();
                 for (i, (x, v)) in pos.iter().zip(&vel).enumerate() {
@@ -1431,6 +1482,8 @@ mod tests {
                     assert_eq!(out[i], f, "point {i} at {x:?} (walls {walls})");
                     one.add_point_force(*x, -f);
                 }
+                // The batch gives the walls' rows' shares to the interior (the fold).
+                one.fold_own_wall_shares();
                 assert_eq!((&forces.u, &forces.v), (&one.f_u, &one.f_v));
             }
             for x in far {

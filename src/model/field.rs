@@ -306,6 +306,7 @@ impl ForceField {
     /// statistics name the particles at their new indices.
     pub fn reorder(&mut self, order: &[u32]) {
         self.list.invalidate();
+        self.flow.reorder(order);
         let mut new_index = vec![0u32; order.len()];
         for (k, &old) in order.iter().enumerate() {
             new_index[old as usize] = k as u32;
@@ -329,9 +330,6 @@ impl ForceField {
     pub fn compute_at(&mut self, sys: &mut System, t: f64) {
         self.update_list(sys);
         self.apply_terms(sys, t);
-        if self.flow.is_solved() {
-            self.flow.couple(&sys.pos, &sys.force);
-        }
         self.add_pair_forces(sys);
     }
 
@@ -371,13 +369,18 @@ impl ForceField {
         rebuilt
     }
 
-    /// Set the forces to the per-disk terms at time `t` (zero without terms).
-    pub fn apply_terms(&self, sys: &mut System, t: f64) {
+    /// Set the forces to the per-disk terms at time `t` (zero without terms). A solved fluid
+    /// takes minus the first term, the drag (the others, external forces on the disks, are
+    /// not the fluid's): the coupling's reaction.
+    pub fn apply_terms(&mut self, sys: &mut System, t: f64) {
         let mut force = std::mem::take(&mut sys.force);
         force.resize(sys.len(), Vec2::zeros());
         match self.terms.split_first() {
             Some((first, rest)) => {
                 first.set(sys, self.flow.as_ref(), t, &self.tuning, &mut force);
+                if self.flow.is_solved() {
+                    self.flow.couple(&sys.pos, &force);
+                }
                 for term in rest {
                     term.add(sys, self.flow.as_ref(), t, &self.tuning, &mut force);
                 }

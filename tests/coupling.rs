@@ -1,0 +1,140 @@
+//! The solved fluid's coupling against the model's drag 6 pi eta r (u~ - v), u~ the fluid's
+//! velocity without the disk's own disturbance (`fluid.coupling = "undisturbed"`): a lone disk
+//! kicked into the fluid at rest, and the drag's reaction kept whole between walls. (A disk
+//! pulled steadily away from its wake is not yet followed: examples/pulled_disk.rs.)
+
+use lanes::boundary::Vec2;
+use lanes::config::Config;
+use lanes::system::System;
+
+const L: [f64; 2] = [80.0, 40.0];
+const RHO: f64 = 0.25;
+const ETA: f64 = 0.01;
+
+/// The periodic 80 x 40 box of the solved fluid at rest (rho 0.25, eta 0.01), Verlet.
+fn periodic_box(h: f64, coupling: &str) -> Config {
+    let sets = [
+        "system.boundary=\"periodic\"".to_string(),
+        "fluid.flow=\"ns_periodic\"".into(),
+        format!("system.box=[{}, {}]", L[0], L[1]),
+        format!("fluid.density={RHO}"),
+        format!("fluid.viscosity={ETA}"),
+        format!("fluid.grid_spacing={h}"),
+        format!("fluid.coupling=\"{coupling}\""),
+        "integrator.kind=\"verlet\"".into(),
+    ];
+    Config::load(None, &sets).expect("the test's config")
+}
+
+/// One disk of `species` at `x` with velocity `v`.
+fn one_disk(cfg: &Config, species: usize, x: Vec2, v: Vec2) -> System {
+    let mut sys = System::new(lanes::recipe::cell(cfg), lanes::recipe::species(cfg));
+    sys.push(species, x, v);
+    sys
+}
+
+/// The distance a disk kicked with v0 travels relative to the common motion, against the
+/// model's (v0 - U) tau, tau = m / (6 pi eta r) / (1 + m / M_fluid), U = m v0 / (m + M_fluid).
+fn kicked(h: f64, species: usize, coupling: &str) -> f64 {
+    let cfg = periodic_box(h, coupling);
+    let v0 = 0.01;
+    let x0 = Vec2::new(40.3, 20.7);
+    let sys = one_disk(&cfg, species, x0, Vec2::new(v0, 0.0));
+    let (m, r) = (sys.mass[0], sys.radius[0]);
+    let big_m = RHO * L[0] * L[1];
+    let tau = m / (6.0 * std::f64::consts::PI * ETA * r) / (1.0 + m / big_m);
+    let u_common = m * v0 / (m + big_m);
+    let steps = (12.0 * tau / cfg.integrator.dt) as u64;
+    let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
+    let (mut travelled, mut last) = (0.0, x0.x);
+    for _ in 0..steps {
+        sim.advance(1);
+        let x = sim.state.pos[0].x;
+        let d = x - last;
+        travelled += d - L[0] * (d / L[0]).round();
+        last = x;
+    }
+    let ratio = (travelled - u_common * sim.state.time) / ((v0 - u_common) * tau);
+    eprintln!("h {h}, species {species} (r {r}), {coupling}: travelled / model {ratio:.4}");
+    ratio
+}
+
+#[test]
+fn a_kicked_disk_travels_the_models_distance_at_any_grid() {
+    let mut worst = 0.0f64;
+    for h in [1.0, 4.0, 8.0] {
+        for species in [0, 1] {
+            let ratio = kicked(h, species, "undisturbed");
+            worst = worst.max((ratio - 1.0).abs());
+        }
+    }
+    assert!(worst < 0.05, "a kicked disk's distance off by {worst:.3}");
+}
+
+/// The uncorrected coupling lets a disk feel its own wake: it travels several times the
+/// model's distance (the failure the correction removes).
+#[test]
+fn without_the_correction_a_kicked_disk_travels_too_far() {
+    for (h, species) in [(4.0, 1), (1.0, 0)] {
+        let ratio = kicked(h, species, "uncorrected");
+        assert!(ratio > 2.0, "uncorrected: ratio {ratio}");
+    }
+}
+
+/// Between walls the fluid takes the whole reaction of the drag: the shares of a disk's spread
+/// force that fall on the walls' rows of nodes go to the interior nodes of their columns, so
+/// the point forces sum to minus the drag on the disks, also for disks touching the walls.
+#[test]
+fn between_walls_the_fluid_takes_the_whole_reaction() {
+    use lanes::fluid::{FluidBoundary, FluidParams, NavierStokes, PointForces, ViscousScheme};
+    let ns = NavierStokes::new(FluidParams {
+        nx: 22,
+        ny: 11,
+        h: 40.0 / 11.0,
+        density: RHO,
+        viscosity: ETA,
+        body_force: [1e-5, 0.0],
+        boundary: FluidBoundary::Walls {
+            bottom: 0.0,
+            top: 0.0,
+        },
+        viscous: ViscousScheme::Explicit,
+    });
+    // Disks next to both walls, in the middle and at a wall.
+    let pos: Vec<Vec2> = (0..40)
+        .map(|k| {
+            Vec2::new(
+                2.0 * k as f64 + 0.3,
+                [0.0, 0.5, 1.7, 3.0, 20.2, 38.4, 39.6, 40.0][k % 8],
+            )
+        })
+        .collect();
+    let vel: Vec<Vec2> = (0..40)
+        .map(|k| Vec2::new(0.01 * (k % 5) as f64, -0.003 * (k % 3) as f64))
+        .collect();
+    let mut out = vec![Vec2::zeros(); pos.len()];
+    let mut forces = PointForces::default();
+    ns.drag(&pos, &vel, |_| 0.2, None, &mut out, &mut forces);
+    let area = ns.params.h * ns.params.h;
+    let spread = Vec2::new(
+        forces.u.iter().sum::<f64>() * area,
+        forces.v.iter().sum::<f64>() * area,
+    );
+    let drag: Vec2 = out.iter().sum();
+    let scale: f64 = out.iter().map(|f| f.norm()).sum();
+    eprintln!("spread {spread:?}, drag {drag:?}, scale {scale:.3e}");
+    assert!(scale > 0.0 && drag.norm() > 0.1 * scale);
+    assert!(
+        (spread + drag).norm() < 1e-13 * scale,
+        "{spread:?} against the drag {drag:?}"
+    );
+    // The wall rows hold nothing.
+    let (nx, ny) = (ns.params.nx, ns.params.ny);
+    let wall_rows = [
+        &forces.u[..nx],
+        &forces.u[(ny + 1) * nx..],
+        &forces.v[..nx],
+        &forces.v[ny * nx..],
+    ];
+    assert!(wall_rows.iter().all(|r| r.iter().all(|f| *f == 0.0)));
+}
