@@ -20,6 +20,8 @@ pub struct FluidSummary {
     pub grid_cells: [usize; 2],
     /// The viscous term's time stepping: "explicit" or "crank_nicolson".
     pub viscous_scheme: crate::fluid::ViscousScheme,
+    /// The drag's coupling to the fluid: "undisturbed" or "uncorrected".
+    pub coupling: crate::fluid::selfinduced::Coupling,
     /// The mean flow rate (integral of u_x over y, per unit depth) over the last half.
     pub flow_rate: f64,
     /// The pure fluid's laminar flow rate under the same driving, on the same grid (h times the
@@ -27,12 +29,28 @@ pub struct FluidSummary {
     pub flow_rate_pure: f64,
     /// The relative standard deviation of the flow rate over the last half.
     pub stationarity: f64,
+    /// The flow rate's drift over the last half: the least-squares line's change across the
+    /// window, relative to the mean (negative: falling).
+    pub flow_rate_drift: f64,
+    /// The relative standard deviation of the flow rate about that line (the fluctuation
+    /// without the drift).
+    pub stationarity_detrended: f64,
+    /// Re with the disks: rho u(centre) (L/2) / eta, u(centre) the mean profile's centre value
+    /// (the rows within L/10 of the centre line) over the last half.
+    pub reynolds_with_disks: f64,
     /// 1 - u(centre) / fit(centre): how much flatter than the parabolic fit the mean profile is
     /// in the centre (u and the fit averaged over the rows within L/10 of the centre line;
     /// positive: flatter; 0 for a parabola).
     pub flattening: f64,
     /// The parabolic fit u = a + b y + c y^2 of the mean profile (least squares over the rows).
     pub parabolic_fit: [f64; 3],
+    /// The mean profile's deviation from its parabolic fit over all rows, root mean square and
+    /// largest, in units of the fit's largest value.
+    pub fit_deviation_rms: f64,
+    pub fit_deviation_max: f64,
+    /// The fit at the two walls (y = 0, L) in units of its largest value (0 for a parabola
+    /// that meets the no-slip walls).
+    pub fit_wall_values: [f64; 2],
     /// The largest |div u| after a step, in units of u_c / h (0 for a fluid without a velocity
     /// scale).
     pub max_divergence: f64,
@@ -134,6 +152,38 @@ impl FluidRecorder {
         let q_std = (half.iter().map(|q| (q - q_mean).powi(2)).sum::<f64>()
             / half.len().max(1) as f64)
             .sqrt();
+        // The least-squares line through the window's flow rates (against the sample index:
+        // the samples are evenly spaced), its change across the window and the rest about it.
+        let m = half.len() as f64;
+        let (drift, q_std_detrended) = if half.len() >= 3 {
+            let kc = 0.5 * (m - 1.0);
+            let sxx: f64 = (0..half.len()).map(|k| (k as f64 - kc).powi(2)).sum();
+            let sxy: f64 = (half.iter().enumerate())
+                .map(|(k, q)| (k as f64 - kc) * (q - q_mean))
+                .sum();
+            let slope = sxy / sxx;
+            let rest = (half.iter().enumerate())
+                .map(|(k, q)| (q - q_mean - slope * (k as f64 - kc)).powi(2))
+                .sum::<f64>();
+            (slope * (m - 1.0), (rest / m).sqrt())
+        } else {
+            (0.0, q_std)
+        };
+        let relative = |x: f64| if q_mean != 0.0 { x / q_mean.abs() } else { 0.0 };
+        // The fit's largest value (its vertex inside the channel, else the larger end).
+        let fit_max = [0.0, height, -fit[1] / (2.0 * fit[2])]
+            .into_iter()
+            .filter(|y| (0.0..=height).contains(y))
+            .map(|y| at(y).abs())
+            .fold(0.0, f64::max);
+        let unit = |x: f64| if fit_max > 0.0 { x / fit_max } else { 0.0 };
+        let dev: Vec<f64> = ys.iter().zip(&mean).map(|(y, u)| u - at(*y)).collect();
+        let dev_rms = (dev.iter().map(|d| d * d).sum::<f64>() / ny.max(1) as f64).sqrt();
+        let dev_max = dev.iter().map(|d| d.abs()).fold(0.0, f64::max);
+        let centre_rows = centre.len().max(1) as f64;
+        let eta = f.ns.params.viscosity;
+        let reynolds_with_disks =
+            f.ns.params.density * (u_centre / centre_rows) * 0.5 * height / eta;
         let mut csv = String::from("y,ux,ux_std,laminar,parabolic_fit\n");
         for j in 0..ny {
             csv.push_str(&format!(
@@ -151,19 +201,22 @@ impl FluidRecorder {
             grid_spacing: h,
             grid_cells: [f.ns.params.nx, ny],
             viscous_scheme: f.ns.params.viscous,
+            coupling: f.coupling,
             flow_rate: q_mean,
             flow_rate_pure: ys.iter().map(|&y| f.laminar(y)).sum::<f64>() * h,
-            stationarity: if q_mean != 0.0 {
-                q_std / q_mean.abs()
-            } else {
-                0.0
-            },
+            stationarity: relative(q_std),
+            flow_rate_drift: relative(drift),
+            stationarity_detrended: relative(q_std_detrended),
+            reynolds_with_disks,
             flattening: if fit_centre != 0.0 {
                 1.0 - u_centre / fit_centre
             } else {
                 0.0
             },
             parabolic_fit: fit,
+            fit_deviation_rms: unit(dev_rms),
+            fit_deviation_max: unit(dev_max),
+            fit_wall_values: [unit(at(0.0)), unit(at(height))],
             max_divergence: self.max_div,
         };
         (csv, summary)
