@@ -168,12 +168,7 @@ type Response = Vec<(f64, [f64; 6])>;
 
 /// A unit impulse on one node, the linear fluid's response read at the node and its
 /// neighbours: (tau, [same, right, up, up-right, down, down-right]) after each step.
-fn impulse_response(
-    params: &FluidParams,
-    component: usize,
-    row: usize,
-    tau_end: f64,
-) -> Response {
+fn impulse_response(params: &FluidParams, component: usize, row: usize, tau_end: f64) -> Response {
     let mut p = *params;
     p.body_force = [0.0, 0.0];
     p.viscous = ViscousScheme::CrankNicolson;
