@@ -697,17 +697,14 @@ impl Config {
                     "only applies to a solved fluid (fluid.flow = \"ns_...\")",
                 ));
             }
-            if let Some(v) = f.viscous_scheme {
+            let named = [
+                ("fluid.viscous_scheme", f.viscous_scheme.map(|v| v.name())),
+                ("fluid.coupling", f.coupling.map(|c| c.name())),
+            ];
+            if let Some((key, Some(name))) = named.into_iter().find(|(_, v)| v.is_some()) {
                 return Err(Error::config(
-                    "fluid.viscous_scheme",
-                    format!("\"{}\"", v.name()),
-                    "only applies to a solved fluid (fluid.flow = \"ns_...\")",
-                ));
-            }
-            if let Some(c) = f.coupling {
-                return Err(Error::config(
-                    "fluid.coupling",
-                    format!("\"{}\"", c.name()),
+                    key,
+                    format!("\"{name}\""),
                     "only applies to a solved fluid (fluid.flow = \"ns_...\")",
                 ));
             }

@@ -82,9 +82,8 @@ pub struct SolvedFluid {
     reference_centre: f64,
     /// Q_0.
     laminar_rate: f64,
-    /// How the drag reads the fluid: toward the velocity without the disk's own disturbance
-    /// (`correction` removes it), or the interpolated velocity.
-    pub coupling: Coupling,
+    /// The undisturbed coupling's removal of each disk's own disturbance (none: the
+    /// uncorrected coupling, toward the interpolated velocity).
     pub correction: Option<SelfInduced>,
     /// The disks' drag coefficients of the last drag (for the slip of their memories).
     gammas: std::sync::Mutex<Vec<f64>>,
@@ -101,7 +100,6 @@ impl Clone for SolvedFluid {
             reaction: Default::default(),
             reference_centre: self.reference_centre,
             laminar_rate: self.laminar_rate,
-            coupling: self.coupling,
             correction: self.correction.clone(),
             gammas: Default::default(),
         }
@@ -117,7 +115,7 @@ impl PartialEq for SolvedFluid {
             self.u_centre,
             self.reynolds,
         ) == (o.kind, &o.ns, o.substeps, o.u_centre, o.reynolds)
-            && (self.coupling, &self.correction) == (o.coupling, &o.correction)
+            && self.correction == o.correction
     }
 }
 
@@ -306,22 +304,11 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         viscous,
     });
     ns.set_profile(|y| laminar(kind, u_centre, height, y));
-    let coupling = p.coupling.unwrap_or_default();
-    let correction = match coupling {
-        Coupling::Undisturbed => {
-            let cost = crate::fluid::selfinduced::Tables::measure_cost(&ns.params);
-            if cost > crate::fluid::selfinduced::MEASURE_LIMIT {
-                return Err(Error::config(
-                    "fluid.coupling",
-                    "\"undisturbed\"",
-                    format!(
-                        "measuring the {nx} x {ny} grid's response would take {cost:.1e} cell updates (allowed {:.0e}, about half a minute): choose a coarser fluid.grid_spacing or fluid.coupling = \"uncorrected\"",
-                        crate::fluid::selfinduced::MEASURE_LIMIT
-                    ),
-                ));
-            }
-            Some(SelfInduced::cached(&ns.params, p.dt))
-        }
+    let correction = match p.coupling.unwrap_or_default() {
+        Coupling::Undisturbed => Some(
+            SelfInduced::cached(&ns.params, p.dt)
+                .map_err(|why| Error::config("fluid.coupling", "\"undisturbed\"", why))?,
+        ),
         Coupling::Uncorrected => None,
     };
     let mut fluid = SolvedFluid {
@@ -333,7 +320,6 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         reaction: Default::default(),
         reference_centre: u_centre,
         laminar_rate: 0.0,
-        coupling,
         correction,
         gammas: Default::default(),
     };
@@ -384,11 +370,22 @@ impl SolvedFluid {
     }
 }
 
+impl SolvedFluid {
+    /// The drag's coupling: undisturbed when a correction removes the disks' own
+    /// disturbances, else uncorrected.
+    pub fn coupling(&self) -> Coupling {
+        match self.correction {
+            Some(_) => Coupling::Undisturbed,
+            None => Coupling::Uncorrected,
+        }
+    }
+}
+
 impl Flow for SolvedFluid {
     fn save(&self) -> crate::error::Result<Option<String>> {
         let saved = SavedFluid {
             fluid: &self.ns,
-            coupling: self.coupling,
+            coupling: self.coupling(),
             history: self.correction.as_ref().map(|c| &c.history),
         };
         crate::checkpoint::to_json(&saved).map(Some)
@@ -404,11 +401,11 @@ impl Flow for SolvedFluid {
                 history: None,
             },
         };
-        if saved.coupling != self.coupling {
+        if saved.coupling != self.coupling() {
             return Err(format!(
                 "the checkpoint's fluid was coupled with fluid.coupling = \"{}\", the config's is \"{}\": set fluid.coupling = \"{}\" to continue it",
                 saved.coupling.name(),
-                self.coupling.name(),
+                self.coupling().name(),
                 saved.coupling.name()
             ));
         }

@@ -456,6 +456,21 @@ pub struct PointForces {
     self_velocity: Vec<Vec2>,
 }
 
+/// Add the walls' rows of a wall-bounded grid's point forces (u: rows 0 and ny + 1, v: rows 0
+/// and ny) to the interior row next to them, and clear them.
+fn fold_wall_rows(nx: usize, ny: usize, f_u: &mut [f64], f_v: &mut [f64]) {
+    let fold = |f: &mut [f64], wall: usize, inner: usize| {
+        for i in 0..nx {
+            let x = std::mem::take(&mut f[wall * nx + i]);
+            f[inner * nx + i] += x;
+        }
+    };
+    fold(f_u, 0, 1);
+    fold(f_u, ny + 1, ny);
+    fold(f_v, 0, 1);
+    fold(f_v, ny, ny - 1);
+}
+
 /// Run `f(i - 1, i, i + 1)` for i in 0..n (n >= 3) with the neighbours wrapped periodically:
 /// the two ends apart, so that the loop between them has no wrap to test and vectorises (each
 /// cell's arithmetic unchanged; with the Thomas sweeps over all wavenumbers at once, the
@@ -971,28 +986,16 @@ impl NavierStokes {
     /// node of their column: the forces the fluid takes then sum to the forces spread, next to
     /// the walls too (momentum kept exactly). Nothing to do in a periodic box.
     pub fn fold_wall_shares(&self, f_u: &mut [f64], f_v: &mut [f64]) {
-        if self.walls().is_none() {
-            return;
+        if self.walls().is_some() {
+            fold_wall_rows(self.params.nx, self.params.ny, f_u, f_v);
         }
-        let (nx, ny) = (self.params.nx, self.params.ny);
-        let fold = |f: &mut [f64], wall: usize, inner: usize| {
-            for i in 0..nx {
-                let x = std::mem::take(&mut f[wall * nx + i]);
-                f[inner * nx + i] += x;
-            }
-        };
-        // u: rows 0 and ny + 1 are the walls', 1..=ny the fluid's; v: rows 0 and ny on the walls.
-        fold(f_u, 0, 1);
-        fold(f_u, ny + 1, ny);
-        fold(f_v, 0, 1);
-        fold(f_v, ny, ny - 1);
     }
 
     /// [`fold_wall_shares`](Self::fold_wall_shares) of the fluid's own point forces.
     pub fn fold_own_wall_shares(&mut self) {
-        let (mut f_u, mut f_v) = (std::mem::take(&mut self.f_u), std::mem::take(&mut self.f_v));
-        self.fold_wall_shares(&mut f_u, &mut f_v);
-        (self.f_u, self.f_v) = (f_u, f_v);
+        if self.walls().is_some() {
+            fold_wall_rows(self.params.nx, self.params.ny, &mut self.f_u, &mut self.f_v);
+        }
     }
 
     /// Exchange the fluid's point forces with `forces` (of the same layout, as

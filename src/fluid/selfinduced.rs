@@ -294,8 +294,16 @@ fn cholesky_solve(a: [[f64; MODES]; MODES], b: [f64; MODES]) -> [f64; MODES] {
 
 impl SelfInduced {
     /// The correction for this grid and particle step: its tables measured once per process
-    /// (validating a config builds its fluid too), the history empty.
-    pub fn cached(params: &FluidParams, dt: f64) -> SelfInduced {
+    /// (validating a config builds its fluid too), the history empty; or why the grid's
+    /// response is not measured (more than [`MEASURE_LIMIT`] cell updates).
+    pub fn cached(params: &FluidParams, dt: f64) -> Result<SelfInduced, String> {
+        let cost = Tables::measure_cost(params);
+        if cost > MEASURE_LIMIT {
+            return Err(format!(
+                "measuring the {} x {} grid's response would take {cost:.1e} cell updates (allowed {MEASURE_LIMIT:.0e}, about half a minute): choose a coarser fluid.grid_spacing or fluid.coupling = \"uncorrected\"",
+                params.nx, params.ny
+            ));
+        }
         type Cache = Vec<(FluidParams, f64, std::sync::Arc<Tables>)>;
         static CACHE: std::sync::Mutex<Cache> = std::sync::Mutex::new(vec![]);
         // The response does not depend on the driving or on the walls' speeds.
@@ -316,10 +324,10 @@ impl SelfInduced {
                 t
             }
         };
-        SelfInduced {
+        Ok(SelfInduced {
             tables,
             history: vec![],
-        }
+        })
     }
 }
 
@@ -527,9 +535,7 @@ impl SelfInduced {
         let t = &*self.tables;
         let (cu, cv) = (t.coefficients(&t.u, ku, wu), t.coefficients(&t.v, kv, wv));
         let [sx, sy] = m.slip;
-        let s2 = sx * sx + sy * sy;
         let (mut ux, mut uy) = (0.0, 0.0);
-        let _ = s2;
         for j in 0..MODES {
             let [ax, ay, bxx, bxy, byx, byy, cx, cy] = m.modes[j];
             let w2 = t.width2[j];

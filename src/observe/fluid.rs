@@ -201,7 +201,7 @@ impl FluidRecorder {
             grid_spacing: h,
             grid_cells: [f.ns.params.nx, ny],
             viscous_scheme: f.ns.params.viscous,
-            coupling: f.coupling,
+            coupling: f.coupling(),
             flow_rate: q_mean,
             flow_rate_pure: ys.iter().map(|&y| f.laminar(y)).sum::<f64>() * h,
             stationarity: relative(q_std),
