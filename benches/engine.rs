@@ -15,7 +15,7 @@ fn engine(c: &mut Criterion) {
     let cfg = lanes::bench::config_for(None);
     let state = lanes::bench::bench_state(&cfg).expect("state");
     let n = state.len() as u64;
-    let mut list = lanes::neighbor::VerletList::new(cfg.integrator.skin);
+    let mut list = lanes::neighbor::VerletList::new(cfg.integrator.skin, cfg.tuning);
     list.build(&state);
     let mut contacts = lanes::model::Contacts::new(
         lanes::model::contact::linear::LinearDamped::paper(0.8),
@@ -34,7 +34,7 @@ fn engine(c: &mut Criterion) {
         })
     });
     g.bench_function("neighbor_build", |b| {
-        let mut l = lanes::neighbor::VerletList::new(cfg.integrator.skin);
+        let mut l = lanes::neighbor::VerletList::new(cfg.integrator.skin, cfg.tuning);
         b.iter(|| l.build(&state))
     });
     for kind in [IntegratorKind::Verlet, IntegratorKind::Gear] {
@@ -95,14 +95,22 @@ fn ns_channel(c: &mut Criterion) {
     });
     g.bench_function("fluid_step", |b| {
         let mut f = flow.clone();
-        b.iter(|| f.advance(cfg.integrator.dt))
+        b.iter(|| {
+            f.fluid_mut()
+                .expect("a solved fluid")
+                .advance(cfg.integrator.dt)
+        })
     });
     // The same with the viscosity by Crank-Nicolson (two Helmholtz solves more).
     let mut cn = cfg.clone();
     cn.fluid.viscous_scheme = Some(lanes::fluid::ViscousScheme::CrankNicolson);
     g.bench_function("fluid_step_crank_nicolson", |b| {
         let mut f = recipe::flow(&cn, &state.cell).expect("flow");
-        b.iter(|| f.advance(cfg.integrator.dt))
+        b.iter(|| {
+            f.fluid_mut()
+                .expect("a solved fluid")
+                .advance(cfg.integrator.dt)
+        })
     });
     g.bench_function("coupled_step", |b| {
         let mut sim = recipe::simulation(&cfg, state.clone(), stage).unwrap();

@@ -5,7 +5,7 @@ fn main() {
     let cfg = lanes::bench::config_for(n);
     let mut state = lanes::bench::bench_state(&cfg).unwrap();
     state.wrap_all(&lanes::params::Tuning::default());
-    let mut l = lanes::neighbor::VerletList::new(1.0);
+    let mut l = lanes::neighbor::VerletList::new(1.0, Default::default());
     for threads in [1, 2] {
         let reps = (2_000_000 / state.len()).clamp(3, 200);
         let per = lanes::parallel::with_threads(threads, || {

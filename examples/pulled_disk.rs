@@ -7,7 +7,6 @@
 use lanes::boundary::Vec2;
 use lanes::config::Config;
 use lanes::flow::Flow;
-use lanes::flow::navier_stokes::SolvedFluid;
 use lanes::model::{ForceTerm, LammpsFix};
 use lanes::params::Tuning;
 use lanes::system::System;
@@ -62,14 +61,8 @@ fn main() {
     let want = f.x / gamma * (1.0 - m / (m + fluid_mass));
     let steps = (40.0 * m / gamma / cfg.integrator.dt) as u64;
     sim.advance(steps);
-    let fluid = sim
-        .dynamics
-        .forces
-        .flow
-        .as_any()
-        .downcast_ref::<SolvedFluid>()
-        .unwrap();
-    let slip = sim.state.vel[0].x - fluid.ns.momentum().x / fluid_mass;
+    let fluid = sim.dynamics.forces.flow.fluid().unwrap();
+    let slip = sim.state.vel[0].x - fluid.grid().momentum().x / fluid_mass;
     println!(
         "h {h}, species {species} (r {r}), {coupling}: slip {slip:.5e} against {want:.5e}: ratio {:.4}",
         slip / want

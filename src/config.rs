@@ -41,6 +41,10 @@ pub struct Config {
     pub run: RunConfig,
     /// What is written and how often.
     pub output: OutputConfig,
+    /// How the engine's loops split their work (no config key: none of it changes the physics);
+    /// every component that loops over the disks takes it from here.
+    #[serde(skip)]
+    pub tuning: crate::params::Tuning,
 }
 
 /// Geometry.
@@ -277,6 +281,7 @@ impl Default for Config {
             preparation: PreparationConfig::default(),
             run: RunConfig::default(),
             output: OutputConfig::default(),
+            tuning: crate::params::Tuning::default(),
         }
     }
 }

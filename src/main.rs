@@ -566,10 +566,7 @@ fn bench_command(a: BenchArgs) -> Result<()> {
     );
     println!(
         "  engine verlet  {:>12.3e} particle-steps/s on {} threads ({:.2}x; multi-threaded from {} disks)",
-        r.engine_verlet_parallel,
-        r.threads,
-        r.parallel_speedup,
-        lanes::params::Tuning::default().parallel_min_disks
+        r.engine_verlet_parallel, r.threads, r.parallel_speedup, r.parallel_min_disks
     );
     match (r.lammps, r.lammps_skin) {
         (Some(l), Some(s)) => println!(

@@ -54,6 +54,19 @@ impl Default for Tuning {
 }
 
 impl Tuning {
+    /// The defaults with every loop on one thread and on the small-system paths: for one-off
+    /// passes outside the step (putting a state read from a file or written to one in id order,
+    /// the tests' reference forces), which no thread count should reach.
+    pub const SERIAL: Tuning = Tuning {
+        parallel_min_disks: usize::MAX,
+        disk_block: 4096,
+        pair_chunk: 4096,
+        search_chunk: 4096,
+        prefetch_ahead: 16,
+        check_budget: 2,
+        order_square: 4.0,
+    };
+
     /// True when per-disk loops over `n` disks run on several threads (results are the same).
     pub fn parallel(&self, n: usize) -> bool {
         n >= self.parallel_min_disks && rayon::current_num_threads() > 1

@@ -11,7 +11,6 @@ use crate::integrate::{self, Dynamics, Integrator, TiltSchedule};
 use crate::model::{ContactModel, Drag, ForceField, ForceTerm};
 use crate::neighbor::{RebuildRule, VerletList};
 use crate::observe::{Health, LastGood, Trigger};
-use crate::params::Tuning;
 use crate::simulation::Simulation;
 use crate::system::{Species, System};
 
@@ -45,6 +44,7 @@ pub fn random_state(config: &Config) -> System {
         species(config),
         &config.species_counts(),
         config.seed,
+        &config.tuning,
     )
 }
 
@@ -145,7 +145,7 @@ impl Stage {
 /// boundary, for LAMMPS's rule).
 pub fn list(config: &Config, box_changes: bool) -> VerletList {
     use crate::config::RebuildKind;
-    let mut list = VerletList::new(config.integrator.skin);
+    let mut list = VerletList::new(config.integrator.skin, config.tuning);
     list.rule = match config.integrator.rebuild_rule() {
         RebuildKind::Lammps => RebuildRule::Lammps { box_changes },
         RebuildKind::EveryStep => RebuildRule::EveryStep,
@@ -159,7 +159,7 @@ pub fn list(config: &Config, box_changes: bool) -> VerletList {
 /// for the state's own cell: one it cannot be built for (a grid that does not divide a box
 /// read from a file) is an error naming its key, never replaced by another flow.
 pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Result<Dynamics> {
-    let tuning = Tuning::default();
+    let tuning = config.tuning;
     let contacts = contacts(config, stage.restitution, &sys.species)?;
     let (flow, eta): (Box<dyn Flow>, f64) = match stage.fluid {
         true => (flow(config, &sys.cell)?, config.fluid.viscosity),
@@ -434,7 +434,7 @@ pub fn prepare_keeping(config: &Config, last_good: Option<&std::path::Path>) -> 
 /// Wrap every disk into the cell, set every velocity to the local flow velocity u(x) and reset
 /// time and step.
 pub fn start_flow(config: &Config, sys: &mut System) -> Result<()> {
-    sys.wrap_all(&Tuning::default());
+    sys.wrap_all(&config.tuning);
     let flow = flow(config, &sys.cell)?;
     for i in 0..sys.len() {
         let u = flow.velocity(sys.pos[i], 0.0);

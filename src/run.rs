@@ -154,8 +154,7 @@ pub fn execute(config: &Config, start: Start, opts: &RunOptions) -> Result<Summa
         Start::State(s) => s.len(),
         _ => config.species_counts().iter().sum(),
     };
-    let tuning = crate::params::Tuning::default();
-    let result = crate::parallel::keep_awake(n, &tuning, || {
+    let result = crate::parallel::keep_awake(n, &config.tuning, || {
         produce(config, From::Start(start), opts, &folder)
     });
     folder.finish(result)
@@ -372,7 +371,7 @@ fn produce(config: &Config, from: From, opts: &RunOptions, folder: &Folder) -> R
     let mut last_good = LastGood::new(&sim.state);
     let mut trajectory = Trajectory::new(folder.file("trajectory.lammpstrj")?);
     let mut snapshots = Snapshots::new(folder.clone(), gdot, record.v_scale);
-    let solved = sim.dynamics.forces.flow.is_solved();
+    let solved = sim.dynamics.forces.flow.fluid().is_some();
     let mut fluid = match solved {
         true => Some(FluidRecorder::new(
             folder.file("fluid_timeseries.csv")?,
@@ -440,7 +439,7 @@ fn produce(config: &Config, from: From, opts: &RunOptions, folder: &Folder) -> R
             .csv(sys, flow, config.fluid.viscosity)
             .as_bytes(),
     )?;
-    let fluid_summary = match (fluid.as_ref(), solved_fluid(flow)) {
+    let fluid_summary = match (fluid.as_ref(), flow.fluid()) {
         (Some(rec), Some(f)) => {
             let (csv, summary) = rec.finish(f);
             write_atomic(&folder.file("fluid_profile.csv")?, csv.as_bytes())?;
@@ -540,22 +539,17 @@ pub fn shell_word(p: &Path) -> String {
     }
 }
 
-/// The flow as a solved fluid, when it is one.
-fn solved_fluid(flow: &dyn Flow) -> Option<&crate::flow::navier_stokes::SolvedFluid> {
-    flow.as_any().downcast_ref()
-}
-
 /// A solved fluid's pictures: `snapshot_fluid.png`, the final configuration over the fluid's
 /// speed (the paper's Fig. 8), and `fluid_profile.png`, the mean profile of the last half against
 /// the laminar one and the parabolic fit (Fig. 9).
 fn fluid_pictures(
     sys: &System,
-    f: &crate::flow::navier_stokes::SolvedFluid,
+    f: &dyn crate::flow::Fluid,
     summary: &FluidSummary,
     gdot: f64,
     folder: &Folder,
 ) -> Result<()> {
-    let ns = &f.ns;
+    let ns = f.grid();
     let (nx, ny, h) = (ns.params.nx, ns.params.ny, ns.params.h);
     let speed: Vec<f64> = (0..ny)
         .flat_map(|j| (0..nx).map(move |i| (i, j)))
@@ -574,7 +568,7 @@ fn fluid_pictures(
     let title = format!(
         "gdot*t = {:.1}   Re = {:.0}   fluid speed (white 0, blue {:.3})",
         gdot * sys.time,
-        f.reynolds,
+        f.reynolds(),
         max
     );
     let path = folder.file("snapshot_fluid.png")?;

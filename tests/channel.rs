@@ -196,8 +196,8 @@ fn couette_walls_reflect_in_their_frame_and_the_disks_follow_the_linear_profile(
     cfg.fluid.shear_rate = 0.02;
     cfg.system.box_size = [40.0, 40.0];
     let flow = recipe::flow(&cfg, &Cell::walls(40.0, 40.0)).unwrap();
-    let [lo, hi] = flow.wall_velocity();
-    assert_eq!((lo, hi), (-0.4, 0.4));
+    let u = |y| flow.velocity(V::new(0.0, y), 0.0).x;
+    assert_eq!((u(0.0), u(40.0)), (-0.4, 0.4));
     // One disk through the lower wall: reflected in the wall's frame (dyadic numbers, exact).
     let mut sys = System::new(Cell::walls(40.0, 40.0), lanes::recipe::species(&cfg));
     sys.push(0, V::new(5.0, 0.5), V::new(0.5, -0.5));

@@ -252,7 +252,7 @@ fn taylor_green_vortex_decays_at_second_order() {
 // ----------------------------------------------------------------------------- the coupling
 
 use lanes::config::{Config, IntegratorKind};
-use lanes::flow::navier_stokes::SolvedFluid;
+use lanes::flow::Fluid;
 
 /// A periodic box of `disks` disks with a solved fluid (`ns_periodic`), Verlet.
 fn coupled_box(l: f64, c: f64) -> Config {
@@ -268,9 +268,8 @@ fn coupled_box(l: f64, c: f64) -> Config {
     cfg
 }
 
-fn solved(d: &lanes::integrate::Dynamics) -> &SolvedFluid {
-    let any = d.forces.flow.as_any();
-    any.downcast_ref().expect("a solved fluid")
+fn solved(d: &lanes::integrate::Dynamics) -> &dyn Fluid {
+    d.forces.flow.fluid().expect("a solved fluid")
 }
 
 /// In a periodic box with no body force the momentum of the disks plus the fluid is conserved
@@ -291,8 +290,8 @@ fn disks_and_fluid_conserve_momentum_to_rounding() {
     let total = |sim: &lanes::simulation::Simulation| {
         let (sys, d) = (&sim.state, &sim.dynamics);
         // The drag the fluid took at the last evaluation: the opposite of its point forces.
-        let drag = -solved(d).ns.point_force_total();
-        let fluid = solved(d).ns.momentum();
+        let drag = -solved(d).grid().point_force_total();
+        let fluid = solved(d).grid().momentum();
         (
             fluid + sys.momentum() - drag * (0.5 * d.dt),
             sys.momentum().norm() + fluid.norm(),
@@ -304,10 +303,10 @@ fn disks_and_fluid_conserve_momentum_to_rounding() {
     for _ in 0..2000 {
         sim.integrator.step(&mut sim.state, &mut sim.dynamics);
         worst = worst.max((total(&sim).0 - p0).norm() / scale);
-        div = div.max(solved(&sim.dynamics).ns.divergence_max() / 0.1);
+        div = div.max(solved(&sim.dynamics).grid().divergence_max() / 0.1);
     }
     let (sys, d) = (&sim.state, &sim.dynamics);
-    let moved = solved(d).ns.momentum().norm();
+    let moved = solved(d).grid().momentum().norm();
     eprintln!(
         "{} disks: momentum drift {worst:.2e} of {scale:.3e}; fluid momentum now {moved:.3e}; divergence {div:.1e} U/h",
         sys.len()
@@ -336,13 +335,8 @@ fn a_disk_released_at_rest_reaches_the_common_velocity() {
     let stage = lanes::recipe::Stage::production(&cfg, 1);
     let mut d = lanes::recipe::dynamics(&cfg, &mut sys, stage).unwrap();
     let u0 = 0.05;
-    let fluid = d
-        .forces
-        .flow
-        .as_any_mut()
-        .downcast_mut::<SolvedFluid>()
-        .unwrap();
-    fluid.ns.set_field(|_| Vec2::new(u0, 0.0));
+    let fluid = d.forces.flow.fluid_mut().unwrap();
+    fluid.grid_mut().set_field(|_| Vec2::new(u0, 0.0));
     let (m, rho_a) = (sys.mass[0], 0.05 * 20.0 * 20.0);
     let drag0 = 6.0 * std::f64::consts::PI * 0.01 * sys.radius[0] * u0;
     let integ = lanes::recipe::integrator(cfg.integrator.kind);
@@ -351,7 +345,7 @@ fn a_disk_released_at_rest_reaches_the_common_velocity() {
     sim.advance(40_000);
     let want = (rho_a * u0 - 0.5 * cfg.integrator.dt * drag0) / (rho_a + m);
     let v = sim.state.vel[0];
-    let fluid_mean = solved(&sim.dynamics).ns.momentum().x / rho_a;
+    let fluid_mean = solved(&sim.dynamics).grid().momentum().x / rho_a;
     eprintln!("disk {v:?}, fluid mean {fluid_mean}, common velocity {want}");
     assert!(
         (v.x - want).abs() < 1e-9 * u0 && v.y.abs() < 1e-9 * u0,

@@ -204,7 +204,7 @@ fn no_contact_missed_under_shear() {
 #[test]
 fn walls_and_small_boxes_fall_back_to_all_pairs_contacts_first() {
     let (_, sys) = common::dense(16.0, 16.0, 0.5, 1, BoundaryKind::Walls);
-    let mut list = lanes::neighbor::VerletList::new(0.5);
+    let mut list = lanes::neighbor::VerletList::new(0.5, Default::default());
     list.build(&sys);
     let all: Vec<[u32; 2]> = brute_pairs(sys.len())
         .into_iter()

@@ -143,10 +143,7 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
         });
     }
     let flow = recipe::flow(&coupled, &state.cell)?;
-    let grid = (flow
-        .as_any()
-        .downcast_ref::<crate::flow::navier_stokes::SolvedFluid>())
-    .map_or([0, 0], |f| [f.ns.params.nx, f.ns.params.ny]);
+    let grid = (flow.fluid()).map_or([0, 0], |f| [f.grid().params.nx, f.grid().params.ny]);
     Ok(FluidBench {
         disks: state.len(),
         grid,

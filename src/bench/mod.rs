@@ -44,6 +44,8 @@ pub struct BenchResult {
     pub engine_verlet_parallel: f64,
     /// Verlet on `threads` threads over one thread, median over the rounds.
     pub parallel_speedup: f64,
+    /// The smallest system the engine runs on several threads (its tuning).
+    pub parallel_min_disks: usize,
     /// Peak resident memory of this process so far, bytes (VmHWM).
     pub peak_rss_bytes: Option<u64>,
     /// LAMMPS on `threads` MPI ranks (`mpirun -np threads lmp`) at the round's best skin, best
@@ -151,9 +153,8 @@ pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -
             s
         }
     };
-    let tuning = crate::params::Tuning::default();
-    let order = state.spatial_order(&tuning);
-    state.reorder(&order, &tuning);
+    let order = state.spatial_order(&cfg.tuning);
+    state.reorder(&order, &cfg.tuning);
     Ok(state)
 }
 
@@ -374,6 +375,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         stolen_seconds: stolen_since(stolen_at_start),
         engine_verlet_parallel: best(|r| r.verlet_parallel),
         parallel_speedup: ratio(|r| r.verlet_parallel / r.verlet),
+        parallel_min_disks: cfg.tuning.parallel_min_disks,
         peak_rss_bytes: peak_rss(),
         lammps_parallel: (rounds.iter().filter_map(|r| r.lammps_parallel))
             .fold(None, |b: Option<f64>, r| Some(b.map_or(r, |b| b.max(r)))),
@@ -499,7 +501,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
                 row.builds_per_step = builds;
             }
             row.verlet.push(rate);
-            if state.len() >= crate::params::Tuning::default().parallel_min_disks && o.threads > 1 {
+            if cfg.tuning.large(state.len()) && o.threads > 1 {
                 release_free_memory();
                 let (p, _) = with_threads(o.threads, || {
                     time_engine(cfg, state, IntegratorKind::Verlet, *steps)

@@ -58,10 +58,6 @@ impl Flow for Couette {
     fn max_shear_rate(&self) -> f64 {
         self.shear.max_shear_rate()
     }
-    fn wall_velocity(&self) -> [f64; 2] {
-        let u = |y| self.velocity(Vec2::new(0.0, y), 0.0).x;
-        [u(0.0), u(self.height)]
-    }
 }
 
 #[cfg(test)]
@@ -71,10 +67,8 @@ mod tests {
     #[test]
     fn couette_walls_move_with_the_fluid_there() {
         let f = (ENTRY.build)(&FlowParams::prescribed(0.01, 80.0, 40.0)).unwrap();
-        let [lo, hi] = f.wall_velocity();
-        assert_eq!(lo, f.velocity(Vec2::new(0.0, 0.0), 0.0).x);
-        assert_eq!(hi, f.velocity(Vec2::new(0.0, 40.0), 0.0).x);
-        assert_eq!((lo, hi), (-0.2, 0.2));
+        let u = |y| f.velocity(Vec2::new(0.0, y), 0.0).x;
+        assert_eq!((u(0.0), u(40.0)), (-0.2, 0.2));
         assert_eq!(f.boundary_rate(), None);
         super::super::tests::check_flow(f.as_ref(), 40.0);
     }

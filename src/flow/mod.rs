@@ -225,11 +225,6 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
         None
     }
 
-    /// The velocities of the walls at y = 0 and y = L_y along x (a channel's walls).
-    fn wall_velocity(&self) -> [f64; 2] {
-        [0.0, 0.0]
-    }
-
     /// Whether LAMMPS can express the flow: Ok when the deck's `fix addforce`, `velocity set`
     /// and `fix deform` (from [`profile`](Self::profile) and
     /// [`boundary_shear_rate`](Self::boundary_shear_rate)) and `fix wall/reflect` give it
@@ -245,70 +240,85 @@ pub trait Flow: FlowClone + Send + Sync + std::fmt::Debug {
         }
     }
 
-    /// Whether the flow is a solved fluid, which the disks' drag pushes back on.
-    fn is_solved(&self) -> bool {
-        false
+    /// The flow as a solved fluid, when it is one: the field the disks' drag pushes back on,
+    /// with its own state.
+    fn fluid(&self) -> Option<&dyn Fluid> {
+        None
     }
 
-    /// A solved fluid takes the drag on each disk after a force evaluation (`force_on_disks`,
-    /// at `pos`): the opposite force enters it as a point force until the next evaluation
-    /// (when its own [`drag`](Self::drag) at these positions spread it already, that).
-    fn couple(&mut self, pos: &[Vec2], force_on_disks: &[Vec2]) {
-        let _ = (pos, force_on_disks);
-    }
-
-    /// A solved fluid advances by one particle step `dt` (called by the integrators before
-    /// each force evaluation of a step).
-    fn advance(&mut self, dt: f64) {
-        let _ = dt;
-    }
-
-    /// Whether a solved fluid is still sound after a step of `dt` (finite, within its stability
-    /// limit); else why not.
-    fn check(&self, dt: f64) -> Result<(), String> {
-        let _ = dt;
-        Ok(())
-    }
-
-    /// A solved fluid's state (its fields and their history) as JSON, for a checkpoint; `None`
-    /// for a prescribed flow, which is a function of position and time alone.
-    fn save(&self) -> crate::error::Result<Option<String>> {
-        Ok(None)
-    }
-
-    /// Take back the state [`save`](Self::save) gave.
-    fn restore(&mut self, json: &str) -> Result<(), String> {
-        let _ = json;
-        Err(format!("the flow {} keeps no state", self.name()))
-    }
-
-    /// Follow a renumbering of the disks (`order[k]` is the old index of the new disk k): a
-    /// solved fluid's per-disk state.
-    fn reorder(&mut self, order: &[u32]) {
-        let _ = order;
+    /// [`fluid`](Self::fluid), to change.
+    fn fluid_mut(&mut self) -> Option<&mut dyn Fluid> {
+        None
     }
 }
 
-/// Boxed copies of flows (every `Flow + Clone` has one), and the flow as `Any` (to reach a
-/// solved fluid's field).
+/// A solved fluid: the part of a [`Flow`] that has a state of its own (a field stepped in time,
+/// its coupling to the disks, its checkpoint), which a prescribed flow, a function of position
+/// and time alone, does not have.
+pub trait Fluid {
+    /// Take the drag on each disk after a force evaluation (`force_on_disks`, at `pos`): the
+    /// opposite force enters the fluid as a point force until the next evaluation (when its
+    /// own [`Flow::drag`] at these positions spread it already, that).
+    fn couple(&mut self, pos: &[Vec2], force_on_disks: &[Vec2]);
+
+    /// Advance by one particle step `dt` (called by the integrators before each force
+    /// evaluation of a step).
+    fn advance(&mut self, dt: f64);
+
+    /// Whether the fluid is still sound after a step of `dt` (finite, within its stability
+    /// limit); else why not.
+    fn check(&self, dt: f64) -> Result<(), String>;
+
+    /// The state (fields and their history) as JSON, for a checkpoint.
+    fn save(&self) -> crate::error::Result<String>;
+
+    /// Take back the state [`save`](Self::save) gave.
+    fn restore(&mut self, json: &str) -> Result<(), String>;
+
+    /// Follow a renumbering of the disks (`order[k]` is the old index of the new disk k): the
+    /// per-disk state.
+    fn reorder(&mut self, order: &[u32]);
+
+    /// The grid and its fields.
+    fn grid(&self) -> &crate::fluid::NavierStokes;
+
+    /// The grid, to set its fields.
+    fn grid_mut(&mut self) -> &mut crate::fluid::NavierStokes;
+
+    /// The drag's coupling to the fluid.
+    fn coupling(&self) -> crate::fluid::selfinduced::Coupling;
+
+    /// The flow rate per unit depth, the integral of the x-averaged u over y.
+    fn flow_rate(&self) -> f64 {
+        let g = self.grid();
+        g.mean_profile().iter().sum::<f64>() * g.params.h
+    }
+
+    /// The pure fluid's laminar profile u(y) under the same driving.
+    fn laminar(&self, y: f64) -> f64;
+
+    /// The pure fluid's laminar flow rate under the same driving.
+    fn laminar_flow_rate(&self) -> f64;
+
+    /// The pure fluid's centre velocity (channel), the walls' speed (Couette), 0 (periodic).
+    fn u_centre(&self) -> f64;
+
+    /// The pure fluid's Reynolds number.
+    fn reynolds(&self) -> f64;
+
+    /// Fluid steps per particle step.
+    fn substeps(&self) -> u64;
+}
+
+/// Boxed copies of flows (every `Flow + Clone` has one).
 pub trait FlowClone {
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn Flow>;
-    /// The flow as `Any`.
-    fn as_any(&self) -> &dyn std::any::Any;
-    /// The flow as mutable `Any` (to set a solved fluid's field).
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
 }
 
 impl<T: Flow + Clone + 'static> FlowClone for T {
     fn clone_box(&self) -> Box<dyn Flow> {
         Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
     }
 }
 
@@ -509,7 +519,7 @@ pub(crate) mod tests {
     /// (no profile) starts as its reference profile at the grid's rows and is refused by LAMMPS.
     pub fn check_flow(flow: &dyn Flow, ly: f64) {
         if flow.profile().is_none() {
-            assert!(flow.lammps().is_err() && flow.is_solved());
+            assert!(flow.lammps().is_err() && flow.fluid().is_some());
             if let Some(p) = flow.reference_profile() {
                 let u = flow.velocity(Vec2::new(0.0, 0.5 * ly), 0.0).x;
                 assert!(

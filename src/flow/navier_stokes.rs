@@ -20,7 +20,7 @@
 //!
 //! LAMMPS has no 2D Navier-Stokes fluid: exporting a config with a solved fluid is refused.
 
-use super::{DragInput, Flow, FlowEntry, FlowParams, Profile, Shape};
+use super::{DragInput, Flow, FlowEntry, FlowParams, Fluid, Profile, Shape};
 use crate::boundary::{BoundaryKind, Vec2};
 use crate::error::{Error, Result};
 use crate::fluid::selfinduced::{Coupling, SelfInduced};
@@ -339,16 +339,6 @@ pub fn laminar(kind: Kind, u_centre: f64, height: f64, y: f64) -> f64 {
 }
 
 impl SolvedFluid {
-    /// The pure fluid's laminar profile u(y) under this driving.
-    pub fn laminar(&self, y: f64) -> f64 {
-        laminar(self.kind, self.u_centre, self.ns.size().1, y)
-    }
-
-    /// The flow rate per unit depth, the integral of the x-averaged u over y.
-    pub fn flow_rate(&self) -> f64 {
-        self.ns.mean_profile().iter().sum::<f64>() * self.ns.params.h
-    }
-
     /// Set the channel's reference centre velocity from the fluid's flow rate (kept when that
     /// is not finite: a fluid gone unstable, which the health check stops).
     fn follow_flow_rate(&mut self) {
@@ -359,79 +349,9 @@ impl SolvedFluid {
             }
         }
     }
-
-    /// The pure fluid's laminar flow rate under the same driving (channel: 2/3 u_c L).
-    pub fn laminar_flow_rate(&self) -> f64 {
-        let height = self.ns.size().1;
-        match self.kind {
-            Kind::Channel => 2.0 / 3.0 * self.u_centre * height,
-            _ => 0.0,
-        }
-    }
-}
-
-impl SolvedFluid {
-    /// The drag's coupling: undisturbed when a correction removes the disks' own
-    /// disturbances, else uncorrected.
-    pub fn coupling(&self) -> Coupling {
-        match self.correction {
-            Some(_) => Coupling::Undisturbed,
-            None => Coupling::Uncorrected,
-        }
-    }
 }
 
 impl Flow for SolvedFluid {
-    fn save(&self) -> crate::error::Result<Option<String>> {
-        let saved = SavedFluid {
-            fluid: &self.ns,
-            coupling: self.coupling(),
-            history: self.correction.as_ref().map(|c| &c.history),
-        };
-        crate::checkpoint::to_json(&saved).map(Some)
-    }
-
-    fn restore(&mut self, json: &str) -> std::result::Result<(), String> {
-        // A checkpoint of an older lanes holds the fluid alone, with the uncorrected coupling.
-        let saved: LoadedFluid = match crate::checkpoint::from_json::<LoadedFluid>(json) {
-            Ok(s) => s,
-            Err(_) => LoadedFluid {
-                fluid: crate::checkpoint::from_json(json)?,
-                coupling: Coupling::Uncorrected,
-                history: None,
-            },
-        };
-        if saved.coupling != self.coupling() {
-            return Err(format!(
-                "the checkpoint's fluid was coupled with fluid.coupling = \"{}\", the config's is \"{}\": set fluid.coupling = \"{}\" to continue it",
-                saved.coupling.name(),
-                self.coupling().name(),
-                saved.coupling.name()
-            ));
-        }
-        self.ns.restore(saved.fluid)?;
-        if let (Some(c), Some(h)) = (self.correction.as_mut(), saved.history) {
-            let finite = |m: &crate::fluid::selfinduced::Memory| {
-                m.slip
-                    .iter()
-                    .chain(m.modes.iter().flatten())
-                    .all(|x| x.is_finite())
-            };
-            if !h.iter().all(finite) {
-                return Err("the coupling's history holds a number that is not finite".into());
-            }
-            c.history = h;
-        }
-        self.follow_flow_rate();
-        Ok(())
-    }
-
-    fn reorder(&mut self, order: &[u32]) {
-        if let Some(c) = self.correction.as_mut() {
-            c.reorder(order);
-        }
-    }
-
     fn name(&self) -> &'static str {
         match self.kind {
             Kind::Channel => CHANNEL.name,
@@ -511,19 +431,68 @@ impl Flow for SolvedFluid {
             .fold(0.0, f64::max)
     }
 
-    fn wall_velocity(&self) -> [f64; 2] {
-        match self.ns.params.boundary {
-            FluidBoundary::Walls { bottom, top } => [bottom, top],
-            FluidBoundary::Periodic => [0.0, 0.0],
-        }
-    }
-
     fn lammps(&self) -> std::result::Result<(), String> {
         Err("LAMMPS has no 2D Navier-Stokes fluid to couple the disks to".into())
     }
 
-    fn is_solved(&self) -> bool {
-        true
+    fn fluid(&self) -> Option<&dyn Fluid> {
+        Some(self)
+    }
+
+    fn fluid_mut(&mut self) -> Option<&mut dyn Fluid> {
+        Some(self)
+    }
+}
+
+impl Fluid for SolvedFluid {
+    fn save(&self) -> crate::error::Result<String> {
+        let saved = SavedFluid {
+            fluid: &self.ns,
+            coupling: self.coupling(),
+            history: self.correction.as_ref().map(|c| &c.history),
+        };
+        crate::checkpoint::to_json(&saved)
+    }
+
+    fn restore(&mut self, json: &str) -> std::result::Result<(), String> {
+        // A checkpoint of an older lanes holds the fluid alone, with the uncorrected coupling.
+        let saved: LoadedFluid = match crate::checkpoint::from_json::<LoadedFluid>(json) {
+            Ok(s) => s,
+            Err(_) => LoadedFluid {
+                fluid: crate::checkpoint::from_json(json)?,
+                coupling: Coupling::Uncorrected,
+                history: None,
+            },
+        };
+        if saved.coupling != self.coupling() {
+            return Err(format!(
+                "the checkpoint's fluid was coupled with fluid.coupling = \"{}\", the config's is \"{}\": set fluid.coupling = \"{}\" to continue it",
+                saved.coupling.name(),
+                self.coupling().name(),
+                saved.coupling.name()
+            ));
+        }
+        self.ns.restore(saved.fluid)?;
+        if let (Some(c), Some(h)) = (self.correction.as_mut(), saved.history) {
+            let finite = |m: &crate::fluid::selfinduced::Memory| {
+                m.slip
+                    .iter()
+                    .chain(m.modes.iter().flatten())
+                    .all(|x| x.is_finite())
+            };
+            if !h.iter().all(finite) {
+                return Err("the coupling's history holds a number that is not finite".into());
+            }
+            c.history = h;
+        }
+        self.follow_flow_rate();
+        Ok(())
+    }
+
+    fn reorder(&mut self, order: &[u32]) {
+        if let Some(c) = self.correction.as_mut() {
+            c.reorder(order);
+        }
     }
 
     fn couple(&mut self, pos: &[Vec2], force_on_disks: &[Vec2]) {
@@ -569,6 +538,47 @@ impl Flow for SolvedFluid {
         }
         Ok(())
     }
+
+    fn grid(&self) -> &NavierStokes {
+        &self.ns
+    }
+
+    fn grid_mut(&mut self) -> &mut NavierStokes {
+        &mut self.ns
+    }
+
+    /// Undisturbed when a correction removes the disks' own disturbances, else uncorrected.
+    fn coupling(&self) -> Coupling {
+        match self.correction {
+            Some(_) => Coupling::Undisturbed,
+            None => Coupling::Uncorrected,
+        }
+    }
+
+    fn laminar(&self, y: f64) -> f64 {
+        laminar(self.kind, self.u_centre, self.ns.size().1, y)
+    }
+
+    /// Channel: 2/3 u_c L; zero otherwise.
+    fn laminar_flow_rate(&self) -> f64 {
+        let height = self.ns.size().1;
+        match self.kind {
+            Kind::Channel => 2.0 / 3.0 * self.u_centre * height,
+            _ => 0.0,
+        }
+    }
+
+    fn u_centre(&self) -> f64 {
+        self.u_centre
+    }
+
+    fn reynolds(&self) -> f64 {
+        self.reynolds
+    }
+
+    fn substeps(&self) -> u64 {
+        self.substeps
+    }
 }
 
 #[cfg(test)]
@@ -596,8 +606,7 @@ mod tests {
 
     fn scheme_of(p: &FlowParams) -> Result<ViscousScheme> {
         let f = build(p, Kind::Channel)?;
-        let s: &SolvedFluid = f.as_any().downcast_ref().expect("solved");
-        Ok(s.ns.params.viscous)
+        Ok(f.fluid().expect("solved").grid().params.viscous)
     }
 
     /// Unset, the viscous scheme is explicit within its limit (the paper's channel: nu dt / h^2

@@ -59,7 +59,7 @@ pub fn read_checkpoint(path: &Path, boundary: BoundaryKind) -> Result<System> {
             "holds a state of 0 disks; lanes needs at least one",
         ));
     }
-    sys.clear_forces(&Tuning::default());
+    sys.clear_forces(&Tuning::SERIAL);
     sys.put_in_id_order();
     if sys.cell.kind() != boundary {
         return Err(Error::config(
@@ -68,7 +68,7 @@ pub fn read_checkpoint(path: &Path, boundary: BoundaryKind) -> Result<System> {
             format!("{} holds a state with other boundaries", path.display()),
         ));
     }
-    sys.clear_forces(&Tuning::default());
+    sys.clear_forces(&Tuning::SERIAL);
     Ok(sys)
 }
 

@@ -235,7 +235,7 @@ impl ForceField {
             full_stats: self.full_stats,
             per_atom_mass: self.per_atom_mass,
             contacts: raw(self.contacts.save()?)?,
-            flow: raw(self.flow.save()?)?,
+            flow: raw(self.flow.fluid().map(|f| f.save()).transpose()?)?,
         })
     }
 
@@ -267,15 +267,12 @@ impl ForceField {
                 ));
             }
         }
-        match saved.flow {
-            Some(f) => self.flow.restore(f.get())?,
-            None if self.flow.is_solved() => {
-                return Err(format!(
-                    "the flow {} needs its fluid's state",
-                    self.flow.name()
-                ));
-            }
-            None => {}
+        let name = self.flow.name();
+        match (saved.flow, self.flow.fluid_mut()) {
+            (Some(f), Some(fluid)) => fluid.restore(f.get())?,
+            (None, Some(_)) => return Err(format!("the flow {name} needs its fluid's state")),
+            (Some(_), None) => return Err(format!("the flow {name} keeps no state")),
+            (None, None) => {}
         }
         Ok(())
     }
@@ -306,7 +303,9 @@ impl ForceField {
     /// statistics name the particles at their new indices.
     pub fn reorder(&mut self, order: &[u32]) {
         self.list.invalidate();
-        self.flow.reorder(order);
+        if let Some(f) = self.flow.fluid_mut() {
+            f.reorder(order);
+        }
         let mut new_index = vec![0u32; order.len()];
         for (k, &old) in order.iter().enumerate() {
             new_index[old as usize] = k as u32;
@@ -336,7 +335,9 @@ impl ForceField {
     /// Advance a solved fluid by one step `dt` (nothing for a prescribed flow): the
     /// integrators call it before the force evaluation of each step.
     pub fn advance_flow(&mut self, dt: f64) {
-        self.flow.advance(dt);
+        if let Some(f) = self.flow.fluid_mut() {
+            f.advance(dt);
+        }
     }
 
     /// [`compute`](Self::compute) when every force already holds [`fused`](Self::fused) at its
@@ -378,8 +379,8 @@ impl ForceField {
         match self.terms.split_first() {
             Some((first, rest)) => {
                 first.set(sys, self.flow.as_ref(), t, &self.tuning, &mut force);
-                if self.flow.is_solved() {
-                    self.flow.couple(&sys.pos, &force);
+                if let Some(f) = self.flow.fluid_mut() {
+                    f.couple(&sys.pos, &force);
                 }
                 for term in rest {
                     term.add(sys, self.flow.as_ref(), t, &self.tuning, &mut force);

@@ -687,7 +687,7 @@ pub fn contact_forces<L: ContactLaw>(
     } else {
         &mut []
     };
-    let tuning = Tuning::default();
+    let tuning = Tuning::SERIAL;
     scatter(
         true,
         table,

@@ -272,11 +272,11 @@ impl Grid {
 }
 
 impl VerletList {
-    /// An empty list with the given skin; it is built on first use.
-    pub fn new(skin: f64) -> VerletList {
+    /// An empty list with the given skin and tuning; it is built on first use.
+    pub fn new(skin: f64, tuning: Tuning) -> VerletList {
         VerletList {
             skin,
-            tuning: Tuning::default(),
+            tuning,
             ..Default::default()
         }
     }

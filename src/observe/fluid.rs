@@ -5,7 +5,7 @@
 
 use super::{Observer, View};
 use crate::error::Result;
-use crate::flow::navier_stokes::SolvedFluid;
+use crate::flow::Fluid;
 use crate::io::{AtomicFile, FileMark};
 use serde::Serialize;
 
@@ -70,12 +70,8 @@ pub struct FluidRecorder {
     max_div: f64,
 }
 
-fn fluid<'a>(v: &View<'a>) -> Option<&'a SolvedFluid> {
-    v.dynamics
-        .forces
-        .flow
-        .as_any()
-        .downcast_ref::<SolvedFluid>()
+fn fluid<'a>(v: &View<'a>) -> Option<&'a dyn Fluid> {
+    v.dynamics.forces.flow.fluid()
 }
 
 impl FluidRecorder {
@@ -100,17 +96,17 @@ impl FluidRecorder {
         writeln!(self.out.writer(), "{},{},{}", v.state.step, v.state.time, q)
             .map_err(|e| self.out.err(e))?;
         self.flow_rates.push((v.step, v.state.time, q));
-        let scale = f.u_centre.abs();
+        let scale = f.u_centre().abs();
         if scale > 0.0 {
-            self.max_div = self.max_div.max(f.ns.divergence_max() / scale);
+            self.max_div = self.max_div.max(f.grid().divergence_max() / scale);
         }
         if v.step >= self.window_start {
-            let nx = f.ns.params.nx;
+            let nx = f.grid().params.nx;
             if self.sum.is_empty() {
-                self.sum = vec![0.0; f.ns.params.ny];
-                self.sum2 = vec![0.0; f.ns.params.ny];
+                self.sum = vec![0.0; f.grid().params.ny];
+                self.sum2 = vec![0.0; f.grid().params.ny];
             }
-            for (j, row) in f.ns.u.chunks(nx).enumerate() {
+            for (j, row) in f.grid().u.chunks(nx).enumerate() {
                 self.sum[j] += row.iter().sum::<f64>();
                 self.sum2[j] += row.iter().map(|u| u * u).sum::<f64>();
             }
@@ -120,13 +116,13 @@ impl FluidRecorder {
     }
 
     /// The profile table (`fluid_profile.csv`) and the summary, from the fluid at the end.
-    pub fn finish(&self, f: &SolvedFluid) -> (String, FluidSummary) {
-        let (h, ny) = (f.ns.params.h, f.ns.params.ny);
-        let height = f.ns.size().1;
+    pub fn finish(&self, f: &dyn Fluid) -> (String, FluidSummary) {
+        let (h, ny) = (f.grid().params.h, f.grid().params.ny);
+        let height = f.grid().size().1;
         let n = self.count.max(1) as f64;
         let ys: Vec<f64> = (0..ny).map(|j| (j as f64 + 0.5) * h).collect();
         let (mean, std): (Vec<f64>, Vec<f64>) = if self.count == 0 {
-            (f.ns.mean_profile(), vec![0.0; ny])
+            (f.grid().mean_profile(), vec![0.0; ny])
         } else {
             (0..ny)
                 .map(|j| {
@@ -181,9 +177,9 @@ impl FluidRecorder {
         let dev_rms = (dev.iter().map(|d| d * d).sum::<f64>() / ny.max(1) as f64).sqrt();
         let dev_max = dev.iter().map(|d| d.abs()).fold(0.0, f64::max);
         let centre_rows = centre.len().max(1) as f64;
-        let eta = f.ns.params.viscosity;
+        let eta = f.grid().params.viscosity;
         let reynolds_with_disks =
-            f.ns.params.density * (u_centre / centre_rows) * 0.5 * height / eta;
+            f.grid().params.density * (u_centre / centre_rows) * 0.5 * height / eta;
         let mut csv = String::from("y,ux,ux_std,laminar,parabolic_fit\n");
         for j in 0..ny {
             csv.push_str(&format!(
@@ -196,11 +192,11 @@ impl FluidRecorder {
             ));
         }
         let summary = FluidSummary {
-            reynolds: f.reynolds,
-            fluid_density: f.ns.params.density,
+            reynolds: f.reynolds(),
+            fluid_density: f.grid().params.density,
             grid_spacing: h,
-            grid_cells: [f.ns.params.nx, ny],
-            viscous_scheme: f.ns.params.viscous,
+            grid_cells: [f.grid().params.nx, ny],
+            viscous_scheme: f.grid().params.viscous,
             coupling: f.coupling(),
             flow_rate: q_mean,
             flow_rate_pure: ys.iter().map(|&y| f.laminar(y)).sum::<f64>() * h,
@@ -297,7 +293,7 @@ impl Observer for FluidRecorder {
     }
 
     fn resume(&mut self, saved: Option<&str>, v: &View) -> Result<()> {
-        let rows = fluid(v).map_or(0, |f| f.ns.params.ny);
+        let rows = fluid(v).map_or(0, |f| f.grid().params.ny);
         let s: RecorderState =
             super::saved_state_fitting(self.name(), saved, |s: &RecorderState| {
                 match s.sum.is_empty() || (s.sum.len() == rows && s.sum2.len() == rows) {

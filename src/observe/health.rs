@@ -65,7 +65,7 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
             ),
         });
     }
-    if let Err(why) = dyn_.forces.flow.check(dyn_.dt) {
+    if let Some(Err(why)) = dyn_.forces.flow.fluid().map(|f| f.check(dyn_.dt)) {
         return Err(Error::BlowUp {
             step: sys.step,
             message: why,

@@ -162,7 +162,13 @@ impl System {
     /// The paper's initial state: `counts[k]` disks of species k at uniformly random positions
     /// in `cell` (overlaps allowed), at rest, from the ChaCha8 stream of `seed`. With walls the
     /// centres keep a radius from each wall.
-    pub fn random(cell: Cell, species: Vec<Species>, counts: &[usize], seed: u64) -> System {
+    pub fn random(
+        cell: Cell,
+        species: Vec<Species>,
+        counts: &[usize],
+        seed: u64,
+        tuning: &Tuning,
+    ) -> System {
         let mut sys = System::new(cell, species);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (lx, ly) = (sys.cell.lx, sys.cell.ly);
@@ -181,7 +187,7 @@ impl System {
         }
         // Number the disks along a Z-order (Morton) curve over squares of side 4, so that
         // neighbours in space are mostly neighbours in memory at any system size.
-        let side = Tuning::default().order_square;
+        let side = tuning.order_square;
         placed.sort_by_key(|&(_, x, y)| morton_key(Vec2::new(x, y), side));
         for (k, x, y) in placed {
             sys.push(k, Vec2::new(x, y), Vec2::zeros());
@@ -382,7 +388,7 @@ impl System {
         for (k, &id) in self.id.iter().enumerate() {
             order[id as usize] = k as u32;
         }
-        self.reorder(&order, &Tuning::default());
+        self.reorder(&order, &Tuning::SERIAL);
     }
 
     /// Number of particles.
