@@ -20,9 +20,7 @@ fn main() {
     let cache = (args.iter()).find_map(|a| a.strip_prefix("state=").map(std::path::PathBuf::from));
     let make = || lanes::bench::warm_up(&cfg, &lanes::bench::bench_state(&cfg).unwrap(), 500);
     let mut state = match &cache {
-        Some(p) if p.exists() => {
-            lanes::io::initial::read_checkpoint(p, cfg.system.boundary).unwrap()
-        }
+        Some(p) if p.exists() => lanes::initial::read_checkpoint(p, cfg.system.boundary).unwrap(),
         Some(p) => {
             let s = make().unwrap();
             lanes::io::write_state(&s, p).unwrap();

@@ -14,7 +14,7 @@
 //! A LAMMPS data file of the same state, `checkpoint.data`, is written just before the JSON
 //! file (for LAMMPS's `read_data`; the resume reads only the JSON file). Version 1 was the
 //! state alone (a [`System`] in id order): such a file is still read as an initial state
-//! ([`crate::io::initial::read_checkpoint`]) but cannot be resumed.
+//! ([`crate::initial::read_checkpoint`]) but cannot be resumed.
 
 use crate::boundary::Vec2;
 use crate::error::{Error, Result};

@@ -372,8 +372,10 @@ impl Default for OutputConfig {
 }
 
 impl Config {
-    /// Parse a TOML text (`source_name` names it in errors), apply `key=value` overrides, validate.
-    pub fn from_toml_str(text: &str, source_name: &str, overrides: &[String]) -> Result<Config> {
+    /// Parse a TOML text (`source_name` names it in errors), apply `key=value` overrides and
+    /// check the keys ([`check_keys`](Self::check_keys)); `Config::from_toml_str` (in
+    /// [`crate::recipe`], which builds the components) also checks what needs them.
+    pub fn parse_toml(text: &str, source_name: &str, overrides: &[String]) -> Result<Config> {
         // The file alone first, so that its errors carry a line number.
         let located = |e: toml::de::Error| {
             let line = e.span().map(|s| {
@@ -448,19 +450,8 @@ impl Config {
             }
             cfg.fluid.shear_rate = 2.0 * u / cfg.system.box_size[1];
         }
-        cfg.validate()?;
+        cfg.check_keys()?;
         Ok(cfg)
-    }
-
-    /// Read a config file, or the embedded default when `path` is None.
-    pub fn load(path: Option<&std::path::Path>, overrides: &[String]) -> Result<Config> {
-        match path {
-            None => Config::from_toml_str(DEFAULT_TOML, "default config", overrides),
-            Some(p) => {
-                let text = crate::io::text::read_text(p)?;
-                Config::from_toml_str(&text, &p.display().to_string(), overrides)
-            }
-        }
     }
 
     /// The resolved config as TOML (with `max_velocity` set, the derived `shear_rate` is left out
@@ -569,8 +560,28 @@ impl Config {
             .and_then(toml::Value::as_table)
     }
 
-    /// Check every range; the first violation is returned.
-    pub fn validate(&self) -> Result<()> {
+    /// Check every key's range, the first violation returned: what the config can tell
+    /// without building a component (the flow's and the contact law's own tables, a solved
+    /// fluid's grid and the time step against the disks are checked by [`Config::validate`],
+    /// which builds them).
+    pub fn check_keys(&self) -> Result<()> {
+        self.check_species()?;
+        self.check_system()?;
+        self.check_contact()?;
+        self.check_fluid()?;
+        self.check_preparation()?;
+        self.check_run_and_output()?;
+        self.check_geometry()
+    }
+
+    /// A pure solved fluid: no disks (area fraction 0) in a solved flow.
+    pub fn is_pure_fluid(&self) -> bool {
+        self.system.area_fraction == 0.0
+            && crate::flow::lookup(&self.fluid.flow).is_some_and(|f| f.solved)
+    }
+
+    /// The species table: one to [`crate::system::MAX_SPECIES`], positive ratios and masses.
+    fn check_species(&self) -> Result<()> {
         let positive = |key: &str, v: f64| -> Result<()> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -599,11 +610,22 @@ impl Config {
                 positive(&format!("species.{k}.mass"), m)?;
             }
         }
+        Ok(())
+    }
+
+    /// The box, the area fraction and the mass exponent.
+    fn check_system(&self) -> Result<()> {
+        let positive = |key: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(key, v, "must be a finite number > 0"))
+            }
+        };
         positive("system.box[0]", self.system.box_size[0])?;
         positive("system.box[1]", self.system.box_size[1])?;
         let c = self.system.area_fraction;
-        let pure_fluid =
-            c == 0.0 && crate::flow::lookup(&self.fluid.flow).is_some_and(|f| f.solved);
+        let pure_fluid = self.is_pure_fluid();
         if !(pure_fluid || (c.is_finite() && c > 0.0 && c < 0.9069)) {
             return Err(Error::config(
                 "system.area_fraction",
@@ -618,6 +640,18 @@ impl Config {
                 "must be finite (2 for disks, 3 for spheres)",
             ));
         }
+        Ok(())
+    }
+
+    /// The contact law's name, restitution and stiffness.
+    fn check_contact(&self) -> Result<()> {
+        let positive = |key: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(key, v, "must be a finite number > 0"))
+            }
+        };
         let e = self.contact.restitution;
         if !(e > 0.0 && e <= 1.0) {
             return Err(Error::config(
@@ -626,6 +660,28 @@ impl Config {
                 "must lie in (0, 1]",
             ));
         }
+        let laws = crate::model::contact::law_names();
+        if !laws.contains(&self.contact.law.as_str()) {
+            let names: Vec<String> = laws.iter().map(|l| format!("\"{l}\"")).collect();
+            return Err(Error::config(
+                "contact.law",
+                format!("\"{}\"", self.contact.law),
+                format!("must be one of {}", names.join(", ")),
+            ));
+        }
+        positive("contact.stiffness", self.contact.stiffness)?;
+        Ok(())
+    }
+
+    /// The viscosity, shear rate, time step, skin, the flow's name and boundaries, and the solved fluid's keys only for a solved fluid.
+    fn check_fluid(&self) -> Result<()> {
+        let positive = |key: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(key, v, "must be a finite number > 0"))
+            }
+        };
         let eta = self.fluid.viscosity;
         if !(eta.is_finite() && eta >= 0.0) {
             return Err(Error::config(
@@ -671,16 +727,6 @@ impl Config {
                 ),
             ));
         }
-        let laws = crate::model::contact::law_names();
-        if !laws.contains(&self.contact.law.as_str()) {
-            let names: Vec<String> = laws.iter().map(|l| format!("\"{l}\"")).collect();
-            return Err(Error::config(
-                "contact.law",
-                format!("\"{}\"", self.contact.law),
-                format!("must be one of {}", names.join(", ")),
-            ));
-        }
-        positive("contact.stiffness", self.contact.stiffness)?;
         let f = &self.fluid;
         if !flow.solved {
             let set = [
@@ -714,11 +760,18 @@ impl Config {
                 ));
             }
         }
-        // Builds the flow: its own table, a solved fluid's grid, density and stability limits
-        // are checked there.
-        crate::recipe::flow(self, &crate::recipe::cell(self))?;
-        // And the contact law (its own table checked by it).
-        crate::recipe::contacts(self, e, &crate::recipe::species(self))?;
+        Ok(())
+    }
+
+    /// The preparation's restitution, times and time step.
+    fn check_preparation(&self) -> Result<()> {
+        let positive = |key: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::config(key, v, "must be a finite number > 0"))
+            }
+        };
         let p = &self.preparation;
         if !(p.damped_restitution > 0.0 && p.damped_restitution <= 1.0) {
             return Err(Error::config(
@@ -745,6 +798,11 @@ impl Config {
             ));
         }
         positive("preparation.dt", p.dt)?;
+        Ok(())
+    }
+
+    /// The run's length and the outputs' intervals.
+    fn check_run_and_output(&self) -> Result<()> {
         if !(self.run.strain.is_finite() && self.run.strain >= 0.0) {
             return Err(Error::config(
                 "run.strain",
@@ -770,6 +828,11 @@ impl Config {
                 "must lie in (0, 1]",
             ));
         }
+        Ok(())
+    }
+
+    /// The box against the biggest disks, and the disk count against memory and zero.
+    fn check_geometry(&self) -> Result<()> {
         // Geometry checks that need the scaled radii.
         let radii = self.scaled_radii();
         let r_max = radii.iter().cloned().fold(0.0, f64::max);
@@ -786,6 +849,7 @@ impl Config {
                 ));
             }
         }
+        let (c, pure_fluid) = (self.system.area_fraction, self.is_pure_fluid());
         let n = self.disk_count();
         if let Err(why) = crate::system::memory_for(n) {
             return Err(Error::config(
@@ -805,9 +869,6 @@ impl Config {
                 c,
                 "places no disk in this box; raise it or enlarge the box",
             ));
-        }
-        if !pure_fluid {
-            crate::recipe::check_config_time_steps(self)?;
         }
         Ok(())
     }

@@ -70,8 +70,8 @@ fn default_config(overrides: &[&str]) -> Config {
 }
 
 /// How the default config reads a state file (made once: the targets call it per input).
-fn default_fit() -> &'static crate::io::initial::Fit {
-    static FIT: OnceLock<crate::io::initial::Fit> = OnceLock::new();
+fn default_fit() -> &'static crate::initial::Fit {
+    static FIT: OnceLock<crate::initial::Fit> = OnceLock::new();
     FIT.get_or_init(|| crate::recipe::fit(&default_config(&[])))
 }
 
@@ -89,7 +89,7 @@ pub fn config(text: &str) -> Result<()> {
 pub fn data(bytes: &[u8]) -> Result<()> {
     let path = input("input.data", bytes);
     let fit = default_fit();
-    let sys = one_line("data", crate::io::initial_state(&path, fit))?;
+    let sys = one_line("data", crate::initial::initial_state(&path, fit))?;
     valid("data", &sys);
     Ok(())
 }
@@ -98,7 +98,7 @@ pub fn data(bytes: &[u8]) -> Result<()> {
 pub fn dump(bytes: &[u8]) -> Result<()> {
     let path = input("input.lammpstrj", bytes);
     let fit = default_fit();
-    let initial = one_line("dump", crate::io::initial_state(&path, fit));
+    let initial = one_line("dump", crate::initial::initial_state(&path, fit));
     if let Ok(sys) = &initial {
         valid("dump", sys);
     }

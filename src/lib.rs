@@ -18,9 +18,9 @@
 //! let config = Config::load(None, &set)?; // the embedded default with overrides
 //! let state = lanes::recipe::prepare(&config)?; // random start, damped and elastic relaxation
 //! let before = lanes::analysis::delta(&state);
-//! let mut health = lanes::observe::Health::new(None); // stops a run that blows up
 //! let mut sim = lanes::recipe::production(&config, state).unwrap();
-//! sim.observe(lanes::observe::Trigger::Always, &mut health);
+//! let health = lanes::observe::Health::new(None); // stops a run that blows up
+//! sim.observe(lanes::observe::Trigger::Always, Box::new(health));
 //! sim.run(200)?;
 //! let after = lanes::analysis::delta(&sim.state);
 //! assert!(before.is_finite() && after.is_finite());
@@ -37,6 +37,7 @@ pub mod error;
 pub mod flow;
 pub mod fluid;
 pub mod fuzzing;
+pub mod initial;
 pub mod integrate;
 pub mod io;
 pub mod lammps;

@@ -14,6 +14,43 @@ use crate::observe::{Health, LastGood, Trigger};
 use crate::simulation::Simulation;
 use crate::system::{Species, System};
 
+/// Loading a config whole: its keys checked, then the components it names built once, so that
+/// what only they can check (a flow's or a contact law's own table, a solved fluid's grid and
+/// limits, the time step against the disks) is refused at load, naming the key.
+impl Config {
+    /// Check every range and build the components; the first violation is returned.
+    pub fn validate(&self) -> Result<()> {
+        self.check_keys()?;
+        // The flow: its own table, a solved fluid's grid, density and stability limits.
+        flow(self, &cell(self))?;
+        // The contact law (its own table checked by it).
+        contacts(self, self.contact.restitution, &species(self))?;
+        if !self.is_pure_fluid() {
+            check_config_time_steps(self)?;
+        }
+        Ok(())
+    }
+
+    /// Parse a TOML text (`source_name` names it in errors), apply `key=value` overrides,
+    /// validate.
+    pub fn from_toml_str(text: &str, source_name: &str, overrides: &[String]) -> Result<Config> {
+        let config = Config::parse_toml(text, source_name, overrides)?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Read a config file, or the embedded default when `path` is None; validate.
+    pub fn load(path: Option<&std::path::Path>, overrides: &[String]) -> Result<Config> {
+        match path {
+            None => Config::from_toml_str(crate::config::DEFAULT_TOML, "default config", overrides),
+            Some(p) => {
+                let text = crate::io::text::read_text(p)?;
+                Config::from_toml_str(&text, &p.display().to_string(), overrides)
+            }
+        }
+    }
+}
+
 /// The species table of a config (radii scaled to a number-mean radius of 1).
 pub fn species(config: &Config) -> Vec<Species> {
     let radii = config.scaled_radii();
@@ -48,9 +85,9 @@ pub fn random_state(config: &Config) -> System {
     )
 }
 
-/// How a state read from a file is fitted to the config (see [`crate::io::initial::Fit`]).
-pub fn fit(config: &Config) -> crate::io::initial::Fit {
-    crate::io::initial::Fit {
+/// How a state read from a file is fitted to the config (see [`crate::initial::Fit`]).
+pub fn fit(config: &Config) -> crate::initial::Fit {
+    crate::initial::Fit {
         species: species(config),
         fixed_mass: config.species.iter().map(|s| s.mass).collect(),
         mass_exponent: config.system.mass_exponent,
@@ -185,18 +222,18 @@ pub fn dynamics(config: &Config, sys: &mut System, stage: Stage) -> Result<Dynam
 }
 
 /// A simulation of one stage of `config` from `sys` (the integrator set up).
-pub fn simulation<'o>(config: &Config, mut sys: System, stage: Stage) -> Result<Simulation<'o>> {
+pub fn simulation(config: &Config, mut sys: System, stage: Stage) -> Result<Simulation> {
     let d = dynamics(config, &mut sys, stage)?;
     Ok(Simulation::new(sys, d, integrator(config.integrator.kind)))
 }
 
 /// The production a checkpoint (read from `path`) holds, made from `config` and continued
 /// from where the checkpoint was written (see [`Simulation::restored`]).
-pub fn restored<'o>(
+pub fn restored(
     config: &Config,
     body: &crate::checkpoint::Body,
     path: &std::path::Path,
-) -> Result<Simulation<'o>> {
+) -> Result<Simulation> {
     let mut state = body.system(path)?;
     let cell = state.cell.clone();
     let d = dynamics(config, &mut state, Stage::production(config, body.steps))?;
@@ -206,7 +243,7 @@ pub fn restored<'o>(
 }
 
 /// The production of `config` from `sys`, as long as the config's run.
-pub fn production<'o>(config: &Config, sys: System) -> Result<Simulation<'o>> {
+pub fn production(config: &Config, sys: System) -> Result<Simulation> {
     simulation(
         config,
         sys,
@@ -365,28 +402,28 @@ pub fn run_stage_keeping(
         false => ("preparation.dt", 0.0),
     };
     if let Err(e) = check_time_step(key, config.integrator.dt, &sim.state, &sim.dynamics, eta) {
-        *sys = sim.detach().state;
+        *sys = sim.state;
         return Err(e);
     }
-    let mut health = Health::new(None);
-    let mut kept = LastGood::new(&sim.state);
-    sim.observe(Trigger::Always, &mut health);
-    if last_good.is_some() {
-        sim.observe(Trigger::Every(100), &mut kept);
+    sim.observe(Trigger::Always, Box::new(Health::new(None)));
+    if let Some(path) = last_good {
+        let kept = LastGood::new(&sim.state, path);
+        sim.observe(Trigger::Every(100), Box::new(kept));
     }
     let outcome = sim.run(stage.steps);
-    *sys = sim.detach().state;
-    match (outcome, last_good) {
-        (Err(Error::BlowUp { step, message }), Some(path)) => {
-            crate::io::write_state(&kept.state, path)?;
-            Err(Error::BlowUp {
-                step,
-                message: format!(
-                    "{message} (in the preparation); last good state (step {}) written to {}",
-                    kept.state.step,
-                    path.display()
-                ),
-            })
+    let kept = match &outcome {
+        Err(Error::BlowUp { .. }) => Some(sim.keep_after_blow_up()),
+        _ => None,
+    };
+    *sys = sim.state;
+    match (outcome, kept) {
+        (Err(Error::BlowUp { step, message }), Some(kept)) => {
+            let kept = kept?;
+            let message = match kept.is_empty() {
+                true => message,
+                false => format!("{message} (in the preparation); {}", kept.join("; ")),
+            };
+            Err(Error::BlowUp { step, message })
         }
         (outcome, _) => outcome,
     }

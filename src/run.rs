@@ -11,15 +11,11 @@
 use crate::analysis;
 use crate::config::Config;
 use crate::error::{Error, Result};
-use crate::flow::Flow;
 use crate::io::folder::{Existing, Folder, Kind, Status, from_record, record_of};
 use crate::io::write_atomic;
-use crate::observe::{
-    FluidRecorder, FluidSummary, Health, LastGood, ProfileAccumulator, Sampler, Snapshots,
-    Trajectory, Trigger,
-};
+use crate::observe::{FluidSummary, Report, Setup, Trigger};
 use crate::recipe::{self, Stage};
-use crate::simulation::CheckpointPlan;
+use crate::simulation::{CheckpointPlan, Simulation};
 use crate::system::System;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -86,13 +82,6 @@ pub const KIND: Kind = Kind {
     hint: ", --resume DIR to continue that run",
 };
 
-/// The files a run appends to, continued by a resumed run.
-const APPENDED: [&str; 3] = [
-    "timeseries.csv",
-    "trajectory.lammpstrj",
-    "fluid_timeseries.csv",
-];
-
 /// `lanes run`'s own fields of `run.json` (beside its status and the files it wrote): what
 /// `--resume` needs to start the run again when it was killed before its first checkpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,7 +126,7 @@ pub fn execute(config: &Config, start: Start, opts: &RunOptions) -> Result<Summa
         Start::Prepare => (None, false),
     };
     let start = match start {
-        Start::File(p) => Start::State(Box::new(crate::io::initial_state(
+        Start::File(p) => Start::State(Box::new(crate::initial::initial_state(
             &p,
             &recipe::fit(config),
         )?)),
@@ -221,7 +210,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Option<(Summary, Option<u64>
     // Temporaries of the killed process that nothing continues (a checkpoint or a picture being
     // written); the appended files' temporaries are continued from the checkpoint's marks.
     for name in folder.written() {
-        if !APPENDED.contains(&name.as_str()) {
+        if !crate::observe::appended().any(|a| a == name) {
             crate::io::folder::remove_if_there(&crate::io::temp_name(&dir.join(&name)))?;
         }
     }
@@ -251,7 +240,7 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Option<(Summary, Option<u64>
                         "changed since the run started from it (CRC-32)",
                     ));
                 }
-                let sys = crate::io::initial_state(&f.path, &recipe::fit(&config))?;
+                let sys = crate::initial::initial_state(&f.path, &recipe::fit(&config))?;
                 From::Start(Start::State(Box::new(sys)))
             }
             (None, _) => From::Start(Start::Prepare),
@@ -296,53 +285,18 @@ enum From {
 }
 
 /// The preparation (or the given state, or the checkpoint's), then the production as a
-/// [`crate::simulation::Simulation`] with its observers (health check, time series, last good
-/// state, trajectory, snapshots, a solved fluid's record) and checkpoints, then the final
-/// files, on the calling thread.
+/// [`crate::simulation::Simulation`] with the observers of [`crate::observe::REGISTRY`] and
+/// checkpoints, then the final files, on the calling thread.
 fn produce(config: &Config, from: From, opts: &RunOptions, folder: &Folder) -> Result<Summary> {
     let dir = &opts.out_dir;
     let t0 = Instant::now();
     let steps = config.production_steps();
-    let gdot = config.fluid.shear_rate;
     let checkpoint_path = folder.file("checkpoint.json")?;
     folder.file("checkpoint.data")?;
     let stop_path = folder.file(STOP_CHECKPOINT)?;
     folder.file("stop_checkpoint.data")?;
-    let last_good_path = folder.file("last_good_state.json")?;
-    folder.file("last_good_state.data")?;
-    let (mut sim, record, k0, preparation_seconds) = match &from {
-        From::Start(start) => {
-            let sys = match start {
-                Start::Prepare => recipe::prepare_keeping(config, Some(&last_good_path))
-                    .map_err(|e| stopped_in_preparation(e, dir))?,
-                Start::State(s) => (**s).clone(),
-                Start::File(_) => unreachable!("read by execute"),
-            };
-            let preparation_seconds = t0.elapsed().as_secs_f64();
-            let sim = recipe::simulation(config, sys, Stage::production(config, steps))?;
-            let eta = config.fluid.viscosity;
-            let dt = config.integrator.dt;
-            recipe::check_time_step("integrator.dt", dt, &sim.state, &sim.dynamics, eta)?;
-            let (sys, d) = (&sim.state, &sim.dynamics);
-            // A blow-up is an overlap deeper than the smaller diameter (a disk wholly inside a
-            // bigger one, or two equal disks past each other's centre: the contact law no
-            // longer describes them), or than the deepest overlap of the starting state if
-            // that is deeper. Overlaps of about the smaller radius are the model's own: the
-            // elastic preparation stage leaves up to 1.08 radii (a 50 x 50 box, seed 4), and
-            // hard collisions at gdot = 0.04 reach 1.01 radii and part again as any other.
-            let overlap_limit = Some(d.forces.stats.max_overlap_ratio.max(2.0));
-            let v_scale = (0..sys.len())
-                .map(|i| {
-                    crate::flow::max_velocity_x(d.forces.flow.as_ref(), sys.pos[i].y, sys.time)
-                })
-                .fold(0.0, f64::max)
-                .max(1e-12);
-            let record = Record {
-                overlap_limit,
-                v_scale,
-            };
-            (sim, record, 0, preparation_seconds)
-        }
+    let (mut sim, record, k0) = match &from {
+        From::Start(start) => fresh_production(config, start, folder, dir)?,
         From::Checkpoint(body) => {
             let checkpoint_path = body_path(dir);
             if body.steps != steps {
@@ -355,43 +309,18 @@ fn produce(config: &Config, from: From, opts: &RunOptions, folder: &Folder) -> R
                 .map_err(|e| crate::checkpoint::bad(&checkpoint_path, e))?;
             let sim = recipe::restored(config, body, &checkpoint_path)?;
             recipe::check_speeds("integrator.dt", config.integrator.dt, &sim.state)?;
-            // The preparation was another process's.
-            (sim, record, body.step, 0.0)
+            (sim, record, body.step)
         }
     };
-    let out = &config.output;
-    let window_start = steps - ((steps as f64 * out.profile_window) as u64).min(steps);
-    let mut health = Health::new(record.overlap_limit);
-    let mut sampler = Sampler::new(
-        folder.file("timeseries.csv")?,
-        gdot,
-        window_start,
-        progress_bar(opts.progress, steps),
-    );
-    let mut last_good = LastGood::new(&sim.state);
-    let mut trajectory = Trajectory::new(folder.file("trajectory.lammpstrj")?);
-    let mut snapshots = Snapshots::new(folder.clone(), gdot, record.v_scale);
-    let solved = sim.dynamics.forces.flow.fluid().is_some();
-    let mut fluid = match solved {
-        true => Some(FluidRecorder::new(
-            folder.file("fluid_timeseries.csv")?,
-            steps / 2,
-        )),
-        false => None,
+    let preparation_seconds = match &from {
+        From::Start(_) => t0.elapsed().as_secs_f64(),
+        // The preparation was another process's.
+        From::Checkpoint(_) => 0.0,
     };
-    sim.observe(Trigger::Always, &mut health);
-    sim.observe(Trigger::EveryAndLast(out.sample_every), &mut sampler);
-    sim.observe(Trigger::EveryAndLast(out.sample_every), &mut last_good);
-    sim.observe(Trigger::EveryAndLast(out.trajectory_every), &mut trajectory);
-    if out.pictures {
-        sim.observe(Trigger::Always, &mut snapshots);
-    }
-    if let Some(f) = fluid.as_mut() {
-        sim.observe(Trigger::EveryAndLast(out.sample_every), f);
-    }
+    observe_production(&mut sim, config, &record, opts, folder)?;
     // With output.checkpoint_every = 0 the plan never fires: only a stop writes one.
     sim.checkpoint(CheckpointPlan {
-        trigger: Trigger::Every(out.checkpoint_every),
+        trigger: Trigger::Every(config.output.checkpoint_every),
         path: checkpoint_path.clone(),
         stop_path: stop_path.clone(),
         config: config.to_toml(),
@@ -403,113 +332,149 @@ fn produce(config: &Config, from: From, opts: &RunOptions, folder: &Folder) -> R
         From::Checkpoint(body) => sim.resume(body, &body_path(dir)),
     };
     let run_seconds = t_run.elapsed().as_secs_f64();
-    let sim = sim.detach();
     if let Err(e) = outcome {
-        return Err(match e {
-            Error::BlowUp { step, message } => {
-                let path = last_good_path;
-                crate::io::write_state(&last_good.state, &path)?;
-                Error::BlowUp {
-                    step,
-                    message: format!(
-                        "{message}; last good state (step {}) written to {}",
-                        last_good.state.step,
-                        path.display()
-                    ),
-                }
-            }
-            Error::Stopped { signal, message } => Error::Stopped {
-                signal,
-                message: format!(
-                    "{message}, checkpoint written; `lanes run --resume {}` continues",
-                    shell_word(dir)
-                ),
-            },
-            other => other,
-        });
+        return Err(failed(e, &mut sim, dir));
     }
-    let (sys, d) = (&sim.state, &sim.dynamics);
-    let flow = d.forces.flow.as_ref();
     folder.file("final_state.data")?;
-    crate::io::write_state(sys, &folder.file("final_state.json")?)?;
-    write_atomic(
-        &folder.file("profiles.csv")?,
-        sampler
-            .profiles
-            .csv(sys, flow, config.fluid.viscosity)
-            .as_bytes(),
-    )?;
-    let fluid_summary = match (fluid.as_ref(), flow.fluid()) {
-        (Some(rec), Some(f)) => {
-            let (csv, summary) = rec.finish(f);
-            write_atomic(&folder.file("fluid_profile.csv")?, csv.as_bytes())?;
-            if out.pictures {
-                fluid_pictures(sys, f, &summary, gdot, folder)?;
-            }
-            Some(summary)
-        }
-        _ => None,
-    };
-    let first = sampler.first.expect("the sampler begins with the run");
-    let delta_series = &sampler.delta_series;
-    if out.pictures {
-        snapshots.draw(sys, "snapshot_final.png")?;
-        profile_pictures(&sampler.profiles, sys, flow, folder)?;
-        crate::plot::lines(
-            &folder.file("delta.png")?,
-            "segregation parameter",
-            "gdot t",
-            "delta",
-            &[crate::plot::Series {
-                label: String::new(),
-                points: delta_series,
-            }],
-        )?;
-    }
-    let (zeta, zeta_paper) = analysis::zeta_both(sys, gdot, config.fluid.viscosity);
-    let window_deltas = &sampler.window_deltas;
-    let summary = Summary {
-        n_particles: sys.len(),
-        n_per_species: sys
-            .species
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                (
-                    s.name.clone(),
-                    sys.kind.iter().filter(|&&x| x as usize == k).count(),
-                )
-            })
-            .collect(),
-        integrator: format!("{:?}", config.integrator.kind).to_lowercase(),
-        dt: config.integrator.dt,
-        steps,
-        strain: gdot * sys.time,
-        delta_initial: first.delta,
-        delta_final: delta_series.last().map(|p| p.1).unwrap_or(first.delta),
-        delta_final_window_mean: if window_deltas.is_empty() {
-            f64::NAN
-        } else {
-            window_deltas.iter().sum::<f64>() / window_deltas.len() as f64
-        },
-        zeta,
-        zeta_paper,
-        preparation_seconds,
-        wall_seconds: t0.elapsed().as_secs_f64(),
-        particle_steps_per_second: if run_seconds > 0.0 {
-            sys.len() as f64 * (steps - k0) as f64 / run_seconds
-        } else {
-            0.0
-        },
-        neighbor_builds: d.forces.list.builds,
-        max_overlap_ratio: health.max_overlap,
-        fluid: fluid_summary,
-    };
+    crate::io::write_state(&sim.state, &folder.file("final_state.json")?)?;
+    let report = sim.finish()?;
+    let mut summary = summarize(config, &sim, report, (steps - k0) as f64 / run_seconds);
+    (summary.preparation_seconds, summary.wall_seconds) =
+        (preparation_seconds, t0.elapsed().as_secs_f64());
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::io(dir, e))?;
     // The stop's checkpoint goes: the finished folder is the uninterrupted run's.
     crate::checkpoint::remove(&stop_path)?;
     write_atomic(&folder.file("summary.json")?, json.as_bytes())?;
     Ok(summary)
+}
+
+/// A production from its start: the preparation (or the given state), the time step checked
+/// on the start state, and what the run's checkpoints record of it.
+fn fresh_production(
+    config: &Config,
+    start: &Start,
+    folder: &Folder,
+    dir: &Path,
+) -> Result<(Simulation, Record, u64)> {
+    // The preparation keeps its last good state where the production's goes (see LastGood).
+    let last_good_path = folder.file("last_good_state.json")?;
+    folder.file("last_good_state.data")?;
+    let sys = match start {
+        Start::Prepare => recipe::prepare_keeping(config, Some(&last_good_path))
+            .map_err(|e| stopped_in_preparation(e, dir))?,
+        Start::State(s) => (**s).clone(),
+        Start::File(_) => unreachable!("read by execute"),
+    };
+    let steps = config.production_steps();
+    let sim = recipe::simulation(config, sys, Stage::production(config, steps))?;
+    let (eta, dt) = (config.fluid.viscosity, config.integrator.dt);
+    recipe::check_time_step("integrator.dt", dt, &sim.state, &sim.dynamics, eta)?;
+    let (sys, d) = (&sim.state, &sim.dynamics);
+    // A blow-up is an overlap deeper than the smaller diameter (a disk wholly inside a
+    // bigger one, or two equal disks past each other's centre: the contact law no
+    // longer describes them), or than the deepest overlap of the starting state if
+    // that is deeper. Overlaps of about the smaller radius are the model's own: the
+    // elastic preparation stage leaves up to 1.08 radii (a 50 x 50 box, seed 4), and
+    // hard collisions at gdot = 0.04 reach 1.01 radii and part again as any other.
+    let overlap_limit = Some(d.forces.stats.max_overlap_ratio.max(2.0));
+    let flow = d.forces.flow.as_ref();
+    let v_scale = (0..sys.len())
+        .map(|i| crate::flow::max_velocity_x(flow, sys.pos[i].y, sys.time))
+        .fold(0.0, f64::max)
+        .max(1e-12);
+    let record = Record {
+        overlap_limit,
+        v_scale,
+    };
+    Ok((sim, record, 0))
+}
+
+/// Give the production the registry's observers, built for this run.
+fn observe_production(
+    sim: &mut Simulation,
+    config: &Config,
+    record: &Record,
+    opts: &RunOptions,
+    folder: &Folder,
+) -> Result<()> {
+    let (out, steps) = (&config.output, config.production_steps());
+    let setup = Setup {
+        folder,
+        state: &sim.state,
+        solved: sim.dynamics.forces.flow.fluid().is_some(),
+        steps,
+        shear_rate: config.fluid.shear_rate,
+        viscosity: config.fluid.viscosity,
+        sample_every: out.sample_every,
+        trajectory_every: out.trajectory_every,
+        pictures: out.pictures,
+        window_start: steps - ((steps as f64 * out.profile_window) as u64).min(steps),
+        overlap_limit: record.overlap_limit,
+        v_scale: record.v_scale,
+        progress: opts.progress,
+    };
+    for (trigger, observer) in crate::observe::build(&setup)? {
+        sim.observe(trigger, observer);
+    }
+    Ok(())
+}
+
+/// The error of a production that did not complete, with what the user has: after a blow-up
+/// what the observers kept, after a stop the command that continues.
+fn failed(e: Error, sim: &mut Simulation, dir: &Path) -> Error {
+    match e {
+        Error::BlowUp { step, message } => match sim.keep_after_blow_up() {
+            Ok(kept) => Error::BlowUp {
+                step,
+                message: std::iter::once(message)
+                    .chain(kept)
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            },
+            Err(e) => e,
+        },
+        Error::Stopped { signal, message } => Error::Stopped {
+            signal,
+            message: format!(
+                "{message}, checkpoint written; `lanes run --resume {}` continues",
+                shell_word(dir)
+            ),
+        },
+        other => other,
+    }
+}
+
+/// The summary of a completed production from the observers' report, its run's steps per
+/// second `steps_per_second` (the timing of the whole left for the caller to set).
+fn summarize(config: &Config, sim: &Simulation, report: Report, steps_per_second: f64) -> Summary {
+    let (sys, d) = (&sim.state, &sim.dynamics);
+    let gdot = config.fluid.shear_rate;
+    let (zeta, zeta_paper) = analysis::zeta_both(sys, gdot, config.fluid.viscosity);
+    let count = |k: usize| sys.kind.iter().filter(|&&x| x as usize == k).count();
+    Summary {
+        n_particles: sys.len(),
+        n_per_species: (sys.species.iter().enumerate())
+            .map(|(k, s)| (s.name.clone(), count(k)))
+            .collect(),
+        integrator: format!("{:?}", config.integrator.kind).to_lowercase(),
+        dt: config.integrator.dt,
+        steps: config.production_steps(),
+        strain: gdot * sys.time,
+        delta_initial: report.delta_initial,
+        delta_final: report.delta_final,
+        delta_final_window_mean: report.delta_final_window_mean,
+        zeta,
+        zeta_paper,
+        preparation_seconds: 0.0,
+        wall_seconds: 0.0,
+        particle_steps_per_second: match steps_per_second.is_finite() {
+            true => sys.len() as f64 * steps_per_second,
+            false => 0.0,
+        },
+        neighbor_builds: d.forces.list.builds,
+        max_overlap_ratio: report.max_overlap_ratio,
+        fluid: report.fluid,
+    }
 }
 
 /// A stop during the preparation (no checkpoint yet): the message that says a resume starts
@@ -537,149 +502,4 @@ pub fn shell_word(p: &Path) -> String {
         true => s,
         false => format!("'{}'", s.replace('\'', "'\\''")),
     }
-}
-
-/// A solved fluid's pictures: `snapshot_fluid.png`, the final configuration over the fluid's
-/// speed (the paper's Fig. 8), and `fluid_profile.png`, the mean profile of the last half against
-/// the laminar one and the parabolic fit (Fig. 9).
-fn fluid_pictures(
-    sys: &System,
-    f: &dyn crate::flow::Fluid,
-    summary: &FluidSummary,
-    gdot: f64,
-    folder: &Folder,
-) -> Result<()> {
-    let ns = f.grid();
-    let (nx, ny, h) = (ns.params.nx, ns.params.ny, ns.params.h);
-    let speed: Vec<f64> = (0..ny)
-        .flat_map(|j| (0..nx).map(move |i| (i, j)))
-        .map(|(i, j)| {
-            let x = crate::boundary::Vec2::new((i as f64 + 0.5) * h, (j as f64 + 0.5) * h);
-            ns.velocity_at(x).norm()
-        })
-        .collect();
-    let max = speed.iter().cloned().fold(0.0, f64::max);
-    let field = crate::plot::Field {
-        nx,
-        ny,
-        values: &speed,
-        max,
-    };
-    let title = format!(
-        "gdot*t = {:.1}   Re = {:.0}   fluid speed (white 0, blue {:.3})",
-        gdot * sys.time,
-        f.reynolds(),
-        max
-    );
-    let path = folder.file("snapshot_fluid.png")?;
-    crate::plot::snapshot_on(sys, &path, 800, max.max(1e-12), &title, Some(&field))?;
-    let csv = crate::io::text::read_text(&folder.file("fluid_profile.csv")?)?;
-    let rows: Vec<Vec<f64>> = (csv.lines().skip(1))
-        .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
-        .collect();
-    let col = |k: usize| -> Vec<(f64, f64)> { rows.iter().map(|r| (r[0], r[k])).collect() };
-    let (measured, laminar, fit) = (col(1), col(3), col(4));
-    let series = |label: &str, points| crate::plot::Series {
-        label: label.into(),
-        points,
-    };
-    crate::plot::points_and_lines(
-        &folder.file("fluid_profile.png")?,
-        &format!(
-            "fluid velocity profile, last half (flattening {:.3}, flow rate {:.3} of laminar {:.3})",
-            summary.flattening, summary.flow_rate, summary.flow_rate_pure
-        ),
-        "y",
-        "u_x",
-        &[series("with disks", &measured)],
-        &[
-            series("laminar, pure fluid", &laminar),
-            series("parabolic fit", &fit),
-        ],
-    )
-}
-
-/// profiles.png (area fractions against y) and velocity.png (mean v_x of the disks against u(y)).
-fn profile_pictures(
-    p: &ProfileAccumulator,
-    sys: &System,
-    flow: &dyn Flow,
-    folder: &Folder,
-) -> Result<()> {
-    let n = p.samples.max(1) as f64;
-    let ys: Vec<f64> = (0..p.vx_sum.len())
-        .map(|k| (k as f64 + 0.5) * p.height)
-        .collect();
-    let mut curves: Vec<(String, Vec<(f64, f64)>)> = sys
-        .species
-        .iter()
-        .zip(&p.area_fraction)
-        .map(|(s, a)| {
-            (
-                format!("a_{}", s.name),
-                ys.iter().zip(a).map(|(y, v)| (*y, v / n)).collect(),
-            )
-        })
-        .collect();
-    let total: Vec<(f64, f64)> = (0..ys.len())
-        .map(|k| (ys[k], p.area_fraction.iter().map(|a| a[k] / n).sum()))
-        .collect();
-    curves.push(("c (all)".into(), total));
-    let series: Vec<crate::plot::Series> = curves
-        .iter()
-        .map(|(l, pts)| crate::plot::Series {
-            label: l.clone(),
-            points: pts,
-        })
-        .collect();
-    crate::plot::lines(
-        &folder.file("profiles.png")?,
-        "area fraction profiles (end of run)",
-        "y",
-        "area fraction",
-        &series,
-    )?;
-    let vx: Vec<(f64, f64)> = (0..ys.len())
-        .filter(|&k| p.vx_count[k] > 0)
-        .map(|k| (ys[k], p.vx_sum[k] / p.vx_count[k] as f64))
-        .collect();
-    let u: Vec<(f64, f64)> = (ys.iter())
-        .map(|&y| (y, crate::flow::velocity_x(flow, y, sys.time)))
-        .collect();
-    crate::plot::lines(
-        &folder.file("velocity.png")?,
-        "velocity profile (end of run)",
-        "y",
-        "v_x",
-        &[
-            crate::plot::Series {
-                label: "disks".into(),
-                points: &vx,
-            },
-            crate::plot::Series {
-                label: "u(y)".into(),
-                points: &u,
-            },
-        ],
-    )
-}
-
-fn progress_bar(enabled: bool, steps: u64) -> indicatif::ProgressBar {
-    bar(
-        enabled,
-        steps,
-        "{bar:30} {pos}/{len} steps  {msg}  ETA {eta}",
-    )
-}
-
-/// A progress bar of `len` on stderr with an indicatif `template`, hidden when not `enabled`
-/// or when stderr is not a terminal (a bar never goes into a log file).
-pub fn bar(enabled: bool, len: u64, template: &str) -> indicatif::ProgressBar {
-    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-    if !enabled || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
-    bar.set_style(ProgressStyle::with_template(template).expect("template"));
-    bar
 }

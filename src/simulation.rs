@@ -14,8 +14,7 @@
 //! config.preparation.elastic_until = 12.0;
 //! let state = lanes::recipe::prepare(&config).unwrap();
 //! let mut sim = lanes::recipe::production(&config, state).unwrap();
-//! let mut health = Health::new(Some(1.0));
-//! sim.observe(Trigger::Always, &mut health);
+//! sim.observe(Trigger::Always, Box::new(Health::new(Some(1.0))));
 //! sim.run(200).unwrap();
 //! assert_eq!(sim.state.step, 200);
 //! println!("delta = {:.4}", lanes::analysis::delta(&sim.state));
@@ -24,7 +23,7 @@
 use crate::checkpoint::{Body, Part};
 use crate::error::Result;
 use crate::integrate::{Dynamics, Integrator};
-use crate::observe::{Observer, Trigger, View};
+use crate::observe::{Observer, Report, Trigger, View};
 use crate::system::System;
 use std::path::{Path, PathBuf};
 
@@ -44,26 +43,28 @@ pub struct CheckpointPlan {
     pub record: String,
 }
 
-/// State, dynamics, integrator and observers.
-pub struct Simulation<'o> {
+/// State, dynamics, integrator and observers (owned, each with its trigger).
+pub struct Simulation {
     /// The disks.
     pub state: System,
     /// Forces, the boundary's clock, the time step.
     pub dynamics: Dynamics,
     /// The integrator (set up for `state` and `dynamics`).
     pub integrator: Box<dyn Integrator>,
-    observers: Vec<(Trigger, &'o mut dyn Observer)>,
+    observers: Vec<(Trigger, Box<dyn Observer>)>,
     checkpoints: Option<CheckpointPlan>,
+    /// (steps done, steps) of the last run, for the observers' views after it.
+    reached: (u64, u64),
 }
 
-impl<'o> Simulation<'o> {
+impl Simulation {
     /// A simulation of `state` with `dynamics` and `integrator`; sets the integrator up (the
     /// forces of the initial state).
     pub fn new(
         mut state: System,
         mut dynamics: Dynamics,
         mut integrator: Box<dyn Integrator>,
-    ) -> Simulation<'o> {
+    ) -> Simulation {
         integrator.setup(&mut state, &mut dynamics);
         Simulation {
             state,
@@ -71,6 +72,7 @@ impl<'o> Simulation<'o> {
             integrator,
             observers: vec![],
             checkpoints: None,
+            reached: (0, 0),
         }
     }
 
@@ -85,7 +87,7 @@ impl<'o> Simulation<'o> {
         path: &Path,
         mut dynamics: Dynamics,
         mut integrator: Box<dyn Integrator>,
-    ) -> Result<Simulation<'o>> {
+    ) -> Result<Simulation> {
         let bad = |e: String| crate::checkpoint::bad(path, e);
         dynamics.restore(body.dynamics.get(), &state).map_err(bad)?;
         if body.integrator.name != integrator.name() {
@@ -103,6 +105,7 @@ impl<'o> Simulation<'o> {
             integrator,
             observers: vec![],
             checkpoints: None,
+            reached: (body.step, body.steps),
         })
     }
 
@@ -112,8 +115,29 @@ impl<'o> Simulation<'o> {
     }
 
     /// Call `observer` after the steps `trigger` names, in the order observers were added.
-    pub fn observe(&mut self, trigger: Trigger, observer: &'o mut dyn Observer) {
+    pub fn observe(&mut self, trigger: Trigger, observer: Box<dyn Observer>) {
         self.observers.push((trigger, observer));
+    }
+
+    /// After a run that completed: each observer writes its final files and gives its numbers
+    /// to the report, in the order they were added.
+    pub fn finish(&mut self) -> Result<Report> {
+        let mut report = Report::default();
+        let (step, steps) = self.reached;
+        for (_, o) in self.observers.iter_mut() {
+            let view = View::new(&self.state, &self.dynamics, step, steps);
+            o.finish(&view, &mut report)?;
+        }
+        Ok(report)
+    }
+
+    /// After a run that blew up: what the observers kept for the user (written), in words.
+    pub fn keep_after_blow_up(&mut self) -> Result<Vec<String>> {
+        let mut kept = vec![];
+        for (_, o) in self.observers.iter_mut() {
+            kept.extend(o.keep_after_blow_up()?);
+        }
+        Ok(kept)
     }
 
     /// Run `steps` steps. Each observer is begun (with the state before the first step), then
@@ -132,12 +156,7 @@ impl<'o> Simulation<'o> {
         let tuning = self.dynamics.forces.tuning;
         crate::parallel::keep_awake(self.state.len(), &tuning, || {
             for (_, o) in self.observers.iter_mut() {
-                let view = View {
-                    state: &self.state,
-                    dynamics: &self.dynamics,
-                    step: 0,
-                    steps,
-                };
+                let view = View::new(&self.state, &self.dynamics, 0, steps);
                 o.begin(&view)?;
             }
             // (A plan that never fires, Every(0), writes only the checkpoint of a stop.)
@@ -162,12 +181,7 @@ impl<'o> Simulation<'o> {
             )));
         }
         for ((_, o), part) in self.observers.iter_mut().zip(&body.observers) {
-            let view = View {
-                state: &self.state,
-                dynamics: &self.dynamics,
-                step: body.step,
-                steps: body.steps,
-            };
+            let view = View::new(&self.state, &self.dynamics, body.step, body.steps);
             o.resume(part.json(), &view).map_err(|e| match e {
                 // An observer's state that does not fit: the error names the checkpoint.
                 crate::Error::Io { path: p, message } if p.as_os_str() == "checkpoint" => {
@@ -190,12 +204,7 @@ impl<'o> Simulation<'o> {
         };
         let mut observers = vec![];
         for (_, o) in self.observers.iter_mut() {
-            let view = View {
-                state: &self.state,
-                dynamics: &self.dynamics,
-                step: k,
-                steps,
-            };
+            let view = View::new(&self.state, &self.dynamics, k, steps);
             let saved = o.save(&view)?;
             observers.push(Part::new(o.name(), saved)?);
         }
@@ -265,12 +274,7 @@ impl<'o> Simulation<'o> {
                 if !t.fires(k, steps) {
                     continue;
                 }
-                let view = View {
-                    state: &self.state,
-                    dynamics: &self.dynamics,
-                    step: k,
-                    steps,
-                };
+                let view = View::new(&self.state, &self.dynamics, k, steps);
                 if let Err(e) = o.observe(&view) {
                     outcome = Err(e);
                     break;
@@ -280,13 +284,9 @@ impl<'o> Simulation<'o> {
                 outcome = self.write_checkpoint(k, steps, false);
             }
         }
+        self.reached = (k, steps);
         for (_, o) in self.observers.iter_mut() {
-            let view = View {
-                state: &self.state,
-                dynamics: &self.dynamics,
-                step: k,
-                steps,
-            };
+            let view = View::new(&self.state, &self.dynamics, k, steps);
             let ended = o.end(&view);
             if outcome.is_ok() {
                 outcome = ended;
@@ -302,17 +302,6 @@ impl<'o> Simulation<'o> {
             let (sys, d) = (&mut self.state, &mut self.dynamics);
             d.forces.full_stats = false;
             self.integrator.advance_by(sys, d, steps);
-        }
-    }
-
-    /// Detach the observers (ending their borrow) and return the simulation.
-    pub fn detach<'p>(self) -> Simulation<'p> {
-        Simulation {
-            state: self.state,
-            dynamics: self.dynamics,
-            integrator: self.integrator,
-            observers: vec![],
-            checkpoints: self.checkpoints,
         }
     }
 }

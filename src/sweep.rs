@@ -609,7 +609,7 @@ pub fn this_command() -> String {
 }
 
 fn progress_bar(enabled: bool, runs: u64, done: u64) -> indicatif::ProgressBar {
-    let bar = run::bar(
+    let bar = crate::observe::progress_bar(
         enabled,
         runs,
         "{bar:30} {pos}/{len} runs  {elapsed} elapsed  ETA {eta}",

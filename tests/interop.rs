@@ -400,7 +400,7 @@ fn initial_states_from_data_files_and_dumps() {
     // assigns them (density * 4 pi/3 r^3), here equal to the engine's to rounding.
     let data_path = dir.path().join("s.data");
     std::fs::write(&data_path, data::to_data_string(&sys)).unwrap();
-    let back = lanes::io::initial_state(&data_path, &lanes::recipe::fit(&cfg)).unwrap();
+    let back = lanes::initial::initial_state(&data_path, &lanes::recipe::fit(&cfg)).unwrap();
     assert_eq!(back.pos, sys.pos);
     assert_eq!(back.vel, sys.vel);
     assert_eq!(back.image, sys.image);
@@ -414,7 +414,7 @@ fn initial_states_from_data_files_and_dumps() {
     // With masses in the config, those win.
     let mut cfg_m = cfg.clone();
     cfg_m.species[1].mass = Some(20.0);
-    let back = lanes::io::initial_state(&data_path, &lanes::recipe::fit(&cfg_m)).unwrap();
+    let back = lanes::initial::initial_state(&data_path, &lanes::recipe::fit(&cfg_m)).unwrap();
     assert!(
         back.kind
             .iter()
@@ -426,7 +426,7 @@ fn initial_states_from_data_files_and_dumps() {
     let mut f = std::fs::File::create(&dump_path).unwrap();
     dump::write_frame(&mut f, &sys, 0).unwrap();
     drop(f);
-    let back = lanes::io::initial_state(&dump_path, &lanes::recipe::fit(&cfg)).unwrap();
+    let back = lanes::initial::initial_state(&dump_path, &lanes::recipe::fit(&cfg)).unwrap();
     assert_eq!(back.cell.lx, 24.0);
     assert_eq!(back.cell.tilt, -4.8);
     // chemfiles' parser leaves values a few ulps off (see above).
@@ -439,7 +439,7 @@ fn initial_states_from_data_files_and_dumps() {
     // A file with more types than the config has species is refused with its name.
     let mut one = Config::default();
     one.species.truncate(1);
-    let e = lanes::io::initial_state(&data_path, &lanes::recipe::fit(&one))
+    let e = lanes::initial::initial_state(&data_path, &lanes::recipe::fit(&one))
         .unwrap_err()
         .to_string();
     assert!(e.contains("s.data") && e.contains("2 atom types"), "{e}");
@@ -454,7 +454,7 @@ fn a_checkpoint_reads_back_bit_for_bit() {
     small_run(a.path(), &["integrator.kind=\"verlet\""]).unwrap();
     let cfg = Config::load(None, &["system.box=[30.0,30.0]".into()]).unwrap();
     let first = a.path().join("final_state.json");
-    let state = lanes::io::initial::read_checkpoint(&first, cfg.system.boundary).unwrap();
+    let state = lanes::initial::read_checkpoint(&first, cfg.system.boundary).unwrap();
     let again = a.path().join("again.json");
     lanes::io::write_state(&state, &again).unwrap();
     let (x, y) = (
@@ -479,7 +479,7 @@ fn a_run_continues_from_its_checkpoint() {
     )
     .unwrap();
     cfg.output.trajectory_every = 0;
-    let state = lanes::io::initial_state(
+    let state = lanes::initial::initial_state(
         &a.path().join("final_state.json"),
         &lanes::recipe::fit(&cfg),
     )
@@ -497,7 +497,7 @@ fn a_run_continues_from_its_checkpoint() {
         &opts,
     )
     .unwrap();
-    let end = lanes::io::initial_state(
+    let end = lanes::initial::initial_state(
         &b.path().join("final_state.json"),
         &lanes::recipe::fit(&cfg),
     )
@@ -516,7 +516,7 @@ fn a_run_continues_from_its_checkpoint() {
     let mut walls = cfg.clone();
     walls.system.boundary = BoundaryKind::Walls;
     walls.fluid.flow = "poiseuille".into();
-    let e = lanes::io::initial_state(
+    let e = lanes::initial::initial_state(
         &a.path().join("final_state.json"),
         &lanes::recipe::fit(&walls),
     )
@@ -598,12 +598,12 @@ fn every_file_a_run_writes_reads_back_by_lanes_and_chemfiles() {
                         "{name} frame {k}"
                     );
                 }
-                lanes::io::initial_state(&path, &fit).unwrap();
+                lanes::initial::initial_state(&path, &fit).unwrap();
                 lanes::analysis::analyze_dump(&path).unwrap();
             }
             "data" => {
                 data::read_data(&path).unwrap();
-                lanes::io::initial_state(&path, &fit).unwrap();
+                lanes::initial::initial_state(&path, &fit).unwrap();
                 let mut t = chemfiles::Trajectory::open_with_format(&path, 'r', "LAMMPS Data")
                     .unwrap_or_else(|e| panic!("{name}: {e}"));
                 let mut frame = chemfiles::Frame::new();
@@ -614,7 +614,7 @@ fn every_file_a_run_writes_reads_back_by_lanes_and_chemfiles() {
                 let v: serde_json::Value = serde_json::from_str(&text).unwrap();
                 assert!(v.is_object(), "{name}");
                 if name.starts_with("final_state") || name.starts_with("checkpoint") {
-                    lanes::io::initial_state(&path, &fit).unwrap();
+                    lanes::initial::initial_state(&path, &fit).unwrap();
                 }
             }
             "csv" => {

@@ -140,7 +140,7 @@ fn live_final_state_continued_by_lammps_continues_the_engine() {
     verify::run_engine(&first, &tmp.join("first")).unwrap();
     let mut next = first.clone();
     next.name = "continued".into();
-    next.state = lanes::io::initial::read_checkpoint(
+    next.state = lanes::initial::read_checkpoint(
         &tmp.join("first/final_state.json"),
         BoundaryKind::LeesEdwards,
     )

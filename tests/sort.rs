@@ -95,7 +95,7 @@ fn outputs_list_the_disks_in_id_order() {
     let saved = |s: &System, name: &str| {
         let json = dir.path().join(name);
         lanes::io::write_state(s, &json).unwrap();
-        lanes::io::initial::read_checkpoint(&json, cfg.system.boundary).unwrap()
+        lanes::initial::read_checkpoint(&json, cfg.system.boundary).unwrap()
     };
     let back = saved(&moved, "moved.json");
     assert!(back.in_id_order());

@@ -134,7 +134,7 @@ pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -
     });
     let mut state = match &file {
         Some(f) if f.exists() => {
-            let s = crate::io::initial::read_checkpoint(f, cfg.system.boundary)?;
+            let s = crate::initial::read_checkpoint(f, cfg.system.boundary)?;
             if s.len() != disks {
                 return Err(Error::parse(
                     f,

@@ -5,11 +5,9 @@
 pub mod data;
 pub mod dump;
 pub mod folder;
-pub mod initial;
 pub mod text;
 
 pub use folder::Folder;
-pub use initial::initial_state;
 
 use crate::error::{Error, Result};
 use std::os::unix::fs::OpenOptionsExt;

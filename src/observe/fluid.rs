@@ -1,12 +1,15 @@
 //! The solved fluid's record: its flow rate at every sample (`fluid_timeseries.csv`), and over
 //! the last half of the run the x-averaged velocity profile with its fluctuation along x and in
 //! time (`fluid_profile.csv`), against the pure fluid's laminar profile and a parabolic fit,
-//! with the flattening and the stationarity that `summary.json` reports.
+//! with the flattening and the stationarity that `summary.json` reports, and its pictures
+//! (`snapshot_fluid.png`, `fluid_profile.png`).
 
-use super::{Observer, View};
+use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
 use crate::error::Result;
 use crate::flow::Fluid;
+use crate::io::folder::Folder;
 use crate::io::{AtomicFile, FileMark};
+use crate::system::System;
 use serde::Serialize;
 
 /// What a run reports of its solved fluid.
@@ -68,6 +71,8 @@ pub struct FluidRecorder {
     sum2: Vec<f64>,
     count: usize,
     max_div: f64,
+    /// Where the profile and pictures go at the end, whether pictures are drawn, and gdot.
+    finals: Option<(Folder, bool, f64)>,
 }
 
 fn fluid<'a>(v: &View<'a>) -> Option<&'a dyn Fluid> {
@@ -85,6 +90,7 @@ impl FluidRecorder {
             sum2: vec![],
             count: 0,
             max_div: 0.0,
+            finals: None,
         }
     }
 
@@ -116,7 +122,7 @@ impl FluidRecorder {
     }
 
     /// The profile table (`fluid_profile.csv`) and the summary, from the fluid at the end.
-    pub fn finish(&self, f: &dyn Fluid) -> (String, FluidSummary) {
+    pub fn profile_and_summary(&self, f: &dyn Fluid) -> (String, FluidSummary) {
         let (h, ny) = (f.grid().params.h, f.grid().params.ny);
         let height = f.grid().size().1;
         let n = self.count.max(1) as f64;
@@ -275,9 +281,40 @@ struct RecorderState {
     max_div: f64,
 }
 
+/// The registry's fluid recorder, for a solved fluid: `fluid_timeseries.csv` every
+/// `output.sample_every` steps and after the last, the profile over the last half.
+pub const ENTRY: Entry = Entry {
+    name: "fluid recorder",
+    appends: &["fluid_timeseries.csv"],
+    build: |s: &Setup| -> Result<Built> {
+        if !s.solved {
+            return Ok(None);
+        }
+        let mut rec = FluidRecorder::new(s.folder.file(ENTRY.appends[0])?, s.steps / 2);
+        rec.finals = Some((s.folder.clone(), s.pictures, s.shear_rate));
+        let rec: Box<dyn Observer> = Box::new(rec);
+        Ok(Some((Trigger::EveryAndLast(s.sample_every), rec)))
+    },
+};
+
 impl Observer for FluidRecorder {
     fn name(&self) -> &'static str {
-        "fluid recorder"
+        ENTRY.name
+    }
+
+    /// `fluid_profile.csv` and the summary; with pictures `snapshot_fluid.png` and
+    /// `fluid_profile.png`.
+    fn finish(&mut self, v: &View, report: &mut Report) -> Result<()> {
+        let (Some(f), Some((folder, pictures, gdot))) = (fluid(v), &self.finals) else {
+            return Ok(());
+        };
+        let (csv, summary) = self.profile_and_summary(f);
+        crate::io::write_atomic(&folder.file("fluid_profile.csv")?, csv.as_bytes())?;
+        if *pictures {
+            fluid_pictures(v.state, f, &summary, *gdot, folder)?;
+        }
+        report.fluid = Some(summary);
+        Ok(())
     }
 
     fn save(&mut self, _v: &View) -> Result<Option<String>> {
@@ -325,6 +362,66 @@ impl Observer for FluidRecorder {
     fn end(&mut self, _v: &View) -> Result<()> {
         self.out.finish()
     }
+}
+
+/// A solved fluid's pictures: `snapshot_fluid.png`, the final configuration over the fluid's
+/// speed (the paper's Fig. 8), and `fluid_profile.png`, the mean profile of the last half against
+/// the laminar one and the parabolic fit (Fig. 9).
+fn fluid_pictures(
+    sys: &System,
+    f: &dyn Fluid,
+    summary: &FluidSummary,
+    gdot: f64,
+    folder: &Folder,
+) -> Result<()> {
+    let ns = f.grid();
+    let (nx, ny, h) = (ns.params.nx, ns.params.ny, ns.params.h);
+    let speed: Vec<f64> = (0..ny)
+        .flat_map(|j| (0..nx).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let x = crate::boundary::Vec2::new((i as f64 + 0.5) * h, (j as f64 + 0.5) * h);
+            ns.velocity_at(x).norm()
+        })
+        .collect();
+    let max = speed.iter().cloned().fold(0.0, f64::max);
+    let field = crate::plot::Field {
+        nx,
+        ny,
+        values: &speed,
+        max,
+    };
+    let title = format!(
+        "gdot*t = {:.1}   Re = {:.0}   fluid speed (white 0, blue {:.3})",
+        gdot * sys.time,
+        f.reynolds(),
+        max
+    );
+    let path = folder.file("snapshot_fluid.png")?;
+    crate::plot::snapshot_on(sys, &path, 800, max.max(1e-12), &title, Some(&field))?;
+    let csv = crate::io::text::read_text(&folder.file("fluid_profile.csv")?)?;
+    let rows: Vec<Vec<f64>> = (csv.lines().skip(1))
+        .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
+        .collect();
+    let col = |k: usize| -> Vec<(f64, f64)> { rows.iter().map(|r| (r[0], r[k])).collect() };
+    let (measured, laminar, fit) = (col(1), col(3), col(4));
+    let series = |label: &str, points| crate::plot::Series {
+        label: label.into(),
+        points,
+    };
+    crate::plot::points_and_lines(
+        &folder.file("fluid_profile.png")?,
+        &format!(
+            "fluid velocity profile, last half (flattening {:.3}, flow rate {:.3} of laminar {:.3})",
+            summary.flattening, summary.flow_rate, summary.flow_rate_pure
+        ),
+        "y",
+        "u_x",
+        &[series("with disks", &measured)],
+        &[
+            series("laminar, pure fluid", &laminar),
+            series("parabolic fit", &fit),
+        ],
+    )
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The health check after every step: finite positions and velocities, and no overlap deeper
 //! than a limit; and the last good state to fall back on.
 
-use super::{Observer, View};
+use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
 use crate::boundary::Vec2;
 use crate::error::{Error, Result};
 use crate::integrate::Dynamics;
@@ -107,9 +107,24 @@ impl Health {
     }
 }
 
+/// The registry's health check: after every step, with the run's overlap limit.
+pub const HEALTH: Entry = Entry {
+    name: "health",
+    appends: &[],
+    build: |s: &Setup| -> Result<Built> {
+        let health: Box<dyn Observer> = Box::new(Health::new(s.overlap_limit));
+        Ok(Some((Trigger::Always, health)))
+    },
+};
+
 impl Observer for Health {
     fn name(&self) -> &'static str {
-        "health"
+        HEALTH.name
+    }
+
+    fn finish(&mut self, _v: &View, report: &mut Report) -> Result<()> {
+        report.max_overlap_ratio = self.max_overlap;
+        Ok(())
     }
 
     fn save(&mut self, _v: &View) -> Result<Option<String>> {
@@ -135,20 +150,45 @@ impl Observer for Health {
 #[derive(Debug, Clone)]
 pub struct LastGood {
     pub state: System,
+    /// Where the state is written after a blow-up (`.json`, with its `.data` beside).
+    pub path: std::path::PathBuf,
 }
 
 impl LastGood {
-    /// Keep `state` until the first observed step.
-    pub fn new(state: &System) -> LastGood {
+    /// Keep `state` until the first observed step; written to `path` after a blow-up.
+    pub fn new(state: &System, path: impl Into<std::path::PathBuf>) -> LastGood {
         LastGood {
             state: state.clone(),
+            path: path.into(),
         }
     }
 }
 
+/// The registry's last good state: copied at every sample, `last_good_state.json` after a
+/// blow-up.
+pub const LAST_GOOD: Entry = Entry {
+    name: "last good state",
+    appends: &[],
+    build: |s: &Setup| -> Result<Built> {
+        s.folder.file("last_good_state.data")?;
+        let kept = LastGood::new(s.state, s.folder.file("last_good_state.json")?);
+        let kept: Box<dyn Observer> = Box::new(kept);
+        Ok(Some((Trigger::EveryAndLast(s.sample_every), kept)))
+    },
+};
+
 impl Observer for LastGood {
     fn name(&self) -> &'static str {
-        "last good state"
+        LAST_GOOD.name
+    }
+
+    fn keep_after_blow_up(&mut self) -> Result<Option<String>> {
+        crate::io::write_state(&self.state, &self.path)?;
+        Ok(Some(format!(
+            "last good state (step {}) written to {}",
+            self.state.step,
+            self.path.display()
+        )))
     }
 
     /// The state it holds (`held`), none when that is the checkpoint's own state.

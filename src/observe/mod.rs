@@ -5,7 +5,12 @@
 //! ([`FluidRecorder`]). An observer reads; it never changes the state. What it has gathered
 //! (sums, the bytes of its files) goes into a checkpoint ([`Observer::save`]) and comes back
 //! when the run is resumed ([`Observer::resume`]), so that the resumed run's files are those of
-//! an uninterrupted one.
+//! an uninterrupted one. At the end it writes its final files and gives its numbers to the
+//! run's [`Report`] ([`Observer::finish`]).
+//!
+//! [`REGISTRY`] lists the observers of `lanes run`, each built by its own file from a
+//! [`Setup`] of plain values, with the files it appends to (which a resumed run continues):
+//! adding an observer is its file and a line there.
 
 mod fluid;
 mod health;
@@ -21,7 +26,104 @@ pub use trajectory::Trajectory;
 
 use crate::error::Result;
 use crate::integrate::Dynamics;
+use crate::io::folder::Folder;
 use crate::system::System;
+
+/// What a run gives its observers to build them: its folder and start state, and plain values
+/// (no config).
+pub struct Setup<'a> {
+    /// The run's folder (every file an observer writes is listed in its manifest first).
+    pub folder: &'a Folder,
+    /// The state before the first step.
+    pub state: &'a System,
+    /// Whether the flow is a solved fluid.
+    pub solved: bool,
+    /// Steps of the run.
+    pub steps: u64,
+    /// gdot, for strains.
+    pub shear_rate: f64,
+    /// eta, for the profiles' drag columns.
+    pub viscosity: f64,
+    /// Steps between samples (`output.sample_every`).
+    pub sample_every: u64,
+    /// Steps between trajectory frames (`output.trajectory_every`; 0: the first and last).
+    pub trajectory_every: u64,
+    /// Whether pictures are drawn.
+    pub pictures: bool,
+    /// The first step of the profiles' window.
+    pub window_start: u64,
+    /// The deepest overlap allowed (see [`Health`]).
+    pub overlap_limit: Option<f64>,
+    /// The |v_x| the snapshots draw black.
+    pub v_scale: f64,
+    /// Whether a progress bar is shown.
+    pub progress: bool,
+}
+
+/// What the observers measured over a run, for its summary: each fills its part in
+/// [`Observer::finish`].
+#[derive(Debug, Clone, Default)]
+pub struct Report {
+    /// delta of the start state, the last sample's and the mean over the profiles' window
+    /// (NaN when no sample fell in it).
+    pub delta_initial: f64,
+    pub delta_final: f64,
+    pub delta_final_window_mean: f64,
+    /// The deepest overlap of the run, in units of the smaller radius of the pair.
+    pub max_overlap_ratio: f64,
+    /// A solved fluid's numbers.
+    pub fluid: Option<FluidSummary>,
+}
+
+/// An observer built for a run: when it is called, and the observer.
+pub type Built = Option<(Trigger, Box<dyn Observer>)>;
+
+/// One observer of the registry.
+pub struct Entry {
+    /// Its name in checkpoints.
+    pub name: &'static str,
+    /// The files it appends to step by step, which a resumed run continues from the
+    /// checkpoint's marks (every other file of the run is written whole).
+    pub appends: &'static [&'static str],
+    /// Build it for a run (None: the run has no use for it, e.g. pictures off).
+    pub build: fn(&Setup) -> Result<Built>,
+}
+
+/// The observers of `lanes run`, in the order they are called (and named in checkpoints).
+pub const REGISTRY: &[Entry] = &[
+    health::HEALTH,
+    sampler::ENTRY,
+    health::LAST_GOOD,
+    trajectory::ENTRY,
+    snapshots::ENTRY,
+    fluid::ENTRY,
+];
+
+/// Every file an observer of the registry appends to.
+pub fn appended() -> impl Iterator<Item = &'static str> {
+    REGISTRY.iter().flat_map(|e| e.appends.iter().copied())
+}
+
+/// The registry's observers for a run.
+pub fn build(setup: &Setup) -> Result<Vec<(Trigger, Box<dyn Observer>)>> {
+    let mut out = vec![];
+    for e in REGISTRY {
+        out.extend((e.build)(setup)?);
+    }
+    Ok(out)
+}
+
+/// A progress bar of `len` on stderr with an indicatif `template`, hidden when not `enabled`
+/// or when stderr is not a terminal (a bar never goes into a log file).
+pub fn progress_bar(enabled: bool, len: u64, template: &str) -> indicatif::ProgressBar {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    if !enabled || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    bar.set_style(ProgressStyle::with_template(template).expect("template"));
+    bar
+}
 
 /// An observer's state read back from a checkpoint.
 fn saved_state<T: serde::de::DeserializeOwned>(name: &str, saved: Option<&str>) -> Result<T> {
@@ -86,6 +188,18 @@ pub struct View<'a> {
     pub steps: u64,
 }
 
+impl<'a> View<'a> {
+    /// The view after step `step` of a run of `steps`.
+    pub fn new(state: &'a System, dynamics: &'a Dynamics, step: u64, steps: u64) -> View<'a> {
+        View {
+            state,
+            dynamics,
+            step,
+            steps,
+        }
+    }
+}
+
 /// An observer of a run.
 pub trait Observer: Send {
     /// Called once before the run's first step.
@@ -127,6 +241,19 @@ pub trait Observer: Send {
     /// it observes then gather.
     fn reads_contact_stats(&self) -> bool {
         false
+    }
+
+    /// After a run that completed (`view` its last state): write its final files and give its
+    /// numbers to `report`.
+    fn finish(&mut self, view: &View, report: &mut Report) -> Result<()> {
+        let _ = (view, report);
+        Ok(())
+    }
+
+    /// After a run that blew up: write what it kept for the user; the words that say so, for
+    /// the error's message.
+    fn keep_after_blow_up(&mut self) -> Result<Option<String>> {
+        Ok(None)
     }
 }
 

@@ -1,11 +1,13 @@
 //! The time series (`timeseries.csv`: delta, kinetic energy, stresses) and the strip profiles
-//! averaged over the end of a run (`profiles.csv`), with the progress bar's report.
+//! averaged over the end of a run (`profiles.csv`, with `profiles.png`, `velocity.png` and
+//! `delta.png`), with the progress bar's report.
 
-use super::{Observer, View};
+use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
 use crate::analysis::{self, Strips};
 use crate::error::Result;
 use crate::flow::Flow;
 use crate::integrate::Dynamics;
+use crate::io::folder::Folder;
 use crate::io::{AtomicFile, FileMark};
 use crate::system::System;
 use std::time::Instant;
@@ -178,7 +180,29 @@ pub struct Sampler {
     pub profiles: ProfileAccumulator,
     bar: indicatif::ProgressBar,
     started: Instant,
+    /// Where the profiles and pictures go at the end, whether pictures are drawn, and eta (for
+    /// the profiles' drag columns).
+    finals: Option<(Folder, bool, f64)>,
 }
+
+/// The registry's sampler: `timeseries.csv` every `output.sample_every` steps and after the
+/// last, the profiles over the window, and their table and pictures at the end.
+pub const ENTRY: Entry = Entry {
+    name: "sampler",
+    appends: &["timeseries.csv"],
+    build: |s: &Setup| -> Result<Built> {
+        let bar = super::progress_bar(
+            s.progress,
+            s.steps,
+            "{bar:30} {pos}/{len} steps  {msg}  ETA {eta}",
+        );
+        let out = s.folder.file(ENTRY.appends[0])?;
+        let mut sampler = Sampler::new(out, s.shear_rate, s.window_start, bar);
+        sampler.finals = Some((s.folder.clone(), s.pictures, s.viscosity));
+        let sampler: Box<dyn Observer> = Box::new(sampler);
+        Ok(Some((Trigger::EveryAndLast(s.sample_every), sampler)))
+    },
+};
 
 impl Sampler {
     /// A sampler writing the file `out`, reporting on `bar`.
@@ -198,6 +222,7 @@ impl Sampler {
             profiles: ProfileAccumulator::default(),
             bar,
             started: Instant::now(),
+            finals: None,
         }
     }
 
@@ -220,7 +245,40 @@ struct SamplerState {
 
 impl Observer for Sampler {
     fn name(&self) -> &'static str {
-        "sampler"
+        ENTRY.name
+    }
+
+    /// delta at the start, at the end and over the window; `profiles.csv`, and with pictures
+    /// `profiles.png`, `velocity.png` and `delta.png`.
+    fn finish(&mut self, v: &View, report: &mut Report) -> Result<()> {
+        let first = self.first.expect("the sampler begins with the run");
+        let deltas = &self.window_deltas;
+        report.delta_initial = first.delta;
+        report.delta_final = self.delta_series.last().map_or(first.delta, |p| p.1);
+        report.delta_final_window_mean = match deltas.is_empty() {
+            true => f64::NAN,
+            false => deltas.iter().sum::<f64>() / deltas.len() as f64,
+        };
+        let Some((folder, pictures, eta)) = &self.finals else {
+            return Ok(());
+        };
+        let (sys, flow) = (v.state, v.dynamics.forces.flow.as_ref());
+        let csv = self.profiles.csv(sys, flow, *eta);
+        crate::io::write_atomic(&folder.file("profiles.csv")?, csv.as_bytes())?;
+        if *pictures {
+            profile_pictures(&self.profiles, sys, flow, folder)?;
+            crate::plot::lines(
+                &folder.file("delta.png")?,
+                "segregation parameter",
+                "gdot t",
+                "delta",
+                &[crate::plot::Series {
+                    label: String::new(),
+                    points: &self.delta_series,
+                }],
+            )?;
+        }
+        Ok(())
     }
 
     fn save(&mut self, _v: &View) -> Result<Option<String>> {
@@ -287,4 +345,69 @@ impl Observer for Sampler {
     fn reads_contact_stats(&self) -> bool {
         true
     }
+}
+
+/// profiles.png (area fractions against y) and velocity.png (mean v_x of the disks against u(y)).
+fn profile_pictures(
+    p: &ProfileAccumulator,
+    sys: &System,
+    flow: &dyn Flow,
+    folder: &Folder,
+) -> Result<()> {
+    let n = p.samples.max(1) as f64;
+    let ys: Vec<f64> = (0..p.vx_sum.len())
+        .map(|k| (k as f64 + 0.5) * p.height)
+        .collect();
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = sys
+        .species
+        .iter()
+        .zip(&p.area_fraction)
+        .map(|(s, a)| {
+            (
+                format!("a_{}", s.name),
+                ys.iter().zip(a).map(|(y, v)| (*y, v / n)).collect(),
+            )
+        })
+        .collect();
+    let total: Vec<(f64, f64)> = (0..ys.len())
+        .map(|k| (ys[k], p.area_fraction.iter().map(|a| a[k] / n).sum()))
+        .collect();
+    curves.push(("c (all)".into(), total));
+    let series: Vec<crate::plot::Series> = curves
+        .iter()
+        .map(|(l, pts)| crate::plot::Series {
+            label: l.clone(),
+            points: pts,
+        })
+        .collect();
+    crate::plot::lines(
+        &folder.file("profiles.png")?,
+        "area fraction profiles (end of run)",
+        "y",
+        "area fraction",
+        &series,
+    )?;
+    let vx: Vec<(f64, f64)> = (0..ys.len())
+        .filter(|&k| p.vx_count[k] > 0)
+        .map(|k| (ys[k], p.vx_sum[k] / p.vx_count[k] as f64))
+        .collect();
+    let u: Vec<(f64, f64)> = (ys.iter())
+        .map(|&y| (y, crate::flow::velocity_x(flow, y, sys.time)))
+        .collect();
+    crate::plot::lines(
+        &folder.file("velocity.png")?,
+        "velocity profile (end of run)",
+        "y",
+        "v_x",
+        &[
+            crate::plot::Series {
+                label: "disks".into(),
+                points: &vx,
+            },
+            crate::plot::Series {
+                label: "u(y)".into(),
+                points: &u,
+            },
+        ],
+    )
 }

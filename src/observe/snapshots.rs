@@ -1,7 +1,7 @@
 //! Snapshots like the paper's Figs. 3 and 4 (`snapshot_initial.png`, then one at each of the
-//! figure's strains the run passes: `snapshot_strain_020.png`, ...).
+//! figure's strains the run passes: `snapshot_strain_020.png`, ..., and `snapshot_final.png`).
 
-use super::{Observer, View};
+use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
 use crate::error::Result;
 use crate::io::folder::Folder;
 use crate::system::System;
@@ -43,9 +43,25 @@ impl Snapshots {
     }
 }
 
+/// The registry's snapshots: looked at after every step (drawn at the strains), when pictures
+/// are on.
+pub const ENTRY: Entry = Entry {
+    name: "snapshots",
+    appends: &[],
+    build: |s: &Setup| -> Result<Built> {
+        let snapshots = Snapshots::new(s.folder.clone(), s.shear_rate, s.v_scale);
+        let snapshots: Box<dyn Observer> = Box::new(snapshots);
+        Ok(s.pictures.then_some((Trigger::Always, snapshots)))
+    },
+};
+
 impl Observer for Snapshots {
     fn name(&self) -> &'static str {
-        "snapshots"
+        ENTRY.name
+    }
+
+    fn finish(&mut self, v: &View, _report: &mut Report) -> Result<()> {
+        self.draw(v.state, "snapshot_final.png")
     }
 
     fn save(&mut self, _v: &View) -> Result<Option<String>> {

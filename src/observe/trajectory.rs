@@ -1,7 +1,7 @@
 //! The trajectory: LAMMPS dump frames (`lanes run`'s `trajectory.lammpstrj`), the first before
 //! the first step.
 
-use super::{Observer, View};
+use super::{Built, Entry, Observer, Setup, Trigger, View};
 use crate::error::Result;
 use crate::io::{AtomicFile, FileMark, dump};
 
@@ -26,9 +26,20 @@ impl Trajectory {
     }
 }
 
+/// The registry's trajectory: `trajectory.lammpstrj`, a frame every `output.trajectory_every`
+/// steps and after the last.
+pub const ENTRY: Entry = Entry {
+    name: "trajectory",
+    appends: &["trajectory.lammpstrj"],
+    build: |s: &Setup| -> Result<Built> {
+        let t: Box<dyn Observer> = Box::new(Trajectory::new(s.folder.file(ENTRY.appends[0])?));
+        Ok(Some((Trigger::EveryAndLast(s.trajectory_every), t)))
+    },
+};
+
 impl Observer for Trajectory {
     fn name(&self) -> &'static str {
-        "trajectory"
+        ENTRY.name
     }
     fn begin(&mut self, v: &View) -> Result<()> {
         self.out.start()?;

@@ -2,9 +2,9 @@
 //! of a LAMMPS dump (read through chemfiles, cell corrected), turned into a [`System`] fitted
 //! to a run's species table and boundaries ([`Fit`]).
 
-use super::{data, dump};
 use crate::boundary::{BoundaryKind, Cell};
 use crate::error::{Error, Result};
+use crate::io::{data, dump};
 use crate::params::Tuning;
 use crate::system::{Species, System};
 use std::path::Path;
@@ -25,8 +25,8 @@ pub fn is_data_file(path: &Path) -> Result<bool> {
         return Ok(true);
     }
     // The first line that is not blank (bounded, whatever the file).
-    let file = super::text::open(path)?;
-    let mut lines = super::text::Lines::new(path, std::io::BufReader::new(file));
+    let file = crate::io::text::open(path)?;
+    let mut lines = crate::io::text::Lines::new(path, std::io::BufReader::new(file));
     while let Some((_, l)) = lines.next_line()? {
         if !l.trim().is_empty() {
             return Ok(!l.trim_start().starts_with("ITEM:"));
@@ -39,7 +39,7 @@ pub fn is_data_file(path: &Path) -> Result<bool> {
 /// file (`final_state.json`, `last_good_state.json`): the exact state, with its own species
 /// table, time, step and Lees-Edwards offset, its disks put in id order.
 pub fn read_checkpoint(path: &Path, boundary: BoundaryKind) -> Result<System> {
-    let text = super::text::read_file(path, super::text::MAX_JSON)?;
+    let text = crate::io::text::read_file(path, crate::io::text::MAX_JSON)?;
     let mut sys = if crate::checkpoint::is_checkpoint(&text) {
         crate::checkpoint::parse(path, &text)?.system(path)?
     } else {
