@@ -427,6 +427,107 @@ fn pm(s: &Stats) -> String {
     format!("{:.*} ± {:.*}", digits, s.mean, digits, s.se)
 }
 
+/// Fig. 6's table of the two series side by side (the report's rows), and the Welch test at
+/// each zeta both series share.
+fn fig6_table(
+    by_eta: &[(f64, f64, Stats)],
+    by_gdot: &[(f64, f64, Stats)],
+    r: &mut String,
+) -> Vec<(f64, stats::Welch)> {
+    r.push_str("\n## Fig. 6: delta_inf against zeta\n\n| zeta | gdot = 0.01, eta varied | eta = 0.01, gdot varied | difference / its standard error (Welch t) | p |\n| --- | --- | --- | --- | --- |\n");
+    let mut rows: Vec<(f64, Option<Valued>, Option<Valued>)> = vec![];
+    for &(eta, z, d) in by_eta {
+        rows.push((z, Some((eta, d)), None));
+    }
+    for &(gdot, z, d) in by_gdot {
+        match rows.iter_mut().find(|r| (r.0 / z - 1.0).abs() < 1e-6) {
+            Some(row) => row.2 = Some((gdot, d)),
+            None => rows.push((z, None, Some((gdot, d)))),
+        }
+    }
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut pairs = vec![];
+    for (z, a, b) in &rows {
+        let cell = |x: &Option<(f64, Stats)>, what: &str| match x {
+            Some((v, d)) => format!("{} ({what} = {v})", pm(d)),
+            None => String::new(),
+        };
+        let (t, p) = match (a, b) {
+            (Some(a), Some(b)) => {
+                let w = stats::welch(&a.1, &b.1);
+                pairs.push((*z, w));
+                (format!("{:.2}", w.t), format!("{:.2}", w.p))
+            }
+            _ => (String::new(), String::new()),
+        };
+        let _ = writeln!(
+            r,
+            "| {z:.3} | {} | {} | {t} | {p} |",
+            cell(a, "eta"),
+            cell(b, "gdot")
+        );
+    }
+    pairs
+}
+
+/// Fig. 6's common-curve test over the zeta range both series cover (with its claim).
+fn fig6_collapse(
+    eta_sweep: &Outcome,
+    gdot_sweep: &Outcome,
+    by_eta: &[(f64, f64, Stats)],
+    by_gdot: &[(f64, f64, Stats)],
+    pairs: &[(f64, stats::Welch)],
+    r: &mut String,
+    claims: &mut Vec<Claim>,
+) -> Option<stats::NestedF> {
+    // The common-curve test over the zeta range both series cover.
+    let (lo, hi) = by_gdot.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+        (lo.min(p.1), hi.max(p.1))
+    });
+    let lo = lo.max(by_eta.iter().map(|p| p.1).fold(f64::MAX, f64::min));
+    let hi = hi.min(by_eta.iter().map(|p| p.1).fold(f64::MIN, f64::max));
+    let mut samples = vec![];
+    for (g, sw) in [eta_sweep, gdot_sweep].iter().enumerate() {
+        for row in &sw.rows {
+            if row.zeta_paper >= lo * (1.0 - 1e-9) && row.zeta_paper <= hi * (1.0 + 1e-9) {
+                samples.push((row.zeta_paper.ln(), row.delta_inf, g));
+            }
+        }
+    }
+    let collapse = stats::common_curve_test(&samples, 2);
+    let worst = pairs.iter().map(|p| p.1.t.abs()).fold(0.0, f64::max);
+    match &collapse {
+        Some(f) => {
+            let _ = writeln!(
+                r,
+                "\nCollapse test over zeta in [{lo:.3}, {hi:.3}] ({} runs): one quadratic in ln zeta through both series against one per series, \
+                     F = {:.2} with ({}, {}) degrees of freedom, p = {:.3} (residual sums of squares {:.4} and {:.4}). \
+                     At the {} zetas both series share, the largest |t| is {worst:.2}.\n",
+                samples.len(),
+                f.f,
+                f.dof_numerator,
+                f.dof_denominator,
+                f.p,
+                f.rss_common,
+                f.rss_separate,
+                pairs.len()
+            );
+            claims.push(Claim {
+                    claim: "the two series collapse onto one curve of zeta".into(),
+                    paper: "Final values of delta plotted vs. viscous length zeta ... for several values of viscosity and shear rate (Fig. 6; the scatter is rather large)".into(),
+                    measured: format!(
+                        "F-test of one curve against two over zeta {lo:.3}-{hi:.3}: p = {:.3}; Welch t at the shared zetas: {}",
+                        f.p,
+                        pairs.iter().map(|(z, w)| format!("{z:.3}: {:.2}", w.t)).collect::<Vec<_>>().join(", ")
+                    ),
+                    agrees: f.p >= 0.05,
+                });
+        }
+        None => r.push_str("\nToo few runs for the collapse test.\n"),
+    }
+    collapse
+}
+
 /// Fig. 6's series (constant gdot, constant eta: parameter, zeta_paper, delta_inf) and the
 /// common-curve test.
 type Fig6 = (
@@ -641,15 +742,30 @@ impl Figures<'_> {
     /// Fig. 6: delta_inf against zeta, both series, and the collapse test; gives the two
     /// series and the test.
     fn fig6(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<Fig6> {
-        let s = &self.scale;
         let (eta_sweep, _) = by.get("shear_eta");
         let (gdot_sweep, _) = by.get("shear_gdot");
-        let by_eta: Vec<(f64, f64, Stats)> = (eta_sweep.points.iter())
-            .map(|p| (value(p, 0), p.zeta_paper, p.delta_inf))
-            .collect();
-        let by_gdot: Vec<(f64, f64, Stats)> = (gdot_sweep.points.iter())
-            .map(|p| (value(p, 0), p.zeta_paper, p.delta_inf))
-            .collect();
+        let series = |o: &Outcome| -> Vec<(f64, f64, Stats)> {
+            (o.points.iter())
+                .map(|p| (value(p, 0), p.zeta_paper, p.delta_inf))
+                .collect()
+        };
+        let (by_eta, by_gdot) = (series(eta_sweep), series(gdot_sweep));
+        self.fig6_files(eta_sweep, gdot_sweep, &by_eta, &by_gdot)?;
+        let pairs = fig6_table(&by_eta, &by_gdot, r);
+        let collapse = fig6_collapse(eta_sweep, gdot_sweep, &by_eta, &by_gdot, &pairs, r, claims);
+        self.fig6_claims(eta_sweep, gdot_sweep, &by_eta, claims);
+        Ok((by_eta, by_gdot, collapse))
+    }
+
+    /// Fig. 6's table `fig6_collapse.csv` and picture `fig6_collapse.png`.
+    fn fig6_files(
+        &self,
+        eta_sweep: &Outcome,
+        gdot_sweep: &Outcome,
+        by_eta: &[(f64, f64, Stats)],
+        by_gdot: &[(f64, f64, Stats)],
+    ) -> Result<()> {
+        let s = &self.scale;
         let mut csv = String::from(
             "series,eta,gdot,zeta,zeta_paper,seeds,delta_inf_mean,delta_inf_std,delta_inf_se\n",
         );
@@ -673,7 +789,7 @@ impl Figures<'_> {
                 .map(|(_, z, d)| (z.log10(), d.mean, d.se))
                 .collect()
         };
-        let (pe, pg) = (pts(&by_eta), pts(&by_gdot));
+        let (pe, pg) = (pts(by_eta), pts(by_gdot));
         plot::with_spread(
             &self.out("fig6_collapse.png")?,
             &format!(
@@ -695,84 +811,18 @@ impl Figures<'_> {
                 },
             ],
         )?;
-        r.push_str("\n## Fig. 6: delta_inf against zeta\n\n| zeta | gdot = 0.01, eta varied | eta = 0.01, gdot varied | difference / its standard error (Welch t) | p |\n| --- | --- | --- | --- | --- |\n");
-        let mut rows: Vec<(f64, Option<Valued>, Option<Valued>)> = vec![];
-        for &(eta, z, d) in &by_eta {
-            rows.push((z, Some((eta, d)), None));
-        }
-        for &(gdot, z, d) in &by_gdot {
-            match rows.iter_mut().find(|r| (r.0 / z - 1.0).abs() < 1e-6) {
-                Some(row) => row.2 = Some((gdot, d)),
-                None => rows.push((z, None, Some((gdot, d)))),
-            }
-        }
-        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut pairs = vec![];
-        for (z, a, b) in &rows {
-            let cell = |x: &Option<(f64, Stats)>, what: &str| match x {
-                Some((v, d)) => format!("{} ({what} = {v})", pm(d)),
-                None => String::new(),
-            };
-            let (t, p) = match (a, b) {
-                (Some(a), Some(b)) => {
-                    let w = stats::welch(&a.1, &b.1);
-                    pairs.push((*z, w));
-                    (format!("{:.2}", w.t), format!("{:.2}", w.p))
-                }
-                _ => (String::new(), String::new()),
-            };
-            let _ = writeln!(
-                r,
-                "| {z:.3} | {} | {} | {t} | {p} |",
-                cell(a, "eta"),
-                cell(b, "gdot")
-            );
-        }
-        // The common-curve test over the zeta range both series cover.
-        let (lo, hi) = by_gdot.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
-            (lo.min(p.1), hi.max(p.1))
-        });
-        let lo = lo.max(by_eta.iter().map(|p| p.1).fold(f64::MAX, f64::min));
-        let hi = hi.min(by_eta.iter().map(|p| p.1).fold(f64::MIN, f64::max));
-        let mut samples = vec![];
-        for (g, sw) in [eta_sweep, gdot_sweep].iter().enumerate() {
-            for row in &sw.rows {
-                if row.zeta_paper >= lo * (1.0 - 1e-9) && row.zeta_paper <= hi * (1.0 + 1e-9) {
-                    samples.push((row.zeta_paper.ln(), row.delta_inf, g));
-                }
-            }
-        }
-        let collapse = stats::common_curve_test(&samples, 2);
-        let worst = pairs.iter().map(|p| p.1.t.abs()).fold(0.0, f64::max);
-        match &collapse {
-            Some(f) => {
-                let _ = writeln!(
-                    r,
-                    "\nCollapse test over zeta in [{lo:.3}, {hi:.3}] ({} runs): one quadratic in ln zeta through both series against one per series, \
-                     F = {:.2} with ({}, {}) degrees of freedom, p = {:.3} (residual sums of squares {:.4} and {:.4}). \
-                     At the {} zetas both series share, the largest |t| is {worst:.2}.\n",
-                    samples.len(),
-                    f.f,
-                    f.dof_numerator,
-                    f.dof_denominator,
-                    f.p,
-                    f.rss_common,
-                    f.rss_separate,
-                    pairs.len()
-                );
-                claims.push(Claim {
-                    claim: "the two series collapse onto one curve of zeta".into(),
-                    paper: "Final values of delta plotted vs. viscous length zeta ... for several values of viscosity and shear rate (Fig. 6; the scatter is rather large)".into(),
-                    measured: format!(
-                        "F-test of one curve against two over zeta {lo:.3}-{hi:.3}: p = {:.3}; Welch t at the shared zetas: {}",
-                        f.p,
-                        pairs.iter().map(|(z, w)| format!("{z:.3}: {:.2}", w.t)).collect::<Vec<_>>().join(", ")
-                    ),
-                    agrees: f.p >= 0.05,
-                });
-            }
-            None => r.push_str("\nToo few runs for the collapse test.\n"),
-        }
+        Ok(())
+    }
+
+    /// Fig. 6's claims on the scatter between seeds and on the trend of delta_inf with zeta.
+    fn fig6_claims(
+        &self,
+        eta_sweep: &Outcome,
+        gdot_sweep: &Outcome,
+        by_eta: &[(f64, f64, Stats)],
+        claims: &mut Vec<Claim>,
+    ) {
+        let s = &self.scale;
         let scatter: Vec<f64> = (eta_sweep.points.iter().chain(&gdot_sweep.points))
             .map(|p| p.delta_inf.std / p.delta_inf.mean)
             .filter(|x| x.is_finite())
@@ -809,7 +859,6 @@ impl Figures<'_> {
                 agrees: rho < 0.0 && w.difference > 2.0 * w.se,
             });
         }
-        Ok((by_eta, by_gdot, collapse))
     }
 
     /// Fig. 7: the channel's profiles, snapshots and claims.

@@ -171,111 +171,9 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         Kind::Channel | Kind::Couette => p.shear_rate * height / 2.0,
         Kind::Periodic => 0.0,
     };
-    let density = match (p.density, p.reynolds) {
-        (Some(_), Some(re)) => {
-            return Err(Error::config(
-                "fluid.reynolds",
-                re,
-                "give either fluid.density or fluid.reynolds, not both",
-            ));
-        }
-        (Some(rho), None) => rho,
-        (None, Some(re)) => {
-            if !(re.is_finite() && re > 0.0) || u_centre == 0.0 {
-                return Err(Error::config(
-                    "fluid.reynolds",
-                    re,
-                    "must be a finite number > 0, for a flow with a velocity scale (fluid.shear_rate > 0)",
-                ));
-            }
-            re * eta / (u_centre * height / 2.0)
-        }
-        (None, None) => 1.0,
-    };
-    if !(density.is_finite() && density > 0.0) {
-        return Err(Error::config(
-            "fluid.density",
-            density,
-            "must be a finite number > 0",
-        ));
-    }
-    let h = match p.grid_spacing {
-        Some(h) if !(h.is_finite() && h > 0.0) => {
-            return Err(Error::config(
-                "fluid.grid_spacing",
-                h,
-                "must be a finite number > 0",
-            ));
-        }
-        Some(h) => h,
-        None => height / (height / p.r_max.max(1.0)).round().max(3.0),
-    };
-    let (Some(nx), Some(ny)) = (cells(p.lx, h), cells(p.ly, h)) else {
-        return Err(Error::config(
-            "fluid.grid_spacing",
-            h,
-            format!(
-                "square cells of this side must divide the box {} x {} into at least 3 x 3 \
-                 (give a spacing that divides both sides)",
-                p.lx, p.ly
-            ),
-        ));
-    };
-    let cells = nx as f64 * ny as f64;
-    if let Err(why) = crate::system::fits_in_memory(
-        cells * crate::fluid::BYTES_PER_CELL,
-        &format!("{} B per cell", crate::fluid::BYTES_PER_CELL),
-    ) {
-        return Err(Error::config(
-            "fluid.grid_spacing",
-            h,
-            format!("gives a grid of {nx} x {ny} cells, which needs {why}"),
-        ));
-    }
-    if p.substeps == 0 {
-        return Err(Error::config("fluid.substeps", 0, "must be >= 1"));
-    }
-    let dt_f = p.dt / p.substeps as f64;
-    let cfl = u_centre.abs() * dt_f / h;
-    if cfl > 0.5 {
-        return Err(Error::config(
-            "integrator.dt",
-            p.dt,
-            format!(
-                "the fluid's advective CFL number u dt / (substeps h) = {cfl:.3} exceeds 0.5: \
-                 lower integrator.dt or raise fluid.substeps"
-            ),
-        ));
-    }
-    let relax = dt_f * 6.0 * std::f64::consts::PI * eta * p.r_max / (density * h * h);
-    if relax > 0.5 {
-        return Err(Error::config(
-            "integrator.dt",
-            p.dt,
-            format!(
-                "the drag relaxes a fluid cell by dt 6 pi eta r / (rho h^2) = {relax:.3} per \
-                 fluid step, above 0.5: lower integrator.dt, raise fluid.substeps, \
-                 fluid.density or fluid.grid_spacing"
-            ),
-        ));
-    }
-    let nu_number = dt_f * eta / (density * h * h);
-    let viscous = match p.viscous_scheme {
-        Some(ViscousScheme::Explicit) if nu_number > EXPLICIT_LIMIT => {
-            return Err(Error::config(
-                "fluid.viscous_scheme",
-                "\"explicit\"",
-                format!(
-                    "explicit viscosity needs nu dt / (substeps h^2) <= {EXPLICIT_LIMIT}, here \
-                     {nu_number:.3}: use \"crank_nicolson\" (or leave the key unset), lower \
-                     integrator.dt or raise fluid.substeps"
-                ),
-            ));
-        }
-        Some(s) => s,
-        None if nu_number <= EXPLICIT_LIMIT => ViscousScheme::Explicit,
-        None => ViscousScheme::CrankNicolson,
-    };
+    let density = density(p, u_centre)?;
+    let (h, nx, ny) = grid(p)?;
+    let viscous = limits(p, u_centre, density, h)?;
     let (boundary, body_force) = match kind {
         Kind::Channel => (
             FluidBoundary::Walls {
@@ -326,6 +224,131 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
     fluid.laminar_rate = fluid.flow_rate();
     fluid.follow_flow_rate();
     Ok(Box::new(fluid))
+}
+
+/// The fluid's density: `fluid.density`, or from `fluid.reynolds` with the flow's velocity
+/// scale `u_centre` (1 when neither is given).
+fn density(p: &FlowParams, u_centre: f64) -> Result<f64> {
+    let (eta, height) = (p.viscosity, p.ly);
+    let density = match (p.density, p.reynolds) {
+        (Some(_), Some(re)) => {
+            return Err(Error::config(
+                "fluid.reynolds",
+                re,
+                "give either fluid.density or fluid.reynolds, not both",
+            ));
+        }
+        (Some(rho), None) => rho,
+        (None, Some(re)) => {
+            if !(re.is_finite() && re > 0.0) || u_centre == 0.0 {
+                return Err(Error::config(
+                    "fluid.reynolds",
+                    re,
+                    "must be a finite number > 0, for a flow with a velocity scale (fluid.shear_rate > 0)",
+                ));
+            }
+            re * eta / (u_centre * height / 2.0)
+        }
+        (None, None) => 1.0,
+    };
+    if !(density.is_finite() && density > 0.0) {
+        return Err(Error::config(
+            "fluid.density",
+            density,
+            "must be a finite number > 0",
+        ));
+    }
+    Ok(density)
+}
+
+/// The grid: its spacing (`fluid.grid_spacing`, default about the largest radius) and cells,
+/// which must divide the box and fit in memory.
+fn grid(p: &FlowParams) -> Result<(f64, usize, usize)> {
+    let height = p.ly;
+    let h = match p.grid_spacing {
+        Some(h) if !(h.is_finite() && h > 0.0) => {
+            return Err(Error::config(
+                "fluid.grid_spacing",
+                h,
+                "must be a finite number > 0",
+            ));
+        }
+        Some(h) => h,
+        None => height / (height / p.r_max.max(1.0)).round().max(3.0),
+    };
+    let (Some(nx), Some(ny)) = (cells(p.lx, h), cells(p.ly, h)) else {
+        return Err(Error::config(
+            "fluid.grid_spacing",
+            h,
+            format!(
+                "square cells of this side must divide the box {} x {} into at least 3 x 3 \
+                 (give a spacing that divides both sides)",
+                p.lx, p.ly
+            ),
+        ));
+    };
+    let cells = nx as f64 * ny as f64;
+    if let Err(why) = crate::system::fits_in_memory(
+        cells * crate::fluid::BYTES_PER_CELL,
+        &format!("{} B per cell", crate::fluid::BYTES_PER_CELL),
+    ) {
+        return Err(Error::config(
+            "fluid.grid_spacing",
+            h,
+            format!("gives a grid of {nx} x {ny} cells, which needs {why}"),
+        ));
+    }
+    Ok((h, nx, ny))
+}
+
+/// The stability limits of a fluid step (advective CFL, the drag's relaxation of a cell), and
+/// the viscous scheme (explicit within its limit).
+fn limits(p: &FlowParams, u_centre: f64, density: f64, h: f64) -> Result<ViscousScheme> {
+    let eta = p.viscosity;
+    if p.substeps == 0 {
+        return Err(Error::config("fluid.substeps", 0, "must be >= 1"));
+    }
+    let dt_f = p.dt / p.substeps as f64;
+    let cfl = u_centre.abs() * dt_f / h;
+    if cfl > 0.5 {
+        return Err(Error::config(
+            "integrator.dt",
+            p.dt,
+            format!(
+                "the fluid's advective CFL number u dt / (substeps h) = {cfl:.3} exceeds 0.5: \
+                 lower integrator.dt or raise fluid.substeps"
+            ),
+        ));
+    }
+    let relax = dt_f * 6.0 * std::f64::consts::PI * eta * p.r_max / (density * h * h);
+    if relax > 0.5 {
+        return Err(Error::config(
+            "integrator.dt",
+            p.dt,
+            format!(
+                "the drag relaxes a fluid cell by dt 6 pi eta r / (rho h^2) = {relax:.3} per \
+                 fluid step, above 0.5: lower integrator.dt, raise fluid.substeps, \
+                 fluid.density or fluid.grid_spacing"
+            ),
+        ));
+    }
+    let nu_number = dt_f * eta / (density * h * h);
+    Ok(match p.viscous_scheme {
+        Some(ViscousScheme::Explicit) if nu_number > EXPLICIT_LIMIT => {
+            return Err(Error::config(
+                "fluid.viscous_scheme",
+                "\"explicit\"",
+                format!(
+                    "explicit viscosity needs nu dt / (substeps h^2) <= {EXPLICIT_LIMIT}, here \
+                     {nu_number:.3}: use \"crank_nicolson\" (or leave the key unset), lower \
+                     integrator.dt or raise fluid.substeps"
+                ),
+            ));
+        }
+        Some(s) => s,
+        None if nu_number <= EXPLICIT_LIMIT => ViscousScheme::Explicit,
+        None => ViscousScheme::CrankNicolson,
+    })
 }
 
 /// The pure fluid's laminar profile u(y) in a box of height `height`: the channel's parabola

@@ -1234,11 +1234,8 @@ impl NavierStokes {
     /// Advance the fluid by `dt` under the body force and the point forces.
     pub fn step(&mut self, dt: f64) {
         let p = self.params;
-        let (nx, ny, h) = (p.nx, p.ny, p.h);
+        let (nx, ny) = (p.nx, p.ny);
         let nu = p.viscosity / p.density;
-        let inv_rho = 1.0 / p.density;
-        let walls = self.walls();
-        let vr = self.v_rows();
         let (nu_len, nv_len) = (self.u.len(), self.v.len());
         let mut w = std::mem::take(&mut self.work);
         for (buf, len) in [
@@ -1267,11 +1264,37 @@ impl NavierStokes {
             self.n_u = w.adv_u.clone();
             self.n_v = w.adv_v.clone();
         }
-        let inv_h = 1.0 / h;
         // The predictor's right-hand sides: u^n + dt (-AB2 N - grad p / rho + nu/2 lap u^n +
         // f / rho), and the implicit half's wall terms (Crank-Nicolson; explicit: neither, the
         // viscous term being in N).
         let half_nu = if explicit { 0.0 } else { 0.5 * nu };
+        self.predict_u(&mut w, dt, half_nu);
+        let (v_first, v_last) = self.predict_v(&mut w, dt, half_nu);
+        std::mem::swap(&mut self.n_u, &mut w.adv_u);
+        std::mem::swap(&mut self.n_v, &mut w.adv_v);
+        if !explicit {
+            let s = self.solvers(dt);
+            s.helm_u.solve(&mut w.ru);
+            s.helm_v.solve(&mut w.rv);
+        }
+        // u* = ru, v* = vs (wall rows zero).
+        w.vs.fill(0.0);
+        w.vs[v_first * nx..(v_last + 1) * nx].copy_from_slice(&w.rv);
+        self.project(&mut w, dt);
+        self.update_pressure(&mut w, dt);
+        self.work = w;
+        self.refresh_nodes();
+        self.time += dt;
+        self.steps += 1;
+    }
+
+    /// The predictor's right-hand sides of u into `w.ru` (see [`step`](Self::step)); `half_nu`
+    /// is nu/2 for Crank-Nicolson, 0 for explicit viscosity.
+    fn predict_u(&self, w: &mut Work, dt: f64, half_nu: f64) {
+        let p = self.params;
+        let (nx, ny, h) = (p.nx, p.ny, p.h);
+        let (inv_rho, inv_h) = (1.0 / p.density, 1.0 / h);
+        let walls = self.walls();
         let wall_term = half_nu * dt * 8.0 / 3.0 / (h * h);
         // The u forces' rows: after the bottom wall's node row between walls.
         let f_off = if walls.is_some() { nx } else { 0 };
@@ -1305,6 +1328,15 @@ impl NavierStokes {
                 *ru = u + dt * (-a - gp * inv_rho + half_nu * lap + fi) + wall_u;
             }
         }
+    }
+
+    /// The predictor's right-hand sides of v into `w.rv` (the rows between the walls' rows);
+    /// the first and last row it covers.
+    fn predict_v(&self, w: &mut Work, dt: f64, half_nu: f64) -> (usize, usize) {
+        let p = self.params;
+        let (nx, ny, h) = (p.nx, p.ny, p.h);
+        let (inv_rho, inv_h) = (1.0 / p.density, 1.0 / h);
+        let (walls, vr) = (self.walls(), self.v_rows());
         let (v_first, v_last) = if walls.is_some() {
             (1, ny - 1)
         } else {
@@ -1329,16 +1361,15 @@ impl NavierStokes {
                 rv[i] = v[i] + dt * (-a - gp * inv_rho + half_nu * lap[i] + fi);
             }
         }
-        std::mem::swap(&mut self.n_u, &mut w.adv_u);
-        std::mem::swap(&mut self.n_v, &mut w.adv_v);
-        if !explicit {
-            let s = self.solvers(dt);
-            s.helm_u.solve(&mut w.ru);
-            s.helm_v.solve(&mut w.rv);
-        }
-        // u* = ru, v* = vs (wall rows zero).
-        w.vs.fill(0.0);
-        w.vs[v_first * nx..(v_last + 1) * nx].copy_from_slice(&w.rv);
+        (v_first, v_last)
+    }
+
+    /// The projection: lap phi = div u* / dt, then u = u* - dt grad phi (u* in `w.ru`, v*
+    /// in `w.vs`).
+    fn project(&mut self, w: &mut Work, dt: f64) {
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        let inv_h = 1.0 / h;
+        let (walls, vr) = (self.walls(), self.v_rows());
         // Projection: lap phi = div u* / dt.
         self.divergence(&w.ru, &w.vs, &mut w.phi);
         let scale = 1.0 / (h * dt);
@@ -1367,6 +1398,13 @@ impl NavierStokes {
                 row[i] = vs[i] - g * (pc[i] - pm[i]);
             }
         }
+    }
+
+    /// The pressure after the projection's phi (in `w.phi`).
+    fn update_pressure(&mut self, w: &mut Work, dt: f64) {
+        let p = self.params;
+        let nu = p.viscosity / p.density;
+        let explicit = p.viscous == ViscousScheme::Explicit;
         // p^(n+1/2) = p^(n-1/2) + rho (phi - nu dt/2 lap phi) (phi is the kinematic pressure;
         // explicit viscosity: p^(n-1/2) + rho phi).
         if explicit {
@@ -1379,10 +1417,6 @@ impl NavierStokes {
                 *p_ += p.density * (ph - 0.5 * nu * dt * l);
             }
         }
-        self.work = w;
-        self.refresh_nodes();
-        self.time += dt;
-        self.steps += 1;
     }
 }
 

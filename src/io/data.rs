@@ -74,20 +74,31 @@ pub struct DataFile {
     pub vel: Vec<Vec2>,
 }
 
-/// Read a LAMMPS data file with `Atoms # sphere` (the style comment may be absent; 7 or 10
-/// columns are then taken as sphere style).
-pub fn read_data(path: &Path) -> Result<DataFile> {
-    let text = super::text::read_text(path)?;
-    let lines: Vec<&str> = text.lines().collect();
-    let mut natoms = None;
-    let mut ntypes = None;
+/// A data file's header: atom and type counts, box sides and tilt.
+struct Header {
+    natoms: usize,
+    ntypes: usize,
+    lx: f64,
+    ly: f64,
+    tilt: f64,
+    triclinic: bool,
+}
+
+/// Per atom of the Atoms section: type index, radius, mass, position, image.
+type Row = (usize, f64, f64, Vec2, [i32; 2]);
+
+/// A number of a data file's line `ln`.
+fn number(path: &Path, tok: &str, ln: usize) -> Result<f64> {
+    tok.parse::<f64>()
+        .map_err(|_| Error::parse(path, ln, format!("bad number `{tok}`")))
+}
+
+/// The header of `lines` (the first a title), and the index of the first section's line.
+fn read_header(path: &Path, lines: &[&str]) -> Result<(Header, usize)> {
+    let num = |tok: &str, ln: usize| number(path, tok, ln);
+    let (mut natoms, mut ntypes) = (None, None);
     let (mut lx, mut ly, mut tilt, mut triclinic) = (None, None, 0.0, false);
     let mut i = 1; // first line is a title
-    let num = |tok: &str, ln: usize| -> Result<f64> {
-        tok.parse::<f64>()
-            .map_err(|_| Error::parse(path, ln, format!("bad number `{tok}`")))
-    };
-    // Header.
     while i < lines.len() {
         let l = lines[i].split('#').next().unwrap_or("").trim();
         let ln = i + 1;
@@ -132,20 +143,124 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
     let natoms = natoms.ok_or_else(|| Error::parse(path, 1, "no `N atoms` line in the header"))?;
     let ntypes =
         ntypes.ok_or_else(|| Error::parse(path, 1, "no `N atom types` line in the header"))?;
-    let (lx, ly) = match (lx, ly) {
-        (Some(a), Some(b)) => (a, b),
-        _ => {
+    let (Some(lx), Some(ly)) = (lx, ly) else {
+        return Err(Error::parse(
+            path,
+            1,
+            "header needs `xlo xhi` and `ylo yhi` lines",
+        ));
+    };
+    let header = Header {
+        natoms,
+        ntypes,
+        lx,
+        ly,
+        tilt,
+        triclinic,
+    };
+    Ok((header, i))
+}
+
+/// An atom id of line `ln` (1..=natoms), as an index.
+fn atom_index(path: &Path, tok: &str, ln: usize, natoms: usize) -> Result<usize> {
+    let id = number(path, tok, ln)? as usize;
+    if id == 0 || id > natoms {
+        return Err(Error::parse(
+            path,
+            ln,
+            format!("atom id {id} outside 1..{natoms}"),
+        ));
+    }
+    Ok(id - 1)
+}
+
+/// One line of the Atoms section (its tokens `t`): the atom's index and row.
+fn atom_row(path: &Path, t: &[&str], ln: usize, h: &Header) -> Result<(usize, Row)> {
+    let num = |tok: &str| number(path, tok, ln);
+    if t.len() != 7 && t.len() != 10 {
+        return Err(Error::parse(
+            path,
+            ln,
+            format!(
+                "Atoms line has {} columns; atom_style sphere has 7 (id type diameter density x y z) or 10 (with ix iy iz)",
+                t.len()
+            ),
+        ));
+    }
+    let k = atom_index(path, t[0], ln, h.natoms)?;
+    let ty = num(t[1])? as usize;
+    if ty == 0 || ty > h.ntypes {
+        return Err(Error::parse(
+            path,
+            ln,
+            format!("atom type {ty} outside 1..{}", h.ntypes),
+        ));
+    }
+    let r = 0.5 * num(t[2])?;
+    let density = num(t[3])?;
+    let x = Vec2::new(num(t[4])?, num(t[5])?);
+    let im = match t.len() {
+        10 => [num(t[7])? as i32, num(t[8])? as i32],
+        _ => [0, 0],
+    };
+    Ok((k, (ty - 1, r, lammps_sphere_mass(r, density), x, im)))
+}
+
+/// One line of the Velocities section: the atom's index and velocity.
+fn velocity_row(path: &Path, t: &[&str], ln: usize, h: &Header) -> Result<(usize, Vec2)> {
+    if t.len() < 4 {
+        return Err(Error::parse(
+            path,
+            ln,
+            format!("Velocities line has {} columns, needs at least 4", t.len()),
+        ));
+    }
+    let k = atom_index(path, t[0], ln, h.natoms)?;
+    let num = |tok: &str| number(path, tok, ln);
+    Ok((k, Vec2::new(num(t[1])?, num(t[2])?)))
+}
+
+/// The number of lines of the section `name` at line `ln` (its style comment `style`), or
+/// why lanes does not read it.
+fn section_lines(
+    path: &Path,
+    name: &str,
+    style: Option<&str>,
+    ln: usize,
+    h: &Header,
+) -> Result<usize> {
+    let count = match name {
+        "Atoms" | "Velocities" => h.natoms,
+        "Masses" => h.ntypes,
+        other => {
             return Err(Error::parse(
                 path,
-                1,
-                "header needs `xlo xhi` and `ylo yhi` lines",
+                ln,
+                format!("unsupported section `{other}` (lanes reads Atoms, Velocities, Masses)"),
             ));
         }
     };
-    // Per atom: type index, radius, mass, position, image.
-    type Row = (usize, f64, f64, Vec2, [i32; 2]);
-    let mut rows: Vec<Option<Row>> = vec![None; natoms];
-    let mut vels: Vec<Vec2> = vec![Vec2::zeros(); natoms];
+    if name == "Atoms"
+        && let Some(st) = style
+        && st != "sphere"
+    {
+        return Err(Error::parse(
+            path,
+            ln,
+            format!("unsupported atom style `{st}`: lanes reads `atom_style sphere` data files"),
+        ));
+    }
+    Ok(count)
+}
+
+/// Read a LAMMPS data file with `Atoms # sphere` (the style comment may be absent; 7 or 10
+/// columns are then taken as sphere style).
+pub fn read_data(path: &Path) -> Result<DataFile> {
+    let text = super::text::read_text(path)?;
+    let lines: Vec<&str> = text.lines().collect();
+    let (h, mut i) = read_header(path, &lines)?;
+    let mut rows: Vec<Option<Row>> = vec![None; h.natoms];
+    let mut vels: Vec<Vec2> = vec![Vec2::zeros(); h.natoms];
     let mut seen_atoms = false;
     let mut previous: Option<(&str, usize)> = None;
     // Sections.
@@ -168,34 +283,9 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
                 format!("section `{section}` holds more lines than the header's {n} (`{name}`)"),
             ));
         }
-        // Skip the blank line after the section name, then read natoms-sized blocks.
-        let count = match name {
-            "Atoms" | "Velocities" => natoms,
-            "Masses" => ntypes,
-            other => {
-                return Err(Error::parse(
-                    path,
-                    ln,
-                    format!(
-                        "unsupported section `{other}` (lanes reads Atoms, Velocities, Masses)"
-                    ),
-                ));
-            }
-        };
-        if name == "Atoms" {
-            if let Some(st) = style
-                && st != "sphere"
-            {
-                return Err(Error::parse(
-                    path,
-                    ln,
-                    format!(
-                        "unsupported atom style `{st}`: lanes reads `atom_style sphere` data files"
-                    ),
-                ));
-            }
-            seen_atoms = true;
-        }
+        let count = section_lines(path, name, style, ln, &h)?;
+        seen_atoms |= name == "Atoms";
+        // Skip blank lines, then read the section's lines.
         let mut got = 0;
         while got < count {
             if i >= lines.len() {
@@ -217,62 +307,16 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
             match name {
                 "Masses" => {}
                 "Atoms" => {
-                    if t.len() != 7 && t.len() != 10 {
-                        return Err(Error::parse(
-                            path,
-                            ln,
-                            format!(
-                                "Atoms line has {} columns; atom_style sphere has 7 (id type diameter density x y z) or 10 (with ix iy iz)",
-                                t.len()
-                            ),
-                        ));
-                    }
-                    let id = num(t[0], ln)? as usize;
-                    if id == 0 || id > natoms {
-                        return Err(Error::parse(
-                            path,
-                            ln,
-                            format!("atom id {id} outside 1..{natoms}"),
-                        ));
-                    }
-                    let ty = num(t[1], ln)? as usize;
-                    if ty == 0 || ty > ntypes {
-                        return Err(Error::parse(
-                            path,
-                            ln,
-                            format!("atom type {ty} outside 1..{ntypes}"),
-                        ));
-                    }
-                    let r = 0.5 * num(t[2], ln)?;
-                    let density = num(t[3], ln)?;
-                    let x = Vec2::new(num(t[4], ln)?, num(t[5], ln)?);
-                    let im = if t.len() == 10 {
-                        [num(t[7], ln)? as i32, num(t[8], ln)? as i32]
-                    } else {
-                        [0, 0]
-                    };
-                    if rows[id - 1].is_some() {
+                    let (k, row) = atom_row(path, &t, ln, &h)?;
+                    if rows[k].is_some() {
+                        let id = k + 1;
                         return Err(Error::parse(path, ln, format!("atom id {id} listed twice")));
                     }
-                    rows[id - 1] = Some((ty - 1, r, lammps_sphere_mass(r, density), x, im));
+                    rows[k] = Some(row);
                 }
                 _ => {
-                    if t.len() < 4 {
-                        return Err(Error::parse(
-                            path,
-                            ln,
-                            format!("Velocities line has {} columns, needs at least 4", t.len()),
-                        ));
-                    }
-                    let id = num(t[0], ln)? as usize;
-                    if id == 0 || id > natoms {
-                        return Err(Error::parse(
-                            path,
-                            ln,
-                            format!("atom id {id} outside 1..{natoms}"),
-                        ));
-                    }
-                    vels[id - 1] = Vec2::new(num(t[1], ln)?, num(t[2], ln)?);
+                    let (k, v) = velocity_row(path, &t, ln, &h)?;
+                    vels[k] = v;
                 }
             }
         }
@@ -280,17 +324,18 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
     if !seen_atoms {
         return Err(Error::parse(path, lines.len(), "no Atoms section"));
     }
+    let cell = Cell {
+        lx: h.lx,
+        ly: h.ly,
+        tilt: h.tilt,
+        tilt_rate: 0.0,
+        tilt_total: 0.0,
+        y_periodic: true,
+        triclinic: h.triclinic,
+    };
     let mut out = DataFile {
-        cell: Cell {
-            lx,
-            ly,
-            tilt,
-            tilt_rate: 0.0,
-            tilt_total: 0.0,
-            y_periodic: true,
-            triclinic,
-        },
-        n_types: ntypes,
+        cell,
+        n_types: h.ntypes,
         kind: vec![],
         radius: vec![],
         mass: vec![],

@@ -204,6 +204,196 @@ pub fn check_frame(f: &Frame, needs: Needs) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// The lines of a dump as a reader of frames: each part of a frame's header, and its atoms.
+struct DumpLines<'p> {
+    path: &'p Path,
+    lines: super::text::Lines<'p, std::io::BufReader<std::fs::File>>,
+    /// The number of the last line read.
+    last: usize,
+}
+
+/// The columns of a frame's `ITEM: ATOMS` line that lanes reads.
+struct Columns {
+    count: usize,
+    names: Vec<String>,
+    id: usize,
+    kind: usize,
+    pos: (usize, usize),
+    vel: Option<(usize, usize)>,
+    radius: Option<usize>,
+    mass: Option<usize>,
+    image: Option<(usize, usize)>,
+}
+
+/// Per atom: id, type index, position, velocity, radius, mass, image.
+type AtomRow = (u64, usize, Vec2, Vec2, f64, f64, [i32; 2]);
+
+impl<'p> DumpLines<'p> {
+    /// The next line; at the end of the file None, or an error naming `what` was expected
+    /// (unless `what` is empty: the end is allowed there).
+    fn next(&mut self, what: &str) -> Result<Option<(usize, String)>> {
+        match self.lines.next_line()? {
+            Some((n, l)) => {
+                self.last = n;
+                Ok(Some((n, l)))
+            }
+            None if what.is_empty() => Ok(None),
+            None => Err(Error::parse(
+                self.path,
+                self.last,
+                format!("the file ends where {what} was expected (truncated?)"),
+            )),
+        }
+    }
+
+    /// The next line, which must be there (`what` names it).
+    fn expect(&mut self, what: &str) -> Result<(usize, String)> {
+        Ok(self.next(what)?.expect("an error at the end"))
+    }
+
+    /// The next line, which must start with `item` (`ITEM: ...`): the rest of it.
+    fn item(&mut self, item: &str) -> Result<(usize, String)> {
+        let (n, l) = self.expect(item)?;
+        match l.trim().strip_prefix(item) {
+            Some(rest) => Ok((n, rest.to_string())),
+            None => Err(Error::parse(
+                self.path,
+                n,
+                format!("expected `{item}`, found `{}`", shown(&l)),
+            )),
+        }
+    }
+
+    /// `ITEM: BOX BOUNDS` and its three lines, as the cell.
+    fn cell(&mut self) -> Result<Cell> {
+        let (_, rest) = self.item("ITEM: BOX BOUNDS")?;
+        let flags: Vec<&str> = rest.split_whitespace().collect();
+        let triclinic = flags.first() == Some(&"xy");
+        let bflags: Vec<&str> = flags
+            .iter()
+            .filter(|f| f.len() == 2 && !f.starts_with('x') && !f.starts_with('y'))
+            .cloned()
+            .collect();
+        let y_periodic = bflags.get(1).map(|f| *f == "pp").unwrap_or(true);
+        let mut bounds = [[0.0f64; 3]; 3];
+        for row in bounds.iter_mut() {
+            let (n, l) = self.expect("box bounds")?;
+            let vals: Vec<f64> = l
+                .split_whitespace()
+                .map(|t| t.parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| {
+                    Error::parse(self.path, n, format!("bad box bounds `{}`", shown(&l)))
+                })?;
+            let need = if triclinic { 3 } else { 2 };
+            if vals.len() < need {
+                return Err(Error::parse(
+                    self.path,
+                    n,
+                    format!("box bounds line needs {need} numbers: `{l}`"),
+                ));
+            }
+            row[..vals.len().min(3)].copy_from_slice(&vals[..vals.len().min(3)]);
+        }
+        let tilt = if triclinic { bounds[0][2] } else { 0.0 };
+        let xlo = bounds[0][0] - 0.0f64.min(tilt);
+        let xhi = bounds[0][1] - 0.0f64.max(tilt);
+        let (ylo, yhi) = (bounds[1][0], bounds[1][1]);
+        Ok(Cell {
+            lx: xhi - xlo,
+            ly: yhi - ylo,
+            tilt,
+            tilt_rate: 0.0,
+            tilt_total: tilt,
+            y_periodic,
+            triclinic,
+        })
+    }
+
+    /// `ITEM: ATOMS` and the columns it names.
+    fn columns(&mut self) -> Result<Columns> {
+        let (n, cols) = self.item("ITEM: ATOMS")?;
+        let names: Vec<String> = cols.split_whitespace().map(String::from).collect();
+        let col = |name: &str| names.iter().position(|c| c == name);
+        let (Some(id), Some(kind)) = (col("id"), col("type")) else {
+            return Err(Error::parse(
+                self.path,
+                n,
+                "dump needs `id` and `type` columns",
+            ));
+        };
+        let pos = match (col("x"), col("y"), col("xu"), col("yu")) {
+            (Some(x), Some(y), _, _) => (x, y),
+            (_, _, Some(x), Some(y)) => (x, y),
+            _ => {
+                return Err(Error::parse(
+                    self.path,
+                    n,
+                    "dump needs `x y` (or `xu yu`) columns",
+                ));
+            }
+        };
+        Ok(Columns {
+            count: names.len(),
+            id,
+            kind,
+            pos,
+            vel: col("vx").zip(col("vy")),
+            radius: col("radius"),
+            mass: col("mass"),
+            image: col("ix").zip(col("iy")),
+            names,
+        })
+    }
+
+    /// One atom line of a frame with columns `c`.
+    fn atom(&mut self, c: &Columns) -> Result<AtomRow> {
+        let path = self.path;
+        let (n, l) = self.expect("an atom line")?;
+        let t: Vec<&str> = l.split_whitespace().collect();
+        if t.len() != c.count {
+            return Err(Error::parse(
+                path,
+                n,
+                format!(
+                    "atom line has {} fields, the header names {}",
+                    t.len(),
+                    c.count
+                ),
+            ));
+        }
+        let f = |k: usize| -> Result<f64> {
+            t[k].parse::<f64>().map_err(|_| {
+                Error::parse(
+                    path,
+                    n,
+                    format!("bad number `{}` in column `{}`", t[k], c.names[k]),
+                )
+            })
+        };
+        let id: u64 = t[c.id]
+            .parse()
+            .map_err(|_| Error::parse(path, n, format!("bad id `{}`", t[c.id])))?;
+        let ty: usize = t[c.kind]
+            .parse()
+            .map_err(|_| Error::parse(path, n, format!("bad type `{}`", t[c.kind])))?;
+        if ty == 0 {
+            return Err(Error::parse(path, n, "atom type 0 (types start at 1)"));
+        }
+        let v = match c.vel {
+            Some((a, b)) => Vec2::new(f(a)?, f(b)?),
+            None => Vec2::zeros(),
+        };
+        let r = c.radius.map_or(Ok(f64::NAN), f)?;
+        let m = c.mass.map_or(Ok(f64::NAN), f)?;
+        let im = match c.image {
+            Some((a, b)) => [f(a)? as i32, f(b)? as i32],
+            None => [0, 0],
+        };
+        Ok((id, ty - 1, Vec2::new(f(c.pos.0)?, f(c.pos.1)?), v, r, m, im))
+    }
+}
+
 /// Read the frames of a LAMMPS text dump one by one, calling `visit` with each and the line
 /// its `ITEM: TIMESTEP` is on.
 pub fn for_each_frame(
@@ -211,34 +401,18 @@ pub fn for_each_frame(
     mut visit: impl FnMut(Frame, usize) -> Result<()>,
 ) -> Result<()> {
     let file = super::text::open(path)?;
-    let mut lines = super::text::Lines::new(path, std::io::BufReader::new(file));
-    let mut frames = 0usize;
-    let mut last = 0;
-    let mut next = |what: &str| -> Result<Option<(usize, String)>> {
-        match lines.next_line()? {
-            Some((n, l)) => {
-                last = n;
-                Ok(Some((n, l)))
-            }
-            None if what.is_empty() => Ok(None),
-            None => Err(Error::parse(
-                path,
-                last,
-                format!("the file ends where {what} was expected (truncated?)"),
-            )),
-        }
+    let lines = super::text::Lines::new(path, std::io::BufReader::new(file));
+    let mut d = DumpLines {
+        path,
+        lines,
+        last: 0,
     };
-    // Any line but the first of a frame: its end is an error.
-    macro_rules! next {
-        ($what:expr) => {
-            next($what)?.expect("an error at the end")
-        };
-    }
+    let mut frames = 0usize;
     loop {
         // The end of the file is allowed only between frames.
-        let Some((n, head)) = next("")? else {
+        let Some((n, head)) = d.next("")? else {
             if frames == 0 {
-                return Err(Error::parse(path, last, "no frame (an empty dump)"));
+                return Err(Error::parse(path, d.last, "no frame (an empty dump)"));
             }
             break;
         };
@@ -257,12 +431,12 @@ pub fn for_each_frame(
                 },
             ));
         }
-        let (n, ts) = next!("the timestep");
+        let (n, ts) = d.expect("the timestep")?;
         let timestep: u64 = ts
             .trim()
             .parse()
             .map_err(|_| Error::parse(path, n, format!("bad timestep `{}`", shown(ts))))?;
-        let (n, h) = next!("ITEM: NUMBER OF ATOMS");
+        let (n, h) = d.expect("ITEM: NUMBER OF ATOMS")?;
         if h.trim() != "ITEM: NUMBER OF ATOMS" {
             return Err(Error::parse(
                 path,
@@ -270,7 +444,7 @@ pub fn for_each_frame(
                 format!("expected `ITEM: NUMBER OF ATOMS`, found `{}`", shown(h)),
             ));
         }
-        let (n, na) = next!("the number of atoms");
+        let (n, na) = d.expect("the number of atoms")?;
         let natoms: usize = na
             .trim()
             .parse()
@@ -285,153 +459,30 @@ pub fn for_each_frame(
                 ),
             ));
         }
-        let (n, bb) = next!("ITEM: BOX BOUNDS");
-        let Some(rest) = bb.trim().strip_prefix("ITEM: BOX BOUNDS") else {
-            return Err(Error::parse(
-                path,
-                n,
-                format!("expected `ITEM: BOX BOUNDS`, found `{}`", shown(bb)),
-            ));
-        };
-        let flags: Vec<&str> = rest.split_whitespace().collect();
-        let triclinic = flags.first() == Some(&"xy");
-        let bflags: Vec<&str> = flags
-            .iter()
-            .filter(|f| f.len() == 2 && !f.starts_with('x') && !f.starts_with('y'))
-            .cloned()
-            .collect();
-        let y_periodic = bflags.get(1).map(|f| *f == "pp").unwrap_or(true);
-        let mut bounds = [[0.0f64; 3]; 3];
-        for row in bounds.iter_mut() {
-            let (n, l) = next!("box bounds");
-            let vals: Vec<f64> = l
-                .split_whitespace()
-                .map(|t| t.parse::<f64>())
-                .collect::<std::result::Result<_, _>>()
-                .map_err(|_| Error::parse(path, n, format!("bad box bounds `{}`", shown(&l))))?;
-            if vals.len() < if triclinic { 3 } else { 2 } {
-                return Err(Error::parse(
-                    path,
-                    n,
-                    format!(
-                        "box bounds line needs {} numbers: `{l}`",
-                        if triclinic { 3 } else { 2 }
-                    ),
-                ));
-            }
-            row[..vals.len().min(3)].copy_from_slice(&vals[..vals.len().min(3)]);
-        }
-        let tilt = if triclinic { bounds[0][2] } else { 0.0 };
-        let xlo = bounds[0][0] - 0.0f64.min(tilt);
-        let xhi = bounds[0][1] - 0.0f64.max(tilt);
-        let (ylo, yhi) = (bounds[1][0], bounds[1][1]);
-        let cell = Cell {
-            lx: xhi - xlo,
-            ly: yhi - ylo,
-            tilt,
-            tilt_rate: 0.0,
-            tilt_total: tilt,
-            y_periodic,
-            triclinic,
-        };
-        let (n, ah) = next!("ITEM: ATOMS");
-        let Some(cols) = ah.trim().strip_prefix("ITEM: ATOMS") else {
-            return Err(Error::parse(
-                path,
-                n,
-                format!("expected `ITEM: ATOMS`, found `{}`", shown(ah)),
-            ));
-        };
-        let cols: Vec<&str> = cols.split_whitespace().collect();
-        let col = |name: &str| cols.iter().position(|c| *c == name);
-        let (Some(cid), Some(ctype)) = (col("id"), col("type")) else {
-            return Err(Error::parse(path, n, "dump needs `id` and `type` columns"));
-        };
-        let (cx, cy) = match (col("x"), col("y"), col("xu"), col("yu")) {
-            (Some(x), Some(y), _, _) => (x, y),
-            (_, _, Some(x), Some(y)) => (x, y),
-            _ => {
-                return Err(Error::parse(
-                    path,
-                    n,
-                    "dump needs `x y` (or `xu yu`) columns",
-                ));
-            }
-        };
-        let cvel = col("vx").zip(col("vy"));
-        let crad = col("radius");
-        let cmass = col("mass");
-        let cimg = col("ix").zip(col("iy"));
-        // Per atom: id, type index, position, velocity, radius, mass, image.
-        type Row = (u64, usize, Vec2, Vec2, f64, f64, [i32; 2]);
+        let cell = d.cell()?;
+        let c = d.columns()?;
         // (Grown as the lines come: the count is the file's claim.)
-        let mut rows: Vec<Row> = Vec::with_capacity(natoms.min(1 << 16));
+        let mut rows: Vec<AtomRow> = Vec::with_capacity(natoms.min(1 << 16));
         for _ in 0..natoms {
-            let (n, l) = next!("an atom line");
-            let t: Vec<&str> = l.split_whitespace().collect();
-            if t.len() != cols.len() {
-                return Err(Error::parse(
-                    path,
-                    n,
-                    format!(
-                        "atom line has {} fields, the header names {}",
-                        t.len(),
-                        cols.len()
-                    ),
-                ));
-            }
-            let f = |c: usize| -> Result<f64> {
-                t[c].parse::<f64>().map_err(|_| {
-                    Error::parse(
-                        path,
-                        n,
-                        format!("bad number `{}` in column `{}`", t[c], cols[c]),
-                    )
-                })
-            };
-            let id: u64 = t[cid]
-                .parse()
-                .map_err(|_| Error::parse(path, n, format!("bad id `{}`", t[cid])))?;
-            let ty: usize = t[ctype]
-                .parse()
-                .map_err(|_| Error::parse(path, n, format!("bad type `{}`", t[ctype])))?;
-            if ty == 0 {
-                return Err(Error::parse(path, n, "atom type 0 (types start at 1)"));
-            }
-            let v = match cvel {
-                Some((a, b)) => Vec2::new(f(a)?, f(b)?),
-                None => Vec2::zeros(),
-            };
-            let r = match crad {
-                Some(c) => f(c)?,
-                None => f64::NAN,
-            };
-            let m = match cmass {
-                Some(c) => f(c)?,
-                None => f64::NAN,
-            };
-            let im = match cimg {
-                Some((a, b)) => [f(a)? as i32, f(b)? as i32],
-                None => [0, 0],
-            };
-            rows.push((id, ty - 1, Vec2::new(f(cx)?, f(cy)?), v, r, m, im));
+            rows.push(d.atom(&c)?);
         }
         rows.sort_by_key(|r| r.0);
         frames += 1;
-        visit(
-            Frame {
-                timestep,
-                cell,
-                id: rows.iter().map(|r| r.0).collect(),
-                kind: rows.iter().map(|r| r.1).collect(),
-                pos: rows.iter().map(|r| r.2).collect(),
-                vel: cvel.map(|_| rows.iter().map(|r| r.3).collect()),
-                radius: crad.map(|_| rows.iter().map(|r| r.4).collect()),
-                mass: cmass.map(|_| rows.iter().map(|r| r.5).collect()),
-                image: cimg.map(|_| rows.iter().map(|r| r.6).collect()),
-            },
-            frame_line,
-        )?;
+        let column = |present: bool, k: fn(&AtomRow) -> Vec2| {
+            present.then(|| rows.iter().map(k).collect::<Vec<_>>())
+        };
+        let frame = Frame {
+            timestep,
+            cell,
+            id: rows.iter().map(|r| r.0).collect(),
+            kind: rows.iter().map(|r| r.1).collect(),
+            pos: rows.iter().map(|r| r.2).collect(),
+            vel: column(c.vel.is_some(), |r| r.3),
+            radius: c.radius.map(|_| rows.iter().map(|r| r.4).collect()),
+            mass: c.mass.map(|_| rows.iter().map(|r| r.5).collect()),
+            image: c.image.map(|_| rows.iter().map(|r| r.6).collect()),
+        };
+        visit(frame, frame_line)?;
     }
     Ok(())
 }

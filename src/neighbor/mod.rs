@@ -684,62 +684,8 @@ impl VerletList {
             self.build_codes(sys);
             return;
         }
-        let (csx, csy) = (g.csx, g.csy);
-        let ncell = nx * ny;
-        // Counting sort of particles into cells (the per-disk maps on all threads for large
-        // systems; the same result at any thread count).
+        self.bin(sys);
         let parallel = self.tuning.parallel(n);
-        let xb = |x: f64| x - floor_i64(x / cell.lx) as f64 * cell.lx;
-        let cell_index = |p: &Vec2| {
-            let cx = ((xb(p.x) / csx) as usize).min(nx - 1);
-            let cy = ((p.y.max(0.0) / csy) as usize).min(ny - 1);
-            (cy * nx + cx) as u32
-        };
-        g.cell_of.clear();
-        if parallel {
-            sys.pos
-                .par_iter()
-                .map(cell_index)
-                .collect_into_vec(&mut g.cell_of);
-        } else {
-            g.cell_of.extend(sys.pos.iter().map(cell_index));
-        }
-        g.start.clear();
-        g.start.resize(ncell + 1, 0);
-        for &c in &g.cell_of {
-            g.start[c as usize + 1] += 1;
-        }
-        for c in 0..ncell {
-            g.start[c + 1] += g.start[c];
-        }
-        g.items.clear();
-        g.items.resize(n, 0);
-        let mut fill = g.start.clone();
-        for (i, &c) in g.cell_of.iter().enumerate() {
-            g.items[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
-        }
-        // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
-        // reads memory in sequence and builds each candidate's image shift from the cell visit;
-        // beside them each disk's x period floor(x / lx), from which a pair's image code
-        // follows (a disk far outside gets i8::MIN, whose pairs have no code: the list then
-        // falls back to the minimum image).
-        let bin = |&j: &u32| {
-            let p = sys.pos[j as usize];
-            let f = floor_i64(p.x / cell.lx);
-            let period = if f.abs() <= 100 { f as i8 } else { i8::MIN };
-            ([xb(p.x), p.y, sys.radius[j as usize]], period)
-        };
-        if parallel {
-            (g.items.par_iter().map(bin)).unzip_into_vecs(&mut g.binned, &mut g.periods);
-        } else {
-            g.binned.clear();
-            g.periods.clear();
-            for (b, p) in g.items.iter().map(bin) {
-                g.binned.push(b);
-                g.periods.push(p);
-            }
-        }
         // Disk i takes the disks j smaller than itself in its whole reach and, among the disks
         // of its own radius, a half stencil: the rows above its own, and in its own row the
         // disks "ahead" of it (the image of j higher, or level and to the right, or at the
@@ -821,6 +767,70 @@ impl VerletList {
             codes.clear();
         }
         self.codes = codes;
+    }
+
+    /// Sort the disks into the grid's cells (a counting sort; the per-disk maps on all
+    /// threads for large systems, the same result at any thread count), with their
+    /// wrapped-in-x coordinates, radii and x periods in cell order.
+    fn bin(&mut self, sys: &System) {
+        let n = sys.len();
+        let cell = &sys.cell;
+        let g = &mut self.grid;
+        let (nx, ny) = (g.nx, g.ny);
+        let (csx, csy) = (g.csx, g.csy);
+        let ncell = nx * ny;
+        let parallel = self.tuning.parallel(n);
+        let xb = |x: f64| x - floor_i64(x / cell.lx) as f64 * cell.lx;
+        let cell_index = |p: &Vec2| {
+            let cx = ((xb(p.x) / csx) as usize).min(nx - 1);
+            let cy = ((p.y.max(0.0) / csy) as usize).min(ny - 1);
+            (cy * nx + cx) as u32
+        };
+        g.cell_of.clear();
+        if parallel {
+            sys.pos
+                .par_iter()
+                .map(cell_index)
+                .collect_into_vec(&mut g.cell_of);
+        } else {
+            g.cell_of.extend(sys.pos.iter().map(cell_index));
+        }
+        g.start.clear();
+        g.start.resize(ncell + 1, 0);
+        for &c in &g.cell_of {
+            g.start[c as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            g.start[c + 1] += g.start[c];
+        }
+        g.items.clear();
+        g.items.resize(n, 0);
+        let mut fill = g.start.clone();
+        for (i, &c) in g.cell_of.iter().enumerate() {
+            g.items[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+        // The disks in cell order, with their wrapped-in-x coordinates and radii, so the search
+        // reads memory in sequence and builds each candidate's image shift from the cell visit;
+        // beside them each disk's x period floor(x / lx), from which a pair's image code
+        // follows (a disk far outside gets i8::MIN, whose pairs have no code: the list then
+        // falls back to the minimum image).
+        let bin = |&j: &u32| {
+            let p = sys.pos[j as usize];
+            let f = floor_i64(p.x / cell.lx);
+            let period = if f.abs() <= 100 { f as i8 } else { i8::MIN };
+            ([xb(p.x), p.y, sys.radius[j as usize]], period)
+        };
+        if parallel {
+            (g.items.par_iter().map(bin)).unzip_into_vecs(&mut g.binned, &mut g.periods);
+        } else {
+            g.binned.clear();
+            g.periods.clear();
+            for (b, p) in g.items.iter().map(bin) {
+                g.binned.push(b);
+                g.periods.push(p);
+            }
+        }
     }
 
     fn build_all_pairs(&mut self, sys: &System) {
