@@ -371,6 +371,14 @@ impl Default for OutputConfig {
     }
 }
 
+/// `v` as the value of `key`: a finite number > 0.
+fn positive(key: &str, v: f64) -> Result<()> {
+    match v.is_finite() && v > 0.0 {
+        true => Ok(()),
+        false => Err(Error::config(key, v, "must be a finite number > 0")),
+    }
+}
+
 impl Config {
     /// Parse a TOML text (`source_name` names it in errors), apply `key=value` overrides and
     /// check the keys ([`check_keys`](Self::check_keys)); `Config::from_toml_str` (in
@@ -582,13 +590,6 @@ impl Config {
 
     /// The species table: one to [`crate::system::MAX_SPECIES`], positive ratios and masses.
     fn check_species(&self) -> Result<()> {
-        let positive = |key: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(key, v, "must be a finite number > 0"))
-            }
-        };
         if self.species.is_empty() {
             return Err(Error::config(
                 "species",
@@ -615,13 +616,6 @@ impl Config {
 
     /// The box, the area fraction and the mass exponent.
     fn check_system(&self) -> Result<()> {
-        let positive = |key: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(key, v, "must be a finite number > 0"))
-            }
-        };
         positive("system.box[0]", self.system.box_size[0])?;
         positive("system.box[1]", self.system.box_size[1])?;
         let c = self.system.area_fraction;
@@ -645,13 +639,6 @@ impl Config {
 
     /// The contact law's name, restitution and stiffness.
     fn check_contact(&self) -> Result<()> {
-        let positive = |key: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(key, v, "must be a finite number > 0"))
-            }
-        };
         let e = self.contact.restitution;
         if !(e > 0.0 && e <= 1.0) {
             return Err(Error::config(
@@ -673,15 +660,9 @@ impl Config {
         Ok(())
     }
 
-    /// The viscosity, shear rate, time step, skin, the flow's name and boundaries, and the solved fluid's keys only for a solved fluid.
+    /// The viscosity, shear rate, time step, skin, the flow's name and boundaries, and the
+    /// solved fluid's keys only for a solved fluid.
     fn check_fluid(&self) -> Result<()> {
-        let positive = |key: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(key, v, "must be a finite number > 0"))
-            }
-        };
         let eta = self.fluid.viscosity;
         if !(eta.is_finite() && eta >= 0.0) {
             return Err(Error::config(
@@ -727,8 +708,13 @@ impl Config {
                 ),
             ));
         }
+        self.check_solved_keys(flow.solved)
+    }
+
+    /// The solved fluid's keys, refused for a prescribed flow (`solved` false).
+    fn check_solved_keys(&self, solved: bool) -> Result<()> {
         let f = &self.fluid;
-        if !flow.solved {
+        if !solved {
             let set = [
                 ("fluid.density", f.density),
                 ("fluid.reynolds", f.reynolds),
@@ -765,13 +751,6 @@ impl Config {
 
     /// The preparation's restitution, times and time step.
     fn check_preparation(&self) -> Result<()> {
-        let positive = |key: &str, v: f64| -> Result<()> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::config(key, v, "must be a finite number > 0"))
-            }
-        };
         let p = &self.preparation;
         if !(p.damped_restitution > 0.0 && p.damped_restitution <= 1.0) {
             return Err(Error::config(

@@ -72,6 +72,54 @@ pub fn read_checkpoint(path: &Path, boundary: BoundaryKind) -> Result<System> {
     Ok(sys)
 }
 
+/// The atoms of a data file or of a dump's last frame, as they are: cell, types, radii,
+/// masses (when the file has them), positions, velocities, images.
+type Atoms = (
+    Cell,
+    Vec<usize>,
+    Vec<f64>,
+    Vec<Option<f64>>,
+    Vec<crate::boundary::Vec2>,
+    Vec<crate::boundary::Vec2>,
+    Vec<[i32; 2]>,
+);
+
+/// The atoms of `path`, a data file or a dump (its last frame).
+fn read_atoms(path: &Path) -> Result<Atoms> {
+    if is_data_file(path)? {
+        let d = data::read_data(path)?;
+        let m = d.mass.iter().map(|&m| Some(m)).collect::<Vec<_>>();
+        return Ok((d.cell, d.kind, d.radius, m, d.pos, d.vel, d.image));
+    }
+    dump::check(
+        path,
+        dump::Needs {
+            radius: true,
+            velocity: true,
+        },
+    )?;
+    let mut frames = dump::ChemfilesDump::open(path)?;
+    let n = frames.len();
+    if n == 0 {
+        return Err(Error::parse(path, 1, "dump holds no frame"));
+    }
+    let f = frames.read(n - 1)?;
+    let radius = f.radius.ok_or_else(|| {
+        Error::parse(
+            path,
+            1,
+            "dump has no `radius` column; lanes needs it to know the disks",
+        )
+    })?;
+    let k = f.pos.len();
+    let vel = f.vel.unwrap_or_else(|| vec![Default::default(); k]);
+    let mass = f
+        .mass
+        .map(|m| m.into_iter().map(Some).collect())
+        .unwrap_or(vec![None; k]);
+    Ok((f.cell, f.kind, radius, mass, f.pos, vel, vec![[0, 0]; k]))
+}
+
 /// Read a state for `config` from `path` (a `lanes run` checkpoint `.json`, a data file, or the
 /// last frame of a dump). Species k
 /// is LAMMPS type k+1; its radius comes from the file, its mass from `species.k.mass` when
@@ -81,39 +129,7 @@ pub fn initial_state(path: &Path, fit: &Fit) -> Result<System> {
     if path.extension().is_some_and(|e| e == "json") {
         return read_checkpoint(path, fit.boundary);
     }
-    let (cell, kind, radius, mass, pos, vel, image) = if is_data_file(path)? {
-        let d = data::read_data(path)?;
-        let m = d.mass.iter().map(|&m| Some(m)).collect::<Vec<_>>();
-        (d.cell, d.kind, d.radius, m, d.pos, d.vel, d.image)
-    } else {
-        dump::check(
-            path,
-            dump::Needs {
-                radius: true,
-                velocity: true,
-            },
-        )?;
-        let mut frames = dump::ChemfilesDump::open(path)?;
-        let n = frames.len();
-        if n == 0 {
-            return Err(Error::parse(path, 1, "dump holds no frame"));
-        }
-        let f = frames.read(n - 1)?;
-        let radius = f.radius.ok_or_else(|| {
-            Error::parse(
-                path,
-                1,
-                "dump has no `radius` column; lanes needs it to know the disks",
-            )
-        })?;
-        let k = f.pos.len();
-        let vel = f.vel.unwrap_or_else(|| vec![Default::default(); k]);
-        let mass = f
-            .mass
-            .map(|m| m.into_iter().map(Some).collect())
-            .unwrap_or(vec![None; k]);
-        (f.cell, f.kind, radius, mass, f.pos, vel, vec![[0, 0]; k])
-    };
+    let (cell, kind, radius, mass, pos, vel, image) = read_atoms(path)?;
     let ntypes = kind.iter().max().map(|k| k + 1).unwrap_or(0);
     if ntypes > fit.species.len() {
         return Err(Error::config(

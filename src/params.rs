@@ -41,15 +41,7 @@ pub struct Tuning {
 
 impl Default for Tuning {
     fn default() -> Self {
-        Tuning {
-            parallel_min_disks: 20_000,
-            disk_block: 4096,
-            pair_chunk: 4096,
-            search_chunk: 4096,
-            prefetch_ahead: 16,
-            check_budget: 2,
-            order_square: 4.0,
-        }
+        Tuning::DEFAULT
     }
 }
 
@@ -59,6 +51,12 @@ impl Tuning {
     /// the tests' reference forces), which no thread count should reach.
     pub const SERIAL: Tuning = Tuning {
         parallel_min_disks: usize::MAX,
+        ..Tuning::DEFAULT
+    };
+
+    /// The defaults (see each field).
+    pub const DEFAULT: Tuning = Tuning {
+        parallel_min_disks: 20_000,
         disk_block: 4096,
         pair_chunk: 4096,
         search_chunk: 4096,

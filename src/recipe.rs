@@ -168,6 +168,15 @@ pub struct Stage {
 }
 
 impl Stage {
+    /// A stage of `steps` steps at restitution `restitution`, with the fluid or without.
+    pub const fn new(restitution: f64, fluid: bool, steps: u64) -> Stage {
+        Stage {
+            restitution,
+            fluid,
+            steps,
+        }
+    }
+
     /// The production stage of a config: its restitution, the fluid on, `steps` steps.
     pub fn production(config: &Config, steps: u64) -> Stage {
         Stage {

@@ -214,18 +214,37 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Option<(Summary, Option<u64>
             crate::io::folder::remove_if_there(&crate::io::temp_name(&dir.join(&name)))?;
         }
     }
+    let from = resume_from(dir, &config, &config_text, &config_path, &manifest)?;
+    let at = match &from {
+        From::Checkpoint(b) => Some(b.step),
+        From::Start(_) => None,
+    };
+    // (The production keeps the pool awake itself: Simulation::run and resume.)
+    let result = produce(&config, from, &opts, &folder);
+    Ok(Some((folder.finish(result)?, at)))
+}
+
+/// Where a resumed run starts: its checkpoint (written with `config_text`), else its start
+/// again (the initial state's file unchanged since).
+fn resume_from(
+    dir: &Path,
+    config: &Config,
+    config_text: &str,
+    config_path: &Path,
+    manifest: &Manifest,
+) -> Result<From> {
     let checkpoint = body_path(dir);
-    let from = if checkpoint.exists() {
+    Ok(if checkpoint.exists() {
         let body = crate::checkpoint::read(&checkpoint)?;
         if body.config != config_text {
             return Err(Error::io(
-                &config_path,
+                config_path,
                 "differs from the config the checkpoint was written with",
             ));
         }
         From::Checkpoint(Box::new(body))
     } else {
-        match (manifest.initial, manifest.in_memory) {
+        match (&manifest.initial, manifest.in_memory) {
             (_, true) => {
                 return Err(Error::io(
                     dir,
@@ -240,19 +259,12 @@ pub fn resume(dir: &Path, progress: bool) -> Result<Option<(Summary, Option<u64>
                         "changed since the run started from it (CRC-32)",
                     ));
                 }
-                let sys = crate::initial::initial_state(&f.path, &recipe::fit(&config))?;
+                let sys = crate::initial::initial_state(&f.path, &recipe::fit(config))?;
                 From::Start(Start::State(Box::new(sys)))
             }
             (None, _) => From::Start(Start::Prepare),
         }
-    };
-    let at = match &from {
-        From::Checkpoint(b) => Some(b.step),
-        From::Start(_) => None,
-    };
-    // (The production keeps the pool awake itself: Simulation::run and resume.)
-    let result = produce(&config, from, &opts, &folder);
-    Ok(Some((folder.finish(result)?, at)))
+    })
 }
 
 /// The checkpoint a stop writes (beside the periodic `checkpoint.json`; the newer of the two

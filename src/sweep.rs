@@ -317,6 +317,23 @@ pub fn sweep(spec: &Spec, source: &str, dir: &Path, o: &Options) -> Result<Outco
     Ok(sweep_all(&[job], o)?.remove(0))
 }
 
+/// The refusal of `--collect` on a sweep whose runs `todo` are not finished.
+fn unfinished(job: &Job, runs: &[SweepRun], todo: &[usize]) -> Error {
+    let first: Vec<&str> = (todo.iter().take(3))
+        .map(|&i| runs[i].name.as_str())
+        .collect();
+    Error::io(
+        job.dir.join("runs"),
+        format!(
+            "{} of {} runs are not finished (no summary.json: {}{}); run them, or lanes sweep with the same arguments without --collect",
+            todo.len(),
+            runs.len(),
+            first.join(" "),
+            if todo.len() > 3 { " ..." } else { "" }
+        ),
+    )
+}
+
 /// Run several sweeps as one: their pending runs in one queue on the cores (the longest
 /// first), then each sweep's tables.
 pub fn sweep_all(sweeps: &[Job], o: &Options) -> Result<Vec<Outcome>> {
@@ -354,21 +371,7 @@ pub fn sweep_all(sweeps: &[Job], o: &Options) -> Result<Vec<Outcome>> {
             Mode::Plan => {
                 outcome.plan = held[k].finish(plan(runs, states, &todo, &held[k]))?;
             }
-            Mode::Collect if !todo.is_empty() => {
-                let first: Vec<&str> = (todo.iter().take(3))
-                    .map(|&i| runs[i].name.as_str())
-                    .collect();
-                return Err(Error::io(
-                    job.dir.join("runs"),
-                    format!(
-                        "{} of {} runs are not finished (no summary.json: {}{}); run them, or lanes sweep with the same arguments without --collect",
-                        todo.len(),
-                        runs.len(),
-                        first.join(" "),
-                        if todo.len() > 3 { " ..." } else { "" }
-                    ),
-                ));
-            }
+            Mode::Collect if !todo.is_empty() => return Err(unfinished(job, runs, &todo)),
             Mode::Collect => {}
             Mode::Run => {
                 outcome.ran = todo.len();
@@ -386,19 +389,14 @@ pub fn sweep_all(sweeps: &[Job], o: &Options) -> Result<Vec<Outcome>> {
         return Ok(outcomes);
     }
     // The longest runs first, so that the last ones running together are short.
-    queue.sort_by_key(|t| {
-        let n: usize = t.config.species_counts().iter().sum();
-        std::cmp::Reverse(t.config.production_steps() as u128 * n as u128)
-    });
+    queue.sort_by_key(|t| std::cmp::Reverse(t.work()));
     if let Err(e) = execute(&queue, done, o) {
         let status = match e {
             Error::Stopped { .. } => crate::io::folder::Status::Stopped,
             _ => crate::io::folder::Status::Failed,
         };
-        for f in &held {
-            // (The run's error is the one to report.)
-            let _ = f.set_status(status);
-        }
+        // (The run's error is the one to report.)
+        held.iter().for_each(|f| drop(f.set_status(status)));
         return Err(e);
     }
     for (k, job) in sweeps.iter().enumerate() {
@@ -442,6 +440,14 @@ struct Task<'a> {
     folder: &'a Path,
     /// Started before (run.json written): continued.
     started: bool,
+}
+
+impl Task<'_> {
+    /// The run's work, disk-steps.
+    fn work(&self) -> u128 {
+        let n: usize = self.config.species_counts().iter().sum();
+        self.config.production_steps() as u128 * n as u128
+    }
 }
 
 /// The folder for this spec, locked: new (`sweep.json` written), or a sweep of the same

@@ -25,11 +25,7 @@ fn config(disks: usize, boundary: BoundaryKind, kind: IntegratorKind) -> Config 
 /// The state after `STEPS` steps taken in `runs` (their sum is `STEPS`).
 fn stepped(c: &Config, runs: &[u64]) -> System {
     let mut sys = recipe::prepare(c).unwrap();
-    let stage = Stage {
-        restitution: 0.8,
-        fluid: true,
-        steps: STEPS,
-    };
+    let stage = Stage::new(0.8, true, STEPS);
     let mut d = recipe::dynamics(c, &mut sys, stage).unwrap();
     let mut integ = lanes::recipe::integrator(c.integrator.kind);
     integ.setup(&mut sys, &mut d);

@@ -1,6 +1,8 @@
 //! `lanes bench` on a small system: both integrators and the parallel run are timed from the
 //! warmed-up state, and the JSON line carries the keys the issue names.
 
+mod common;
+
 #[test]
 fn bench_reports_rates_builds_and_the_json_keys() {
     let r = lanes::bench::run(&lanes::bench::BenchOptions {
@@ -153,11 +155,9 @@ fn bad_bench_flags_are_refused_by_name() {
         ),
         (&["--repeat", "0"][..], "--repeat", "'0'"),
     ] {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_lanes"))
-            .arg("bench")
-            .args(args)
-            .output()
-            .unwrap();
+        let mut all = vec!["bench".to_string()];
+        all.extend(args.iter().map(|a| a.to_string()));
+        let out = common::cli::lanes(&all);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{args:?} ran");
         assert!(err.contains(flag) && err.contains(value), "{args:?}: {err}");

@@ -30,15 +30,7 @@ fn elastic_disk_bouncing_between_walls_keeps_its_energy() {
         sys.push(1, Vec2::new(10.0, 15.0), Vec2::new(0.13, 0.71));
         let r = sys.radius[0];
         let e0 = lanes::analysis::kinetic_energy(&sys);
-        let (mut d, mut integ) = common::stepper(
-            &cfg,
-            &mut sys,
-            Stage {
-                restitution: 1.0,
-                fluid: false,
-                steps: 5000,
-            },
-        );
+        let (mut d, mut integ) = common::stepper(&cfg, &mut sys, Stage::new(1.0, false, 5000));
         let mut bounces = 0;
         let mut vy = sys.vel[0].y;
         for _ in 0..5000 {
@@ -71,15 +63,7 @@ fn no_disk_ever_crosses_a_wall_in_a_dense_channel() {
         cfg.preparation.damped_until = 5.0;
         cfg.preparation.elastic_until = 10.0;
         let mut sys = recipe::prepare(&cfg).unwrap();
-        let (mut d, mut integ) = common::stepper(
-            &cfg,
-            &mut sys,
-            Stage {
-                restitution: 0.8,
-                fluid: true,
-                steps: 2000,
-            },
-        );
+        let (mut d, mut integ) = common::stepper(&cfg, &mut sys, Stage::new(0.8, true, 2000));
         for step in 0..2000 {
             integ.step(&mut sys, &mut d);
             for i in 0..sys.len() {

@@ -18,15 +18,7 @@ fn collide_at(kind: IntegratorKind, dt: f64, a: usize, b: usize, e: f64, s: f64)
     let mut sys = common::binary(&cfg, a, b, 0.0);
     // Long enough for the approach and a contact of pi/sqrt(s (1 - kappa^2)).
     let steps = (12.0 / s.sqrt().min(1.0) / dt) as u64;
-    let (mut d, mut integ) = common::stepper(
-        &cfg,
-        &mut sys,
-        Stage {
-            restitution: e,
-            fluid: false,
-            steps,
-        },
-    );
+    let (mut d, mut integ) = common::stepper(&cfg, &mut sys, Stage::new(e, false, steps));
     let mut first = None;
     let mut last = None;
     for _ in 0..steps {
@@ -111,15 +103,7 @@ fn oblique_collision_conserves_momentum_and_tangential_velocity() {
     let cfg = common::config(IntegratorKind::Verlet, 0.01);
     let mut sys = common::binary(&cfg, 0, 1, 1.5);
     let p0 = sys.momentum();
-    let (mut d, mut integ) = common::stepper(
-        &cfg,
-        &mut sys,
-        Stage {
-            restitution: 0.8,
-            fluid: false,
-            steps: 1500,
-        },
-    );
+    let (mut d, mut integ) = common::stepper(&cfg, &mut sys, Stage::new(0.8, false, 1500));
     let mut touched = false;
     for _ in 0..1500 {
         integ.step(&mut sys, &mut d);

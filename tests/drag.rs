@@ -19,15 +19,7 @@ fn single_disk_relaxes_exponentially() {
             let (m, r) = (sys.mass[0], sys.radius[0]);
             let tau = m / (6.0 * std::f64::consts::PI * r * 0.01);
             let steps = (2.0 * tau / 0.01) as u64;
-            let (mut d, mut integ) = common::stepper(
-                &cfg,
-                &mut sys,
-                Stage {
-                    restitution: 0.8,
-                    fluid: true,
-                    steps,
-                },
-            );
+            let (mut d, mut integ) = common::stepper(&cfg, &mut sys, Stage::new(0.8, true, steps));
             let mut worst: f64 = 0.0;
             for _ in 0..steps {
                 integ.step(&mut sys, &mut d);
@@ -68,15 +60,7 @@ fn kicked_disk_displacement_matches_appendix_a() {
         let (m, r) = (sys.mass[0], sys.radius[0]);
         let tau = m / (6.0 * std::f64::consts::PI * r * 0.01);
         let steps = (40.0 * tau / 0.02) as u64;
-        let (mut d, mut integ) = common::stepper(
-            &cfg,
-            &mut sys,
-            Stage {
-                restitution: 0.8,
-                fluid: true,
-                steps,
-            },
-        );
+        let (mut d, mut integ) = common::stepper(&cfg, &mut sys, Stage::new(0.8, true, steps));
         let flow = d.forces.flow.clone();
         let mut integral = Vec2::zeros();
         let rel = |s: &System| {

@@ -25,11 +25,7 @@ fn collide(a: usize, b: usize, v: f64, e: f64) -> (f64, f64) {
     // Start the gap small, so that the run is short at small speeds.
     let gap_dt = 0.05 / v;
     let steps = ((gap_dt + 60.0 / v.powf(0.2)) / dt) as u64;
-    let stage = Stage {
-        restitution: e,
-        fluid: false,
-        steps,
-    };
+    let stage = Stage::new(e, false, steps);
     let (mut d, mut integ) = common::stepper(&cfg, &mut sys, stage);
     let (mut first, mut last) = (None, None);
     for _ in 0..steps {

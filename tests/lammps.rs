@@ -16,6 +16,18 @@ fn require_lmp() {
     }
 }
 
+/// The built-in case `name` run live by LAMMPS (on `ranks` MPI ranks) and the engine in a new
+/// folder, which must pass: the folder and the result.
+fn live(name: &str, ranks: usize) -> (tempfile::TempDir, verify::CaseResult) {
+    require_lmp();
+    let tmp = tempfile::tempdir().unwrap();
+    let case = verify::case(name).unwrap();
+    let r = verify::run_case_on(&case, tmp.path(), ranks).unwrap();
+    eprintln!("live on {ranks} rank(s): {}", r.line());
+    assert!(r.pass, "{}", r.line());
+    (tmp, r)
+}
+
 fn golden(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("reference/lammps")
@@ -92,12 +104,7 @@ fn live_few_disk_cases_agree_to_1e10() {
 #[test]
 #[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_dense_case_agrees_and_analyze_reproduces_delta() {
-    require_lmp();
-    let tmp = tempfile::tempdir().unwrap();
-    let case = verify::case("dense").unwrap();
-    let r = verify::run_case_on(&case, tmp.path(), 1).unwrap();
-    eprintln!("live {}", r.line());
-    assert!(r.pass, "{}", r.line());
+    let (tmp, _) = live("dense", 1);
     // `lanes analyze` on LAMMPS's dump (read through chemfiles) gives the engine's delta(t).
     let dump = tmp.path().join("lammps").join(verify::TRAJECTORY);
     let report = lanes::analysis::analyze_dump(&dump).unwrap();
@@ -116,12 +123,7 @@ fn live_dense_case_agrees_and_analyze_reproduces_delta() {
 #[test]
 #[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_disks_crossing_between_builds_are_where_lammps_has_them() {
-    require_lmp();
-    let tmp = tempfile::tempdir().unwrap();
-    let case = verify::case("crossing").unwrap();
-    let r = verify::run_case(&case, tmp.path()).unwrap();
-    eprintln!("live {}", r.line());
-    assert!(r.pass, "{}", r.line());
+    let (_tmp, r) = live("crossing", 1);
     assert!(
         r.frames_with_disks_outside > 0,
         "no frame shows a disk between its crossing and the next build"
@@ -160,24 +162,14 @@ fn live_final_state_continued_by_lammps_continues_the_engine() {
 #[test]
 #[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_dense_long_time_averages_agree() {
-    require_lmp();
-    let tmp = tempfile::tempdir().unwrap();
-    let case = verify::case("dense_long").unwrap();
-    let r = verify::run_case(&case, tmp.path()).unwrap();
-    eprintln!("live {}", r.line());
+    let (_tmp, r) = live("dense_long", 1);
     assert_eq!(r.statistics.len(), 3);
-    assert!(r.pass, "{}", r.line());
 }
 
 #[test]
 #[ignore = "runs LAMMPS (scripts/test includes it when lmp is installed)"]
 fn live_two_mpi_ranks_agree_to_rounding() {
-    require_lmp();
-    let tmp = tempfile::tempdir().unwrap();
-    let case = verify::case("dense").unwrap();
-    let r = verify::run_case_on(&case, tmp.path(), 2).unwrap();
-    eprintln!("live, 2 ranks: {}", r.line());
-    assert!(r.pass, "{}", r.line());
+    live("dense", 2);
 }
 
 #[test]

@@ -17,11 +17,7 @@ fn brute_pairs(n: usize) -> Vec<[u32; 2]> {
 
 /// The dynamics of one step without fluid (contacts only), e = 0.8.
 fn dry_forces(cfg: &lanes::config::Config, sys: &mut lanes::system::System) -> Dynamics {
-    let stage = Stage {
-        restitution: 0.8,
-        fluid: false,
-        steps: 1,
-    };
+    let stage = Stage::new(0.8, false, 1);
     dynamics(cfg, sys, stage).unwrap()
 }
 
@@ -108,16 +104,7 @@ fn check_no_contact_missed(
     cfg.fluid.shear_rate = 0.05;
     cfg.integrator.skin = 0.4;
     let steps = 600;
-    let mut d = dynamics(
-        &cfg,
-        &mut sys,
-        Stage {
-            restitution: 0.8,
-            fluid: true,
-            steps,
-        },
-    )
-    .unwrap();
+    let mut d = dynamics(&cfg, &mut sys, Stage::new(0.8, true, steps)).unwrap();
     if let Some(b) = check_budget {
         d.forces.list.tuning.check_budget = b;
     }
@@ -306,11 +293,7 @@ fn shear_alone_never_hides_a_contact() {
     }
     let steps = 100;
     cfg.integrator.kind = IntegratorKind::Verlet;
-    let stage = Stage {
-        restitution: 0.8,
-        fluid: true,
-        steps,
-    };
+    let stage = Stage::new(0.8, true, steps);
     let (mut d, mut integ) = common::stepper(&cfg, &mut sys, stage);
     assert_eq!(d.forces.stats.contacts, 0, "the rows start apart");
     let all = brute_pairs(sys.len());

@@ -8,14 +8,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const LANES: &str = env!("CARGO_BIN_EXE_lanes");
-
-/// Keys of summary.json that time the process rather than describe the run.
-const TIMING: [&str; 3] = [
-    "wall_seconds",
-    "preparation_seconds",
-    "particle_steps_per_second",
-];
+mod common;
+use common::cli::{LANES, assert_same_folders};
 
 /// The small runs: each a list of --set overrides on the default config.
 fn cases() -> Vec<(&'static str, Vec<&'static str>)> {
@@ -97,43 +91,6 @@ fn run_or_kill(args: &[String], after: Option<Duration>) -> Option<String> {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     None
-}
-
-/// Every file of `a` equals the one of `b` (summary.json without its timing fields), the two
-/// hold the same files, and `b` holds no temporary file.
-fn assert_same_folders(a: &Path, b: &Path, what: &str) {
-    let names = |d: &Path| {
-        let mut v: Vec<String> = std::fs::read_dir(d)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
-            .collect();
-        v.sort();
-        v
-    };
-    assert_eq!(names(a), names(b), "{what}: the folders hold other files");
-    for name in names(a) {
-        let (x, y) = (
-            std::fs::read(a.join(&name)).unwrap(),
-            std::fs::read(b.join(&name)).unwrap(),
-        );
-        if name == "summary.json" {
-            let untimed = |bytes: &[u8]| {
-                let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
-                for k in TIMING {
-                    v.as_object_mut().unwrap().remove(k);
-                }
-                v
-            };
-            assert_eq!(untimed(&x), untimed(&y), "{what}: summary.json differs");
-        } else {
-            assert!(
-                x == y,
-                "{what}: {name} differs ({} and {} bytes)",
-                x.len(),
-                y.len()
-            );
-        }
-    }
 }
 
 /// What became of one interrupted run.

@@ -15,11 +15,7 @@ fn sheared(kind: IntegratorKind, sort_every: u64, steps: u64) -> System {
     c.preparation.damped_until = 2.0;
     c.preparation.elastic_until = 2.0;
     let mut sys = recipe::prepare(&c).unwrap();
-    let stage = Stage {
-        restitution: 0.8,
-        fluid: true,
-        steps,
-    };
+    let stage = Stage::new(0.8, true, steps);
     recipe::run_stage(&c, &mut sys, stage).unwrap();
     sys
 }

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const LANES: &str = env!("CARGO_BIN_EXE_lanes");
+mod common;
+use common::cli::{LANES, lanes, ok};
 
 /// A small sweep: 2 x 2 points of 2 seeds in a 24 x 24 box, short runs with checkpoints.
 fn args(out: &Path, extra: &[&str]) -> Vec<String> {
@@ -35,23 +36,6 @@ fn args(out: &Path, extra: &[&str]) -> Vec<String> {
     a.push(out.display().to_string());
     a.extend(extra.iter().map(|s| s.to_string()));
     a
-}
-
-fn lanes(args: &[String]) -> std::process::Output {
-    Command::new(LANES)
-        .args(args)
-        .output()
-        .expect("lanes starts")
-}
-
-fn ok(args: &[String]) -> String {
-    let o = lanes(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
 }
 
 /// sweep.csv without its last column (the wall time).

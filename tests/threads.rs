@@ -16,16 +16,7 @@ fn run(threads: usize, kind: IntegratorKind) -> (lanes::system::System, u64, u64
     c.integrator.sort_every = 25;
     common::with_threads(threads, || {
         let mut sys = recipe::prepare(&c).unwrap();
-        let mut d = recipe::dynamics(
-            &c,
-            &mut sys,
-            Stage {
-                restitution: 0.8,
-                fluid: true,
-                steps: 60,
-            },
-        )
-        .unwrap();
+        let mut d = recipe::dynamics(&c, &mut sys, Stage::new(0.8, true, 60)).unwrap();
         let mut integ = lanes::recipe::integrator(kind);
         integ.setup(&mut sys, &mut d);
         for _ in 0..60 {
@@ -62,11 +53,7 @@ fn two_halves_give_the_forces_of_one_scatter() {
     c.preparation.damped_until = 1.0;
     c.preparation.elastic_until = 1.0;
     let mut sys = recipe::prepare(&c).unwrap();
-    let stage = Stage {
-        restitution: 0.8,
-        fluid: true,
-        steps: 1,
-    };
+    let stage = Stage::new(0.8, true, 1);
     let mut d = recipe::dynamics(&c, &mut sys, stage).unwrap();
     d.forces.compute(&mut sys);
     let mut one = sys.clone();

@@ -347,11 +347,56 @@ pub const KIND: crate::io::folder::Kind = crate::io::folder::Kind {
     hint: "",
 };
 
+/// A dump frame as a system (its types named by size, masses 1) and the radius of each type.
+fn frame_system(
+    path: &std::path::Path,
+    f: &crate::io::dump::Frame,
+) -> crate::Result<(crate::system::System, Vec<f64>)> {
+    use crate::error::Error;
+    use crate::system::{Species, System};
+    let radius = f.radius.clone().ok_or_else(|| {
+        Error::parse(
+            path,
+            1,
+            "dump has no `radius` column; delta needs the disk radii",
+        )
+    })?;
+    let ntypes = f.kind.iter().max().map(|k| k + 1).unwrap_or(0);
+    if ntypes > crate::system::MAX_SPECIES {
+        return Err(Error::parse(
+            path,
+            1,
+            format!(
+                "dump has {ntypes} atom types; lanes handles at most {}",
+                crate::system::MAX_SPECIES
+            ),
+        ));
+    }
+    let radii: Vec<f64> = (0..ntypes)
+        .map(|k| {
+            (f.kind.iter().position(|&t| t == k))
+                .map(|i| radius[i])
+                .unwrap_or(0.0)
+        })
+        .collect();
+    let species: Vec<Species> = (type_names(&radii).into_iter().zip(&radii))
+        .map(|(name, &radius)| Species {
+            name,
+            radius,
+            mass: 1.0,
+        })
+        .collect();
+    let mut sys = System::new(f.cell.clone(), species);
+    for (i, &r) in radius.iter().enumerate().take(f.pos.len()) {
+        sys.push(f.kind[i], f.pos[i], Default::default());
+        sys.radius[i] = r;
+    }
+    Ok((sys, radii))
+}
+
 /// Analyse every frame of a LAMMPS dump read through chemfiles (cell corrected). Needs a
 /// `radius` column; types are named by [`type_names`].
 pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
-    use crate::error::Error;
-    use crate::system::{Species, System};
     let needs = crate::io::dump::Needs {
         radius: true,
         velocity: false,
@@ -367,44 +412,9 @@ pub fn analyze_dump(path: &std::path::Path) -> crate::Result<DumpReport> {
     let mut counted = 0usize;
     for index in 0..n {
         let f = dump.read(index)?;
-        let radius = f.radius.clone().ok_or_else(|| {
-            Error::parse(
-                path,
-                1,
-                "dump has no `radius` column; delta needs the disk radii",
-            )
-        })?;
-        let ntypes = f.kind.iter().max().map(|k| k + 1).unwrap_or(0);
-        if ntypes > crate::system::MAX_SPECIES {
-            return Err(Error::parse(
-                path,
-                1,
-                format!(
-                    "dump has {ntypes} atom types; lanes handles at most {}",
-                    crate::system::MAX_SPECIES
-                ),
-            ));
-        }
-        let radii: Vec<f64> = (0..ntypes)
-            .map(|k| {
-                (f.kind.iter().position(|&t| t == k))
-                    .map(|i| radius[i])
-                    .unwrap_or(0.0)
-            })
-            .collect();
-        let species: Vec<Species> = (type_names(&radii).into_iter().zip(&radii))
-            .map(|(name, &radius)| Species {
-                name,
-                radius,
-                mass: 1.0,
-            })
-            .collect();
-        species_names = species.iter().map(|s| s.name.clone()).collect();
-        let mut sys = System::new(f.cell.clone(), species);
-        for (i, &r) in radius.iter().enumerate().take(f.pos.len()) {
-            sys.push(f.kind[i], f.pos[i], Default::default());
-            sys.radius[i] = r;
-        }
+        let (sys, radii) = frame_system(path, &f)?;
+        let ntypes = radii.len();
+        species_names = sys.species.iter().map(|s| s.name.clone()).collect();
         let strips = Strips::measure(&sys, 1.0);
         frames.push((f.timestep, strips.delta_by_size(&radii)));
         if index >= window {

@@ -305,6 +305,23 @@ pub struct BenchOptions {
     pub repeat: usize,
 }
 
+/// One round of LAMMPS on `state`: its rate at its best skin on one core, the skin, and the
+/// same deck on `threads` MPI ranks (None with one thread or without mpirun).
+fn lammps_round(
+    cfg: &Config,
+    state: &System,
+    steps: u64,
+    threads: usize,
+) -> Result<(f64, f64, Option<f64>)> {
+    let skins = [0.5, 1.0, 2.0, 3.0, 4.0, 5.0];
+    let (rate, skin) = time_lammps(cfg, state, steps, &skins, 1)?;
+    let parallel = (threads > 1)
+        .then(|| time_lammps(cfg, state, steps, &[skin], threads).ok())
+        .flatten()
+        .map(|(r, _)| r);
+    Ok((rate, skin, parallel))
+}
+
 /// The whole benchmark from the warmed-up state: single-thread engine (both integrators), the
 /// engine on `threads` threads (Verlet), and LAMMPS on one core, in `repeat` rounds.
 pub fn run(o: &BenchOptions) -> Result<BenchResult> {
@@ -331,19 +348,11 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         });
         let (mut lammps, mut lammps_parallel) = (None, None);
         if lmp {
-            let skins = [0.5, 1.0, 2.0, 3.0, 4.0, 5.0];
-            let (rate, skin) = time_lammps(&cfg, &state, steps, &skins, 1)?;
+            let (rate, skin, parallel) = lammps_round(&cfg, &state, steps, threads)?;
             if rate > lammps_best {
                 (lammps_best, lammps_skin) = (rate, Some(skin));
             }
-            lammps = Some(rate);
-            // The same deck on as many MPI ranks as the engine has threads (skipped without
-            // mpirun).
-            if threads > 1 {
-                lammps_parallel = time_lammps(&cfg, &state, steps, &[skin], threads)
-                    .ok()
-                    .map(|(r, _)| r);
-            }
+            (lammps, lammps_parallel) = (Some(rate), parallel);
         }
         rounds.push(Round {
             verlet,
@@ -461,6 +470,27 @@ pub struct ScalingResult {
     pub stolen_seconds: Option<f64>,
 }
 
+impl ScalingRow {
+    /// The row's best rate and its medians over the rounds (parallel speed-up, against
+    /// LAMMPS on one core and on as many ranks as threads).
+    fn summarize(&mut self) {
+        self.verlet_best = best(self.verlet.iter().copied());
+        self.parallel_speedup = (!self.verlet_parallel.is_empty())
+            .then(|| median((self.verlet_parallel.iter().zip(&self.verlet)).map(|(p, s)| p / s)));
+        self.vs_lammps = (!self.lammps.is_empty())
+            .then(|| median((self.verlet.iter().zip(&self.lammps)).map(|(e, l)| e / l)));
+        // The engine runs threaded from its tuning's parallel_min_disks; below, its one-thread
+        // rate is its rate on any number of threads.
+        let engine_parallel = match self.verlet_parallel.is_empty() {
+            true => &self.verlet,
+            false => &self.verlet_parallel,
+        };
+        self.vs_lammps_parallel = (!self.lammps_parallel.is_empty()).then(|| {
+            median((engine_parallel.iter().zip(&self.lammps_parallel)).map(|(e, l)| e / l))
+        });
+    }
+}
+
 /// The standard case at every size, from each size's warmed-up state: `repeat` rounds, each
 /// timing every size on one thread (and on `threads` threads from PARALLEL_MIN_PARTICLES disks)
 /// back to back, so that the sizes of one round see the machine at about the same speed.
@@ -525,22 +555,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
             }
         }
     }
-    for row in &mut rows {
-        row.verlet_best = best(row.verlet.iter().copied());
-        row.parallel_speedup = (!row.verlet_parallel.is_empty())
-            .then(|| median((row.verlet_parallel.iter().zip(&row.verlet)).map(|(p, s)| p / s)));
-        row.vs_lammps = (!row.lammps.is_empty())
-            .then(|| median((row.verlet.iter().zip(&row.lammps)).map(|(e, l)| e / l)));
-        // The engine runs threaded from PARALLEL_MIN_PARTICLES disks; below, its one-thread
-        // rate is its rate on any number of threads.
-        let engine_parallel = match row.verlet_parallel.is_empty() {
-            true => &row.verlet,
-            false => &row.verlet_parallel,
-        };
-        row.vs_lammps_parallel = (!row.lammps_parallel.is_empty()).then(|| {
-            median((engine_parallel.iter().zip(&row.lammps_parallel)).map(|(e, l)| e / l))
-        });
-    }
+    rows.iter_mut().for_each(ScalingRow::summarize);
     let cost_spread: Vec<f64> = (0..repeat)
         .map(|k| {
             let rates = rows.iter().map(|r| r.verlet[k]);

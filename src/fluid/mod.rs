@@ -1444,6 +1444,47 @@ mod tests {
     /// spreading point by point, between walls and periodic, with points on nodes and half
     /// nodes (where the branchless choices flip), at the walls, a period off and farther off
     /// (the pass's redo); a point farther off sees the fluid of its image in the box.
+    /// Points for the batch drag test: random ones over three periods (between walls, x only),
+    /// the grid's nodes and cell centres, the walls' half-cell edges, a signed zero, points just
+    /// beyond the walls.
+    fn probe_points(
+        rng: &mut rand_chacha::ChaCha8Rng,
+        walls: bool,
+        nx: usize,
+        ny: usize,
+        h: f64,
+    ) -> Vec<Vec2> {
+        use rand::RngExt;
+        let (lx, ly) = (nx as f64 * h, ny as f64 * h);
+        let mut pos: Vec<Vec2> = (0..400)
+            .map(|_| {
+                let y = if walls {
+                    rng.random::<f64>() * ly
+                } else {
+                    (3.0 * rng.random::<f64>() - 1.0) * ly
+                };
+                Vec2::new((3.0 * rng.random::<f64>() - 1.0) * lx, y)
+            })
+            .collect();
+        for (i, j) in [(0.0, 0.0), (0.5, 0.5), (3.0, 2.5), (9.5, 7.5), (10.0, 8.0)] {
+            pos.push(Vec2::new(i * h, j * h));
+        }
+        pos.push(Vec2::new(0.25 * h, 0.25 * h));
+        pos.push(Vec2::new(-0.3 * h, (ny as f64 - 0.2) * h));
+        // The walls' half-cell edges, a signed zero, just beyond the walls (clamped).
+        for (i, j) in [
+            (2.2, 0.5),
+            (4.7, ny as f64 - 0.5),
+            (-0.0, -0.0),
+            (6.1, -0.2),
+        ] {
+            pos.push(Vec2::new(i * h, j * h));
+        }
+        pos.push(Vec2::new(1.3 * h, ly + 0.3 * h));
+        pos.push(Vec2::new(8.0 * h, 3.0 * h));
+        pos
+    }
+
     #[test]
     fn batch_drag_is_point_by_point() {
         use rand::{RngExt, SeedableRng};
@@ -1466,32 +1507,7 @@ mod tests {
                     -0.2 * (kx * p.x).cos() + 0.1 * (ky * p.y).sin(),
                 )
             });
-            let mut pos: Vec<Vec2> = (0..400)
-                .map(|_| {
-                    let y = if walls {
-                        rng.random::<f64>() * ly
-                    } else {
-                        (3.0 * rng.random::<f64>() - 1.0) * ly
-                    };
-                    Vec2::new((3.0 * rng.random::<f64>() - 1.0) * lx, y)
-                })
-                .collect();
-            for (i, j) in [(0.0, 0.0), (0.5, 0.5), (3.0, 2.5), (9.5, 7.5), (10.0, 8.0)] {
-                pos.push(Vec2::new(i * h, j * h));
-            }
-            pos.push(Vec2::new(0.25 * h, 0.25 * h));
-            pos.push(Vec2::new(-0.3 * h, (ny as f64 - 0.2) * h));
-            // The walls' half-cell edges, a signed zero, just beyond the walls (clamped).
-            for (i, j) in [
-                (2.2, 0.5),
-                (4.7, ny as f64 - 0.5),
-                (-0.0, -0.0),
-                (6.1, -0.2),
-            ] {
-                pos.push(Vec2::new(i * h, j * h));
-            }
-            pos.push(Vec2::new(1.3 * h, ly + 0.3 * h));
-            pos.push(Vec2::new(8.0 * h, 3.0 * h));
+            let pos = probe_points(&mut rng, walls, nx, ny, h);
             let far = [
                 Vec2::new(7.3 * lx + 2.0, 5.0),
                 Vec2::new(-4.0 * lx - 1.0, 3.0),

@@ -338,6 +338,36 @@ pub const MEASURE_LIMIT: f64 = 4e8;
 /// The impulse's steps: from tau = 0.002 growing by this factor.
 const STEP_GROWTH: f64 = 1.06;
 
+/// The grid's responses to an impulse in each of the `interior` node rows of `component`
+/// (`rows` rows in all; by the field's own row index), measured to `tau_end`.
+fn row_responses(
+    params: &FluidParams,
+    component: usize,
+    rows: usize,
+    interior: &[usize],
+    tau_end: f64,
+) -> Vec<Option<Response>> {
+    let walls = matches!(params.boundary, FluidBoundary::Walls { .. });
+    // The responses of an impulse in each interior row (by the field's own row index).
+    let field_row = |r: usize| if component == 0 && walls { r - 1 } else { r };
+    // Between walls the grid is symmetric about the centre line (an impulse in row r is
+    // the mirror of one in row rows - 1 - r, up and down exchanged; v's sign flips with
+    // the impulse's): half the rows are measured.
+    let mut by_row: Vec<Option<Response>> = vec![None; rows];
+    for &r in interior {
+        let mirror = rows - 1 - r;
+        by_row[r] = match (walls, mirror < r) {
+            (true, true) => by_row[mirror].as_ref().map(|resp| {
+                (resp.iter())
+                    .map(|&(t, [a, b, c, d, e, f])| (t, [a, b, e, f, c, d]))
+                    .collect()
+            }),
+            _ => Some(impulse_response(params, component, field_row(r), tau_end)),
+        };
+    }
+    by_row
+}
+
 impl Tables {
     /// The box's diffusion time in tau = nu t / h^2: past it the disturbance has left (walls)
     /// or spread evenly (periodic, where the even part is the common velocity).
@@ -382,23 +412,7 @@ impl Tables {
                 (_, true) => (ny + 1, (1..ny).collect()),
                 _ => (ny, vec![0]),
             };
-            // The responses of an impulse in each interior row (by the field's own row index).
-            let field_row = |r: usize| if component == 0 && walls { r - 1 } else { r };
-            // Between walls the grid is symmetric about the centre line (an impulse in row r is
-            // the mirror of one in row rows - 1 - r, up and down exchanged; v's sign flips with
-            // the impulse's): half the rows are measured.
-            let mut by_row: Vec<Option<Response>> = vec![None; rows];
-            for &r in &interior {
-                let mirror = rows - 1 - r;
-                by_row[r] = match (walls, mirror < r) {
-                    (true, true) => by_row[mirror].as_ref().map(|resp| {
-                        (resp.iter())
-                            .map(|&(t, [a, b, c, d, e, f])| (t, [a, b, e, f, c, d]))
-                            .collect()
-                    }),
-                    _ => Some(impulse_response(params, component, field_row(r), tau_end)),
-                };
-            }
+            let by_row = row_responses(params, component, rows, &interior, tau_end);
             let blocks = if walls { rows - 1 } else { 1 };
             let mut coeffs = vec![[[0.0; MODES]; PAIRS]; blocks];
             for (lo, c) in coeffs.iter_mut().enumerate() {

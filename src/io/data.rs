@@ -253,6 +253,51 @@ fn section_lines(
     Ok(count)
 }
 
+/// The data file of a header `h` and the atoms' rows and velocities (every atom listed, else
+/// an error at line `last`).
+fn assemble(
+    path: &Path,
+    h: &Header,
+    rows: Vec<Option<Row>>,
+    vels: Vec<Vec2>,
+    last: usize,
+) -> Result<DataFile> {
+    let cell = Cell {
+        lx: h.lx,
+        ly: h.ly,
+        tilt: h.tilt,
+        tilt_rate: 0.0,
+        tilt_total: 0.0,
+        y_periodic: true,
+        triclinic: h.triclinic,
+    };
+    let mut out = DataFile {
+        cell,
+        n_types: h.ntypes,
+        kind: vec![],
+        radius: vec![],
+        mass: vec![],
+        pos: vec![],
+        image: vec![],
+        vel: vels,
+    };
+    for (k, r) in rows.into_iter().enumerate() {
+        let (ty, rad, m, x, im) = r.ok_or_else(|| {
+            Error::parse(
+                path,
+                last,
+                format!("atom id {} is missing from Atoms", k + 1),
+            )
+        })?;
+        out.kind.push(ty);
+        out.radius.push(rad);
+        out.mass.push(m);
+        out.pos.push(x);
+        out.image.push(im);
+    }
+    Ok(out)
+}
+
 /// Read a LAMMPS data file with `Atoms # sphere` (the style comment may be absent; 7 or 10
 /// columns are then taken as sphere style).
 pub fn read_data(path: &Path) -> Result<DataFile> {
@@ -324,38 +369,5 @@ pub fn read_data(path: &Path) -> Result<DataFile> {
     if !seen_atoms {
         return Err(Error::parse(path, lines.len(), "no Atoms section"));
     }
-    let cell = Cell {
-        lx: h.lx,
-        ly: h.ly,
-        tilt: h.tilt,
-        tilt_rate: 0.0,
-        tilt_total: 0.0,
-        y_periodic: true,
-        triclinic: h.triclinic,
-    };
-    let mut out = DataFile {
-        cell,
-        n_types: h.ntypes,
-        kind: vec![],
-        radius: vec![],
-        mass: vec![],
-        pos: vec![],
-        image: vec![],
-        vel: vels,
-    };
-    for (k, r) in rows.into_iter().enumerate() {
-        let (ty, rad, m, x, im) = r.ok_or_else(|| {
-            Error::parse(
-                path,
-                lines.len(),
-                format!("atom id {} is missing from Atoms", k + 1),
-            )
-        })?;
-        out.kind.push(ty);
-        out.radius.push(rad);
-        out.mass.push(m);
-        out.pos.push(x);
-        out.image.push(im);
-    }
-    Ok(out)
+    assemble(path, &h, rows, vels, lines.len())
 }

@@ -264,6 +264,40 @@ impl<'p> DumpLines<'p> {
         }
     }
 
+    /// The timestep and the atom count of the frame after `frames` frames (its lines after
+    /// `ITEM: TIMESTEP`).
+    fn counts(&mut self, frames: usize) -> Result<(u64, usize)> {
+        let (n, ts) = self.expect("the timestep")?;
+        let timestep: u64 = ts
+            .trim()
+            .parse()
+            .map_err(|_| Error::parse(self.path, n, format!("bad timestep `{}`", shown(ts))))?;
+        let (n, h) = self.expect("ITEM: NUMBER OF ATOMS")?;
+        if h.trim() != "ITEM: NUMBER OF ATOMS" {
+            return Err(Error::parse(
+                self.path,
+                n,
+                format!("expected `ITEM: NUMBER OF ATOMS`, found `{}`", shown(h)),
+            ));
+        }
+        let (n, na) = self.expect("the number of atoms")?;
+        let natoms: usize = na
+            .trim()
+            .parse()
+            .map_err(|_| Error::parse(self.path, n, format!("bad atom count `{}`", shown(na))))?;
+        if natoms == 0 {
+            return Err(Error::parse(
+                self.path,
+                n,
+                format!(
+                    "frame {} (timestep {timestep}) has no atoms (lanes needs at least one disk)",
+                    frames + 1
+                ),
+            ));
+        }
+        Ok((timestep, natoms))
+    }
+
     /// `ITEM: BOX BOUNDS` and its three lines, as the cell.
     fn cell(&mut self) -> Result<Cell> {
         let (_, rest) = self.item("ITEM: BOX BOUNDS")?;
@@ -431,34 +465,7 @@ pub fn for_each_frame(
                 },
             ));
         }
-        let (n, ts) = d.expect("the timestep")?;
-        let timestep: u64 = ts
-            .trim()
-            .parse()
-            .map_err(|_| Error::parse(path, n, format!("bad timestep `{}`", shown(ts))))?;
-        let (n, h) = d.expect("ITEM: NUMBER OF ATOMS")?;
-        if h.trim() != "ITEM: NUMBER OF ATOMS" {
-            return Err(Error::parse(
-                path,
-                n,
-                format!("expected `ITEM: NUMBER OF ATOMS`, found `{}`", shown(h)),
-            ));
-        }
-        let (n, na) = d.expect("the number of atoms")?;
-        let natoms: usize = na
-            .trim()
-            .parse()
-            .map_err(|_| Error::parse(path, n, format!("bad atom count `{}`", shown(na))))?;
-        if natoms == 0 {
-            return Err(Error::parse(
-                path,
-                n,
-                format!(
-                    "frame {} (timestep {timestep}) has no atoms (lanes needs at least one disk)",
-                    frames + 1
-                ),
-            ));
-        }
+        let (timestep, natoms) = d.counts(frames)?;
         let cell = d.cell()?;
         let c = d.columns()?;
         // (Grown as the lines come: the count is the file's claim.)

@@ -531,71 +531,12 @@ fn lock_holder(file: &std::fs::File) -> Option<u32> {
 /// The manifest `kind.manifest` in `dir`, read.
 fn read_manifest(dir: &Path, kind: &Kind) -> Result<(Existing, Ledger)> {
     let path = dir.join(kind.manifest);
-    match std::fs::symlink_metadata(&path) {
-        Err(_) => return Ok((Existing::None, Ledger::default())),
-        Ok(m) if !m.is_file() => {
-            return Ok((
-                Existing::Unusable(format!(
-                    "is not a regular file (a {})",
-                    if m.file_type().is_symlink() {
-                        "symbolic link"
-                    } else {
-                        "folder or device"
-                    }
-                )),
-                Ledger::default(),
-            ));
-        }
-        Ok(_) => {}
+    if std::fs::symlink_metadata(&path).is_err() {
+        return Ok((Existing::None, Ledger::default()));
     }
-    let text = match super::text::read_file(&path, super::text::MAX_JSON) {
-        Ok(t) => t,
-        Err(e) => return Ok((Existing::Unusable(e.to_string()), Ledger::default())),
-    };
-    let value: Value = match serde_json::from_str(&text) {
-        Ok(v) => v,
-        Err(e) => {
-            let why = match e.classify() {
-                serde_json::error::Category::Eof => "is truncated (it ends inside its JSON)".into(),
-                _ => format!("is not JSON ({e})"),
-            };
-            return Ok((Existing::Unusable(why), Ledger::default()));
-        }
-    };
-    let Value::Object(mut m) = value else {
-        return Ok((
-            Existing::Unusable("is not a JSON object".into()),
-            Ledger::default(),
-        ));
-    };
-    let format = m.get("format").and_then(Value::as_str).unwrap_or("");
-    if format != kind.program {
-        return Ok((
-            Existing::Unusable(format!(
-                "is not a {} manifest (its format is {format:?})",
-                kind.program
-            )),
-            Ledger::default(),
-        ));
-    }
-    let version = m.get("version").and_then(Value::as_u64).unwrap_or(1);
-    if version != kind.version as u64 {
-        return Ok((
-            Existing::Unusable(format!(
-                "is a manifest of version {version}, written by another lanes (this one reads version {}, which lists the files it wrote)",
-                kind.version
-            )),
-            Ledger::default(),
-        ));
-    }
-    let status = match m.get("status").and_then(|s| Status::deserialize(s).ok()) {
-        Some(s) => s,
-        None => {
-            return Ok((
-                Existing::Unusable("has no valid `status`".into()),
-                Ledger::default(),
-            ));
-        }
+    let (mut m, status) = match manifest_fields(&path, kind) {
+        Ok(found) => found,
+        Err(why) => return Ok((Existing::Unusable(why), Ledger::default())),
     };
     let ledger = Ledger {
         written: take_set(&mut m, "written"),
@@ -612,6 +553,50 @@ fn read_manifest(dir: &Path, kind: &Kind) -> Result<(Existing, Ledger)> {
         checked_relative(dir, &c.manifest)?;
     }
     Ok((Existing::Current(m, status), ledger))
+}
+
+/// The fields and status of the manifest at `path` (which is there), or why it is not one of
+/// `kind`'s that this lanes reads.
+fn manifest_fields(
+    path: &Path,
+    kind: &Kind,
+) -> std::result::Result<(serde_json::Map<String, Value>, Status), String> {
+    let meta = std::fs::symlink_metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err(format!(
+            "is not a regular file (a {})",
+            match meta.file_type().is_symlink() {
+                true => "symbolic link",
+                false => "folder or device",
+            }
+        ));
+    }
+    let text = super::text::read_file(path, super::text::MAX_JSON).map_err(|e| e.to_string())?;
+    let value: Value = serde_json::from_str(&text).map_err(|e| match e.classify() {
+        serde_json::error::Category::Eof => "is truncated (it ends inside its JSON)".to_string(),
+        _ => format!("is not JSON ({e})"),
+    })?;
+    let Value::Object(m) = value else {
+        return Err("is not a JSON object".into());
+    };
+    let format = m.get("format").and_then(Value::as_str).unwrap_or("");
+    if format != kind.program {
+        return Err(format!(
+            "is not a {} manifest (its format is {format:?})",
+            kind.program
+        ));
+    }
+    let version = m.get("version").and_then(Value::as_u64).unwrap_or(1);
+    if version != kind.version as u64 {
+        return Err(format!(
+            "is a manifest of version {version}, written by another lanes (this one reads version {}, which lists the files it wrote)",
+            kind.version
+        ));
+    }
+    match m.get("status").and_then(|s| Status::deserialize(s).ok()) {
+        Some(status) => Ok((m, status)),
+        None => Err("has no valid `status`".into()),
+    }
 }
 
 /// The set under `key` of a manifest, removed from it (empty when absent or malformed).

@@ -928,18 +928,23 @@ pub fn case_three_species() -> Result<Case> {
     ))
 }
 
-/// Case 6: the channel with reflecting walls and Poiseuille flow.
-pub fn case_channel() -> Result<Case> {
+/// A case between reflecting walls: `flow` at gdot = 0.02 in a 30 x 30 box, `disks` disks
+/// scattered from `seed` and kicked toward the walls so that reflections happen.
+fn walled_case(name: &str, flow: &str, disks: usize, seed: u64, about: &str) -> Result<Case> {
     let mut cfg = base_config();
     cfg.system.boundary = BoundaryKind::Walls;
-    cfg.fluid.flow = "poiseuille".into();
+    cfg.fluid.flow = flow.into();
     cfg.fluid.shear_rate = 0.02;
     cfg.system.box_size = [30.0, 30.0];
-    // Disks kicked toward the walls so that reflections happen.
-    let sys = scattered(&cfg, 16, 3, 6, 0.3)?;
-    let about = "reflecting walls and Poiseuille flow";
+    let sys = scattered(&cfg, disks, 3, seed, 0.3)?;
     let rule = RebuildKind::EveryStep;
-    Ok(Case::new("channel", about, cfg, sys, 2000, 50, rule, 1e-10))
+    Ok(Case::new(name, about, cfg, sys, 2000, 50, rule, 1e-10))
+}
+
+/// Case 6: the channel with reflecting walls and Poiseuille flow.
+pub fn case_channel() -> Result<Case> {
+    let about = "reflecting walls and Poiseuille flow";
+    walled_case("channel", "poiseuille", 16, 6, about)
 }
 
 /// Case 7: a sheared dense box stepped with LAMMPS's own rebuild rule on both sides (`check
@@ -987,15 +992,13 @@ pub fn case_hertz() -> Result<Case> {
 /// Case 9: Couette flow between walls moving with the fluid (`fluid.flow = "couette"`), disks
 /// kicked toward the walls.
 pub fn case_couette() -> Result<Case> {
-    let mut cfg = base_config();
-    cfg.system.boundary = BoundaryKind::Walls;
-    cfg.fluid.flow = "couette".into();
-    cfg.fluid.shear_rate = 0.02;
-    cfg.system.box_size = [30.0, 30.0];
-    let sys = scattered(&cfg, 20, 3, 9, 0.3)?;
-    let about = "Couette flow between moving walls";
-    let rule = RebuildKind::EveryStep;
-    Ok(Case::new("couette", about, cfg, sys, 2000, 50, rule, 1e-10))
+    walled_case(
+        "couette",
+        "couette",
+        20,
+        9,
+        "Couette flow between moving walls",
+    )
 }
 
 /// A case's builder.

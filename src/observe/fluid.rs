@@ -121,31 +121,9 @@ impl FluidRecorder {
         Ok(())
     }
 
-    /// The profile table (`fluid_profile.csv`) and the summary, from the fluid at the end.
-    pub fn profile_and_summary(&self, f: &dyn Fluid) -> (String, FluidSummary) {
-        let (h, ny) = (f.grid().params.h, f.grid().params.ny);
-        let height = f.grid().size().1;
-        let n = self.count.max(1) as f64;
-        let ys: Vec<f64> = (0..ny).map(|j| (j as f64 + 0.5) * h).collect();
-        let (mean, std): (Vec<f64>, Vec<f64>) = if self.count == 0 {
-            (f.grid().mean_profile(), vec![0.0; ny])
-        } else {
-            (0..ny)
-                .map(|j| {
-                    let m = self.sum[j] / n;
-                    (m, (self.sum2[j] / n - m * m).max(0.0).sqrt())
-                })
-                .unzip()
-        };
-        let fit = parabola(&ys, &mean);
-        let at = |y: f64| fit[0] + fit[1] * y + fit[2] * y * y;
-        // The rows within L/10 of the centre line: their mean against the fit's mean there.
-        let centre: Vec<(f64, f64)> = (ys.iter().zip(&mean))
-            .filter(|(y, _)| (**y - 0.5 * height).abs() <= 0.1 * height)
-            .map(|(y, u)| (*u, at(*y)))
-            .collect();
-        let u_centre = centre.iter().map(|c| c.0).sum::<f64>();
-        let fit_centre = centre.iter().map(|c| c.1).sum::<f64>();
+    /// The flow rate over the window: its mean, its standard deviation, its drift across the
+    /// window (the least-squares line's change) and its standard deviation about that line.
+    fn window_flow_rate(&self) -> (f64, f64, f64, f64) {
         let half: Vec<f64> = (self.flow_rates.iter())
             .filter(|r| r.0 >= self.window_start)
             .map(|r| r.2)
@@ -171,6 +149,35 @@ impl FluidRecorder {
         } else {
             (0.0, q_std)
         };
+        (q_mean, q_std, drift, q_std_detrended)
+    }
+
+    /// The profile table (`fluid_profile.csv`) and the summary, from the fluid at the end.
+    pub fn profile_and_summary(&self, f: &dyn Fluid) -> (String, FluidSummary) {
+        let (h, ny) = (f.grid().params.h, f.grid().params.ny);
+        let height = f.grid().size().1;
+        let n = self.count.max(1) as f64;
+        let ys: Vec<f64> = (0..ny).map(|j| (j as f64 + 0.5) * h).collect();
+        let (mean, std): (Vec<f64>, Vec<f64>) = if self.count == 0 {
+            (f.grid().mean_profile(), vec![0.0; ny])
+        } else {
+            (0..ny)
+                .map(|j| {
+                    let m = self.sum[j] / n;
+                    (m, (self.sum2[j] / n - m * m).max(0.0).sqrt())
+                })
+                .unzip()
+        };
+        let fit = parabola(&ys, &mean);
+        let at = |y: f64| fit[0] + fit[1] * y + fit[2] * y * y;
+        // The rows within L/10 of the centre line: their mean against the fit's mean there.
+        let centre: Vec<(f64, f64)> = (ys.iter().zip(&mean))
+            .filter(|(y, _)| (**y - 0.5 * height).abs() <= 0.1 * height)
+            .map(|(y, u)| (*u, at(*y)))
+            .collect();
+        let u_centre = centre.iter().map(|c| c.0).sum::<f64>();
+        let fit_centre = centre.iter().map(|c| c.1).sum::<f64>();
+        let (q_mean, q_std, drift, q_std_detrended) = self.window_flow_rate();
         let relative = |x: f64| if q_mean != 0.0 { x / q_mean.abs() } else { 0.0 };
         // The fit's largest value (its vertex inside the channel, else the larger end).
         let fit_max = [0.0, height, -fit[1] / (2.0 * fit[2])]

@@ -290,50 +290,58 @@ impl System {
             }
         }
         for i in 0..n {
-            let who = self.id[i] + 1;
-            if self.kind[i] as usize >= self.species.len() {
+            self.check_particle(i)?;
+        }
+        self.check_crowding()
+    }
+
+    /// One particle of [`check`](Self::check): its species, radius, mass, position and
+    /// velocity.
+    fn check_particle(&self, i: usize) -> std::result::Result<(), String> {
+        let c = &self.cell;
+        let who = self.id[i] + 1;
+        if self.kind[i] as usize >= self.species.len() {
+            return Err(format!(
+                "particle {who} has species {} of {}",
+                self.kind[i] as u32 + 1,
+                self.species.len()
+            ));
+        }
+        for (name, v) in [("radius", self.radius[i]), ("mass", self.mass[i])] {
+            if !(v.is_finite() && v > 0.0) {
                 return Err(format!(
-                    "particle {who} has species {} of {}",
-                    self.kind[i] as u32 + 1,
-                    self.species.len()
-                ));
-            }
-            for (name, v) in [("radius", self.radius[i]), ("mass", self.mass[i])] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(format!(
-                        "particle {who} has {name} {v} (must be positive and finite)"
-                    ));
-                }
-            }
-            if self.radius[i] >= 0.5 * c.lx.min(c.ly) {
-                return Err(format!(
-                    "particle {who} has radius {} (must be below half the box's shorter side, {})",
-                    self.radius[i],
-                    0.5 * c.lx.min(c.ly)
-                ));
-            }
-            let (x, v) = (self.pos[i], self.vel[i]);
-            if !(x.x.is_finite() && x.y.is_finite() && v.x.is_finite() && v.y.is_finite()) {
-                return Err(format!(
-                    "particle {who} has position ({}, {}) and velocity ({}, {}) (must be finite)",
-                    x.x, x.y, v.x, v.y
-                ));
-            }
-            let reach = 1000.0 * c.lx.max(c.ly);
-            if x.x.abs() > reach || x.y.abs() > reach {
-                return Err(format!(
-                    "particle {who} at ({}, {}) is more than 1000 box lengths from the box",
-                    x.x, x.y
-                ));
-            }
-            if !c.y_periodic && !(0.0..=c.ly).contains(&x.y) {
-                return Err(format!(
-                    "particle {who} at y = {} is outside the walls at 0 and {}",
-                    x.y, c.ly
+                    "particle {who} has {name} {v} (must be positive and finite)"
                 ));
             }
         }
-        self.check_crowding()
+        if self.radius[i] >= 0.5 * c.lx.min(c.ly) {
+            return Err(format!(
+                "particle {who} has radius {} (must be below half the box's shorter side, {})",
+                self.radius[i],
+                0.5 * c.lx.min(c.ly)
+            ));
+        }
+        let (x, v) = (self.pos[i], self.vel[i]);
+        if !(x.x.is_finite() && x.y.is_finite() && v.x.is_finite() && v.y.is_finite()) {
+            return Err(format!(
+                "particle {who} has position ({}, {}) and velocity ({}, {}) (must be finite)",
+                x.x, x.y, v.x, v.y
+            ));
+        }
+        let reach = 1000.0 * c.lx.max(c.ly);
+        if x.x.abs() > reach || x.y.abs() > reach {
+            return Err(format!(
+                "particle {who} at ({}, {}) is more than 1000 box lengths from the box",
+                x.x, x.y
+            ));
+        }
+        if !c.y_periodic && !(0.0..=c.ly).contains(&x.y) {
+            return Err(format!(
+                "particle {who} at y = {} is outside the walls at 0 and {}",
+                x.y, c.ly
+            ));
+        }
+        Ok(())
     }
 
     /// At most [`MAX_PER_CELL`] centres in any square of side 2 r_min (r_min the smallest
