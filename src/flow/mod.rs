@@ -419,6 +419,26 @@ pub fn table_keys<const N: usize>(
     Ok(out)
 }
 
+/// A flow's own `lanes lammps verify` case as plain values (`crate::lammps::verify` builds
+/// it): the flow with its table `table` in a square box of side `box_side` with neighbour
+/// skin `skin`; `disks` disks, `big` of them big, scattered without overlap from `seed` and
+/// kicked by up to `kick`; `steps` steps with a frame every `every`, the list rebuilt every
+/// step; positions and velocities within `tolerance` of LAMMPS.
+#[derive(Debug, Clone, Copy)]
+pub struct VerifyCase {
+    pub about: &'static str,
+    pub table: &'static str,
+    pub box_side: f64,
+    pub skin: f64,
+    pub disks: usize,
+    pub big: usize,
+    pub seed: u64,
+    pub kick: f64,
+    pub steps: u64,
+    pub every: u64,
+    pub tolerance: f64,
+}
+
 /// One flow of the registry.
 pub struct FlowEntry {
     /// The name in configs.
@@ -433,7 +453,7 @@ pub struct FlowEntry {
     /// `fluid.grid_spacing`, `fluid.substeps`).
     pub solved: bool,
     /// The flow's own `lanes lammps verify` case, if it has one (its name is the flow's).
-    pub lammps_case: Option<fn() -> crate::Result<crate::lammps::verify::Case>>,
+    pub lammps_case: Option<VerifyCase>,
     /// The flow's own table `[fluid.<name>]`, as an example of it (the tests build the flow
     /// with it); None: the flow takes no table, and one given is refused.
     pub table: Option<&'static str>,

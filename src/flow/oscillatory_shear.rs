@@ -47,7 +47,7 @@ pub const ENTRY: FlowEntry = FlowEntry {
         }))
     },
     solved: false,
-    lammps_case: Some(lammps_case),
+    lammps_case: Some(LAMMPS_CASE),
     table: Some("strain_amplitude = 0.5\nperiod = 300.0"),
 };
 
@@ -78,30 +78,19 @@ impl Flow for OscillatoryShear {
 /// `lanes lammps verify oscillatory_shear`: 2000 steps (two periods of T = 150) of a sheared
 /// box of both species with gamma0 = 0.4, disks kicked so that they collide across the
 /// oscillating boundary; positions and velocities within 1e-10 of LAMMPS.
-fn lammps_case() -> crate::Result<crate::lammps::verify::Case> {
-    use crate::lammps::verify::{Case, base_config, scattered};
-    let mut cfg = base_config();
-    cfg.fluid.flow = NAME.into();
-    let table: toml::Table = toml::from_str("strain_amplitude = 0.4\nperiod = 150.0")
-        .map_err(|e| crate::Error::config("fluid.oscillatory_shear", "", e.to_string()))?;
-    cfg.fluid
-        .tables
-        .insert(NAME.into(), toml::Value::Table(table));
-    cfg.system.box_size = [24.0, 24.0];
-    cfg.integrator.skin = 0.5;
-    let sys = scattered(&cfg, 40, 4, 11, 0.3)?;
-    let about = "oscillatory shear (fix deform wiggle) with contacts across the moving boundary";
-    Ok(Case::new(
-        NAME,
-        about,
-        cfg,
-        sys,
-        2000,
-        50,
-        crate::config::RebuildKind::EveryStep,
-        1e-10,
-    ))
-}
+const LAMMPS_CASE: super::VerifyCase = super::VerifyCase {
+    about: "oscillatory shear (fix deform wiggle) with contacts across the moving boundary",
+    table: "strain_amplitude = 0.4\nperiod = 150.0",
+    box_side: 24.0,
+    skin: 0.5,
+    disks: 40,
+    big: 4,
+    seed: 11,
+    kick: 0.3,
+    steps: 2000,
+    every: 50,
+    tolerance: 1e-10,
+};
 
 #[cfg(test)]
 mod tests {

@@ -1018,22 +1018,45 @@ const BUILT_IN: [(&str, CaseBuilder); 10] = [
     ("dense_long", || case_dense(20000)),
 ];
 
-/// Every case: the built-in ones and those the registry's flows bring (each named after its
-/// flow).
-fn cases() -> Vec<(&'static str, CaseBuilder)> {
-    let flows = (crate::flow::REGISTRY.iter()).filter_map(|e| e.lammps_case.map(|c| (e.name, c)));
-    BUILT_IN.iter().copied().chain(flows).collect()
+/// A flow's own case ([`crate::flow::VerifyCase`]), named after the flow.
+fn flow_case(name: &'static str, c: &crate::flow::VerifyCase) -> Result<Case> {
+    let mut cfg = base_config();
+    cfg.fluid.flow = name.into();
+    let table: toml::Table = toml::from_str(c.table)
+        .map_err(|e| Error::config(&format!("fluid.{name}"), "", e.to_string()))?;
+    cfg.fluid
+        .tables
+        .insert(name.into(), toml::Value::Table(table));
+    cfg.system.box_size = [c.box_side, c.box_side];
+    cfg.integrator.skin = c.skin;
+    let sys = scattered(&cfg, c.disks, c.big, c.seed, c.kick)?;
+    let rule = RebuildKind::EveryStep;
+    let (steps, every, tol) = (c.steps, c.every, c.tolerance);
+    Ok(Case::new(name, c.about, cfg, sys, steps, every, rule, tol))
+}
+
+/// Every case's name: the built-in ones, then those the registry's flows bring (each named
+/// after its flow).
+fn case_names() -> Vec<&'static str> {
+    let flows = (crate::flow::REGISTRY.iter()).filter(|e| e.lammps_case.is_some());
+    (BUILT_IN.iter().map(|c| c.0))
+        .chain(flows.map(|e| e.name))
+        .collect()
 }
 
 /// All case names (`lanes lammps verify all` runs them in this order).
 pub fn names() -> Vec<&'static str> {
-    cases().into_iter().map(|c| c.0).collect()
+    case_names()
 }
 
 /// Build a case by name.
 pub fn case(name: &str) -> Result<Case> {
-    match cases().into_iter().find(|c| c.0 == name) {
-        Some((_, build)) => build(),
+    if let Some((_, build)) = BUILT_IN.iter().find(|c| c.0 == name) {
+        return build();
+    }
+    let flow = crate::flow::lookup(name).and_then(|e| e.lammps_case.as_ref().map(|c| (e.name, c)));
+    match flow {
+        Some((name, c)) => flow_case(name, c),
         None => Err(Error::config(
             "CASE",
             name,
