@@ -381,3 +381,72 @@ fn lammps_export_of_a_solved_fluid_is_refused() {
         "{e}"
     );
 }
+
+/// The solved fluid's x-momentum budget closes every step: the change of the fluid's momentum
+/// over a particle step is the impulse of the body force, the two walls' stress and the point
+/// forces the budget booked, to 1e-10 of the largest, in the paper's channel with its disks
+/// (Gear and Verlet; explicit and Crank-Nicolson viscosity, two substeps; both couplings) and in
+/// a solved Couette flow.
+#[test]
+fn the_fluids_momentum_budget_closes_every_step() {
+    let base = lanes::config::Config::load(
+        Some(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/ns_channel.toml")),
+        &[],
+    )
+    .unwrap();
+    let couette = [
+        "system.box=[40.0,40.0]",
+        "fluid.flow=\"ns_couette\"",
+        "fluid.reynolds=50",
+    ];
+    let cases: [(&str, Vec<&str>); 4] = [
+        ("channel, Gear, explicit", vec![]),
+        (
+            "channel, Verlet, Crank-Nicolson, 2 substeps",
+            vec![
+                "integrator.kind=\"verlet\"",
+                "fluid.viscous_scheme=\"crank_nicolson\"",
+                "fluid.substeps=2",
+            ],
+        ),
+        (
+            "channel, undisturbed coupling",
+            vec!["fluid.coupling=\"undisturbed\""],
+        ),
+        ("Couette", couette.to_vec()),
+    ];
+    for (name, set) in cases {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let toml = base.to_toml();
+        let cfg = lanes::config::Config::from_toml_str(&toml, "ns_channel", &set).unwrap();
+        let sys = lanes::recipe::random_state(&cfg);
+        let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
+        let budget = |sim: &lanes::simulation::Simulation| {
+            let g = sim.dynamics.forces.flow.fluid().unwrap().grid();
+            (g.budget, g.momentum().x)
+        };
+        let (mut worst, mut moved) = (0.0f64, 0.0f64);
+        let (b0, _) = budget(&sim);
+        let mut last = b0.residual(budget(&sim).1);
+        for _ in 0..300 {
+            sim.integrator.step(&mut sim.state, &mut sim.dynamics);
+            let (b, p) = budget(&sim);
+            let r = b.residual(p);
+            let dt = sim.dynamics.dt;
+            let scale =
+                dt * (b.driving.abs() + b.walls[0].abs() + b.walls[1].abs() + b.points.abs());
+            worst = worst.max((r - last).abs() / scale);
+            last = r;
+            moved = moved.max(b.walls[0].abs() + b.points.abs());
+        }
+        eprintln!("{name}: largest step residual {worst:.2e} of the step's impulses");
+        assert!(
+            moved > 0.0,
+            "{name}: the walls and the disks must push the fluid"
+        );
+        assert!(
+            worst < 1e-10,
+            "{name}: the budget misses {worst:e} of a step's impulses"
+        );
+    }
+}

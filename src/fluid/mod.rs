@@ -577,6 +577,42 @@ struct Solvers {
     poisson: Spectral,
 }
 
+/// The fluid's x-momentum budget, kept by its steps: the forces each step applied (the body
+/// force over the box, the viscous stress of each wall, the point forces), and their impulses
+/// summed from the fluid's start, so that its momentum change can be checked against them:
+/// P(t) - P(0) = sum of the impulses, to rounding (the advection and the pressure gradient sum
+/// to zero over the nodes: flux form and periodic in x).
+///
+/// The wall stress is the scheme's own: with the walls' values by quadratic extrapolation the
+/// viscous term summed over a column leaves, at the bottom wall, eta (8 u_w - 9 u_0 + u_1) / 3
+/// (u_0, u_1 the first two rows; the same at the top), applied as Adams-Bashforth 2 of the last
+/// two steps' (explicit viscosity) or as the mean of the step's start and its predictor's
+/// (Crank-Nicolson).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Budget {
+    /// The forces of the last step: the body force over the box, the bottom and the top wall's
+    /// stress, the point forces (x components, per unit depth).
+    pub driving: f64,
+    pub walls: [f64; 2],
+    pub points: f64,
+    /// Their impulses since the start.
+    pub impulse_driving: f64,
+    pub impulse_walls: [f64; 2],
+    pub impulse_points: f64,
+    /// The fluid's x-momentum at the start.
+    pub start_momentum: f64,
+    /// The walls' stress of the last step from its own field (Adams-Bashforth's history).
+    pub last_walls: [f64; 2],
+}
+
+impl Budget {
+    /// The fluid's momentum now less what the impulses account for: zero to rounding.
+    pub fn residual(&self, momentum: f64) -> f64 {
+        let walls = self.impulse_walls[0] + self.impulse_walls[1];
+        (momentum - self.start_momentum) - (self.impulse_driving + walls + self.impulse_points)
+    }
+}
+
 /// The fluid's state and solvers.
 #[derive(Debug, Serialize, Deserialize)]
 pub struct NavierStokes {
@@ -606,6 +642,9 @@ pub struct NavierStokes {
     /// Time and steps done.
     pub time: f64,
     pub steps: u64,
+    /// The x-momentum budget (absent in checkpoints of an older lanes: from the resume on).
+    #[serde(default)]
+    pub budget: Budget,
     #[serde(skip)]
     solvers: Option<Solvers>,
     #[serde(skip)]
@@ -627,6 +666,7 @@ impl Clone for NavierStokes {
             inv_h: self.inv_h,
             time: self.time,
             steps: self.steps,
+            budget: self.budget,
             solvers: None,
             work: Work::default(),
         }
@@ -638,6 +678,7 @@ impl PartialEq for NavierStokes {
         (self.params, &self.u, &self.v, &self.p, &self.n_u, &self.n_v)
             == (o.params, &o.u, &o.v, &o.p, &o.n_u, &o.n_v)
             && (&self.f_u, &self.f_v, self.time, self.steps) == (&o.f_u, &o.f_v, o.time, o.steps)
+            && self.budget == o.budget
     }
 }
 
@@ -662,6 +703,7 @@ impl NavierStokes {
             inv_h: 1.0 / params.h,
             time: 0.0,
             steps: 0,
+            budget: Budget::default(),
             solvers: None,
             work: Work::default(),
         };
@@ -696,6 +738,35 @@ impl NavierStokes {
         }
         self.v.fill(0.0);
         self.refresh_nodes();
+        self.restart_budget();
+    }
+
+    /// Start the momentum budget afresh from the fluid as it is.
+    fn restart_budget(&mut self) {
+        self.budget = Budget {
+            start_momentum: self.momentum().x,
+            ..Budget::default()
+        };
+    }
+
+    /// The x stress of the bottom and the top wall on the fluid for the field `u` (see
+    /// [`Budget`]): eta (8 u_w - 9 u_0 + u_1) / 3 summed along each wall; zero without walls.
+    fn wall_stress(&self, u: &[f64]) -> [f64; 2] {
+        let Some((bottom, top)) = self.walls() else {
+            return [0.0, 0.0];
+        };
+        let (nx, ny, eta) = (self.params.nx, self.params.ny, self.params.viscosity);
+        let row = |j: usize| &u[j * nx..][..nx];
+        let wall = |uw: f64, first: &[f64], second: &[f64]| -> f64 {
+            let s: f64 = (first.iter().zip(second))
+                .map(|(a, b)| 8.0 * uw - 9.0 * a + b)
+                .sum();
+            eta * s / 3.0
+        };
+        [
+            wall(bottom, row(0), row(1)),
+            wall(top, row(ny - 1), row(ny - 2)),
+        ]
     }
 
     /// Take the state of `saved` (a fluid read back from a checkpoint: its fields, the
@@ -789,6 +860,7 @@ impl NavierStokes {
             }
         }
         self.refresh_nodes();
+        self.restart_budget();
     }
 
     /// The largest |u| dt / h and |v| dt / h of the field: the advective CFL number.
@@ -1260,7 +1332,8 @@ impl NavierStokes {
                 n.iter_mut().zip(l.iter()).for_each(|(n, l)| *n -= nu * l);
             }
         }
-        if self.n_u.is_empty() {
+        let first_step = self.n_u.is_empty();
+        if first_step {
             self.n_u = w.adv_u.clone();
             self.n_v = w.adv_v.clone();
         }
@@ -1268,6 +1341,7 @@ impl NavierStokes {
         // f / rho), and the implicit half's wall terms (Crank-Nicolson; explicit: neither, the
         // viscous term being in N).
         let half_nu = if explicit { 0.0 } else { 0.5 * nu };
+        let walls_now = self.wall_stress(&self.u);
         self.predict_u(&mut w, dt, half_nu);
         let (v_first, v_last) = self.predict_v(&mut w, dt, half_nu);
         std::mem::swap(&mut self.n_u, &mut w.adv_u);
@@ -1277,6 +1351,22 @@ impl NavierStokes {
             s.helm_u.solve(&mut w.ru);
             s.helm_v.solve(&mut w.rv);
         }
+        let walls_applied = match explicit {
+            // Adams-Bashforth 2 of the last two steps' stress (the first step: its own).
+            true => {
+                let last = match first_step {
+                    true => walls_now,
+                    false => self.budget.last_walls,
+                };
+                [0, 1].map(|k| 1.5 * walls_now[k] - 0.5 * last[k])
+            }
+            // Crank-Nicolson: the mean of the step's start and its predictor's.
+            false => {
+                let predicted = self.wall_stress(&w.ru);
+                [0, 1].map(|k| 0.5 * (walls_now[k] + predicted[k]))
+            }
+        };
+        self.book(dt, walls_now, walls_applied);
         // u* = ru, v* = vs (wall rows zero).
         w.vs.fill(0.0);
         w.vs[v_first * nx..(v_last + 1) * nx].copy_from_slice(&w.rv);
@@ -1398,6 +1488,23 @@ impl NavierStokes {
                 row[i] = vs[i] - g * (pc[i] - pm[i]);
             }
         }
+    }
+
+    /// Book a step of `dt` in the budget: the body force over the box, the walls' stress
+    /// applied (`walls`; `walls_now` from the step's own field, for the next step's history)
+    /// and the point forces (the u nodes between the walls).
+    fn book(&mut self, dt: f64, walls_now: [f64; 2], walls: [f64; 2]) {
+        let p = self.params;
+        let area = p.h * p.h;
+        let off = if self.walls().is_some() { p.nx } else { 0 };
+        let points = self.f_u[off..off + p.nx * p.ny].iter().sum::<f64>() * area;
+        let driving = p.body_force[0] * area * (p.nx * p.ny) as f64;
+        let b = &mut self.budget;
+        (b.driving, b.walls, b.points, b.last_walls) = (driving, walls, points, walls_now);
+        b.impulse_driving += dt * driving;
+        b.impulse_walls[0] += dt * walls[0];
+        b.impulse_walls[1] += dt * walls[1];
+        b.impulse_points += dt * points;
     }
 
     /// The pressure after the projection's phi (in `w.phi`).

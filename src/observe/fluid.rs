@@ -57,6 +57,32 @@ pub struct FluidSummary {
     /// The largest |div u| after a step, in units of u_c / h (0 for a fluid without a velocity
     /// scale).
     pub max_divergence: f64,
+    /// The fluid's x-momentum change since its start less the impulses of its budget (body
+    /// force, walls' stress, point forces; [`crate::fluid::Budget`]), over the largest of those
+    /// impulses: rounding level.
+    pub momentum_budget_residual: f64,
+}
+
+/// The columns of `fluid_timeseries.csv`: the flow rate, then the x forces of the fluid's last
+/// step (the body force over the box, the bottom and the top wall's stress on the fluid, the
+/// drag on the disks, whose opposite the fluid takes) and the x-momenta of the fluid and of
+/// the disks. (The walls reflect the disks specularly: they give them no x-impulse.)
+pub const TIMESERIES_HEADER: &str = "step,t,flow_rate,driving_force,wall_stress_bottom,wall_stress_top,drag_on_disks,fluid_momentum,disk_momentum";
+
+/// [`FluidSummary::momentum_budget_residual`] of the fluid now.
+fn budget_residual(ns: &crate::fluid::NavierStokes) -> f64 {
+    let b = ns.budget;
+    let scale = [
+        b.impulse_driving.abs(),
+        b.impulse_walls[0].abs() + b.impulse_walls[1].abs(),
+        b.impulse_points.abs(),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    match scale > 0.0 {
+        true => b.residual(ns.momentum().x) / scale,
+        false => 0.0,
+    }
 }
 
 /// Records the solved fluid at the steps it observes.
@@ -99,8 +125,24 @@ impl FluidRecorder {
             return Ok(());
         };
         let q = f.flow_rate();
-        writeln!(self.out.writer(), "{},{},{}", v.state.step, v.state.time, q)
-            .map_err(|e| self.out.err(e))?;
+        let b = f.grid().budget;
+        let disks: f64 = (v.state.mass.iter().zip(&v.state.vel))
+            .map(|(m, u)| m * u.x)
+            .sum();
+        writeln!(
+            self.out.writer(),
+            "{},{},{},{},{},{},{},{},{}",
+            v.state.step,
+            v.state.time,
+            q,
+            b.driving,
+            b.walls[0],
+            b.walls[1],
+            -b.points,
+            f.grid().momentum().x,
+            disks
+        )
+        .map_err(|e| self.out.err(e))?;
         self.flow_rates.push((v.step, v.state.time, q));
         let scale = f.u_centre().abs();
         if scale > 0.0 {
@@ -227,6 +269,7 @@ impl FluidRecorder {
             fit_deviation_max: unit(dev_max),
             fit_wall_values: [unit(at(0.0)), unit(at(height))],
             max_divergence: self.max_div,
+            momentum_budget_residual: budget_residual(f.grid()),
         };
         (csv, summary)
     }
@@ -358,7 +401,7 @@ impl Observer for FluidRecorder {
 
     fn begin(&mut self, v: &View) -> Result<()> {
         self.out.start()?;
-        writeln!(self.out.writer(), "step,t,flow_rate").map_err(|e| self.out.err(e))?;
+        writeln!(self.out.writer(), "{}", TIMESERIES_HEADER).map_err(|e| self.out.err(e))?;
         self.sample(v)
     }
 
