@@ -1,8 +1,8 @@
 //! A disk pulled by a constant force F through the solved fluid at rest (the periodic 80 x 40
 //! box, rho = 0.25, eta = 0.01) for 40 of its drag times: its velocity relative to the fluid's
 //! mean against the model's F / (6 pi eta r) (less the share m / M_total of F that accelerates
-//! the whole box). The undisturbed coupling does not yet follow a disk that slips steadily
-//! away from its wake (fluid/selfinduced.rs): this prints how far off it is.
+//! the whole box). The undisturbed coupling does not yet follow a pulled disk (why, measured:
+//! fluid/selfinduced.rs, examples/self_velocity.rs): this prints how far off it is.
 //! Usage: cargo run --release --example pulled_disk -- [GRID_SPACING] [SPECIES 0|1] [COUPLING]
 use lanes::boundary::Vec2;
 use lanes::config::Config;

@@ -1,7 +1,8 @@
 //! The solved fluid's coupling against the model's drag 6 pi eta r (u~ - v), u~ the fluid's
-//! velocity without the disk's own disturbance (`fluid.coupling = "undisturbed"`): a lone disk
-//! kicked into the fluid at rest, and the drag's reaction kept whole between walls. (A disk
-//! pulled steadily away from its wake is not yet followed: examples/pulled_disk.rs.)
+//! velocity without the disk's own disturbance (`fluid.coupling = "undisturbed"`): the
+//! correction against a point force's own disturbance, a lone disk kicked into the fluid at
+//! rest, and the drag's reaction kept whole between walls. (A disk pulled steadily through the
+//! fluid is not yet followed: examples/pulled_disk.rs, examples/self_velocity.rs.)
 
 use lanes::boundary::Vec2;
 use lanes::config::Config;
@@ -69,6 +70,38 @@ fn a_kicked_disk_travels_the_models_distance_at_any_grid() {
         }
     }
     assert!(worst < 0.05, "a kicked disk's distance off by {worst:.3}");
+}
+
+/// The correction's estimate of a point force's own disturbance against the disturbance itself
+/// (the interpolated velocity less the fluid's mean, with nothing else in the periodic box), for
+/// a point carried with the fluid and a force small enough for the linear response the
+/// correction assumes (the disturbance's Reynolds number about 1e-3): within 2% from the first
+/// step to 5000 time units (33 000 steps), at grid spacings 1, 4 and 8 (measured: within 0.4%,
+/// 1.5% and 0.4%). A steady slip and the model's own forces are outside what it follows (the
+/// module doc of fluid/selfinduced.rs, examples/self_velocity.rs).
+#[test]
+fn the_correction_removes_a_point_forces_own_disturbance() {
+    use lanes::fluid::{FluidBoundary, FluidParams, ViscousScheme, selfinduced::probe};
+    for h in [1.0, 4.0, 8.0] {
+        let params = FluidParams {
+            nx: (L[0] / h) as usize,
+            ny: (L[1] / h) as usize,
+            h,
+            density: RHO,
+            viscosity: ETA,
+            body_force: [0.0, 0.0],
+            boundary: FluidBoundary::Periodic,
+            viscous: ViscousScheme::Explicit,
+        };
+        let force = 6.0 * std::f64::consts::PI * ETA * 3.5 * 1e-4;
+        let probes = probe(&params, 0.15, force, 0.0, 5000.0);
+        assert!(probes.len() > 20);
+        let worst = (probes.iter())
+            .map(|p| (p.estimate / p.truth - 1.0).abs())
+            .fold(0.0, f64::max);
+        eprintln!("h {h}: worst {worst:.4}");
+        assert!(worst < 0.02, "h {h}: the estimate off by {worst:.4}");
+    }
 }
 
 /// The uncorrected coupling lets a disk feel its own wake: it travels several times the

@@ -44,14 +44,19 @@
 //! updated once per particle step (after the coupling takes the force). The disk's self-induced
 //! velocity at step n is then sum_pairs (w s)_pair sum_j c_pair,j M_j / (rho h^2).
 //!
-//! What it does not yet do: follow a disk that slips steadily away from its wake. A disk
-//! pulled by a constant force F through the periodic 80 x 40 box (h = 4, big disk, 40 drag
-//! times) should settle at F / (6 pi eta r) relative to the fluid's mean; it settles at -0.74
-//! of it. The fitted modes' coefficients alternate in sign (16 exponentials fitted by least
-//! squares) and cancel only while every mode is weighed alike; the fall-off with the slip
-//! weighs them apart. A lone disk kicked into fluid at rest, which stays within a fifth of a
-//! cell of its wake, travels the model's distance within 3.3% (big and small disk, h = 1, 4,
-//! 8; tests/coupling.rs), against 2.6 to 3.5 times it uncorrected. Hence not the default.
+//! What it does not yet do: follow a disk pulled steadily through the fluid. A disk pulled by a
+//! constant force F through the periodic 80 x 40 box (h = 4, big disk, 40 drag times) should
+//! settle at F / (6 pi eta r) relative to the fluid's mean; it settles at -0.74 of it. Measured
+//! by [`probe`] (examples/self_velocity.rs; the table in docs/navier-stokes.md): in 2D the
+//! disturbance at the disk is 1.1 to 14 times the slip F / gamma, so the slip's error is that
+//! multiple of the estimate's relative error; in the linear regime the estimate is within 0.3%
+//! for a point that stays with its wake and 2-11% off for one that slips 0.01 steadily (the
+//! fall-off below, per mode); and at the model's force a big disk's disturbance has a Reynolds
+//! number of 3.5 to 9 and carries itself away from the disk, 25-28% below the linear response,
+//! which a correction linear in the force history cannot follow. A lone disk kicked into fluid
+//! at rest, whose force falls off before its disturbance grows, travels the model's distance
+//! within 3.3% (big and small disk, h = 1, 4, 8; tests/coupling.rs), against 2.6 to 3.5 times
+//! it uncorrected. Hence not the default.
 //!
 //! What it neglects besides: the off-diagonal response (an x force's v disturbance; zero where the
 //! point is symmetric in its cell, measured at most 3% of the diagonal), the motion of a disk
@@ -616,6 +621,70 @@ impl SelfInduced {
             self.history = order.iter().map(|&k| self.history[k as usize]).collect();
         }
     }
+}
+
+/// What a probe of the correction measures at one time: the point's own disturbance (the
+/// interpolated velocity less the fluid's mean, exact with nothing else in a periodic box) and
+/// the correction's estimate of it, both along the force (x).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Probe {
+    pub t: f64,
+    pub truth: f64,
+    pub estimate: f64,
+}
+
+/// The correction against the truth: a constant point force `force` (x) on the periodic fluid
+/// `params` at rest, its point carried at the fluid's mean velocity plus a constant `slip` (x)
+/// for particle steps of `dt` to the time `t_end`; the disturbance at the point is then the
+/// point's own, which the correction estimates from the force's history. Read at times
+/// growing by half from `dt` on. (A force small enough that its disturbance's Reynolds number
+/// is far below 1 tests the linear response the correction assumes; the model's forces and a
+/// slip test how far the assumption holds: the module doc.)
+pub fn probe(params: &FluidParams, dt: f64, force: f64, slip: f64, t_end: f64) -> Vec<Probe> {
+    let mut p = *params;
+    p.boundary = FluidBoundary::Periodic;
+    p.body_force = [0.0, 0.0];
+    let mut ns = NavierStokes::new(p);
+    let Ok(mut c) = SelfInduced::cached(&p, dt) else {
+        return vec![];
+    };
+    let (lx, ly) = (p.nx as f64 * p.h, p.ny as f64 * p.h);
+    let mass = p.density * lx * ly;
+    let f = Vec2::new(force, 0.0);
+    // The history's slip moves on by F dt / g = slip dt.
+    let g = if slip > 0.0 { force / slip } else { 0.0 };
+    let mut x = Vec2::new(0.503 * lx, 0.517 * ly);
+    let (mut forces, mut out) = (super::PointForces::default(), [Vec2::zeros()]);
+    let (mut next, mut probes) = (dt, vec![]);
+    let steps = (t_end / dt).ceil() as u64;
+    for n in 0..=steps {
+        let t = n as f64 * dt;
+        if t >= next {
+            // The estimate: a drag with gamma 1 on a point at rest is u - u_self.
+            ns.drag(
+                &[x],
+                &[Vec2::zeros()],
+                |_| 1.0,
+                Some(&c),
+                &mut out,
+                &mut forces,
+            );
+            let u = ns.velocity_at(x);
+            probes.push(Probe {
+                t,
+                truth: u.x - ns.momentum().x / mass,
+                estimate: u.x - out[0].x,
+            });
+            next *= 1.5;
+        }
+        ns.clear_point_forces();
+        ns.add_point_force(x, f);
+        ns.step(dt);
+        c.deposit([f].into_iter(), |_| g);
+        x += (ns.momentum() / mass + Vec2::new(slip, 0.0)) * dt;
+        x.x = x.x.rem_euclid(lx);
+    }
+    probes
 }
 
 #[cfg(test)]
