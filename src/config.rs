@@ -18,6 +18,9 @@ pub const NS_CHANNEL: &str = include_str!("../configs/ns_channel.toml");
 /// The same channel with the fixed parabolic profile (`configs/ns_channel_fixed.toml`).
 pub const NS_CHANNEL_FIXED: &str = include_str!("../configs/ns_channel_fixed.toml");
 
+/// The most production steps a run may take (about a year of the paper's 1 455 disks).
+pub const MAX_STEPS: u64 = 1_000_000_000_000;
+
 /// A complete simulation set-up.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -777,6 +780,17 @@ impl Config {
             ));
         }
         positive("preparation.dt", p.dt)?;
+        let steps = p.elastic_until / p.dt;
+        if p.enabled && !(steps <= MAX_STEPS as f64) {
+            return Err(Error::config(
+                "preparation.elastic_until",
+                p.elastic_until,
+                format!(
+                    "takes {steps:.2e} steps of preparation.dt = {} (at most {MAX_STEPS:.0e})",
+                    crate::error::num(p.dt)
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -794,6 +808,26 @@ impl Config {
                 "run.strain",
                 self.run.strain,
                 "needs fluid.shear_rate > 0; with no shear give run.steps instead",
+            ));
+        }
+        // A run that could not end (1e12 steps take about a year at the paper's size).
+        if self.run.steps > MAX_STEPS {
+            return Err(Error::config(
+                "run.steps",
+                self.run.steps,
+                format!("must be at most {MAX_STEPS:.0e}"),
+            ));
+        }
+        let steps = self.run.strain / self.fluid.shear_rate / self.integrator.dt;
+        if self.run.steps == 0 && self.run.strain > 0.0 && !(steps <= MAX_STEPS as f64) {
+            return Err(Error::config(
+                "run.strain",
+                self.run.strain,
+                format!(
+                    "takes {steps:.2e} steps of integrator.dt = {} at fluid.shear_rate = {} (at most {MAX_STEPS:.0e})",
+                    crate::error::num(self.integrator.dt),
+                    crate::error::num(self.fluid.shear_rate)
+                ),
             ));
         }
         if self.output.sample_every == 0 {
@@ -911,7 +945,7 @@ impl Config {
         counts
     }
 
-    /// Number of production steps.
+    /// Number of production steps (at most [`MAX_STEPS`] in a valid config).
     pub fn production_steps(&self) -> u64 {
         if self.run.steps > 0 {
             self.run.steps

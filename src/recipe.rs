@@ -327,11 +327,12 @@ pub fn check_time_step(key: &str, dt: f64, sys: &System, d: &Dynamics, eta: f64)
 /// named.
 pub fn check_speeds(key: &str, dt: f64, sys: &System) -> Result<()> {
     let r_min = sys.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-    let Some(i) = (0..sys.len()).max_by(|&i, &j| sys.vel[i].norm().total_cmp(&sys.vel[j].norm()))
-    else {
+    // hypot: a speed of 1e300 is named as such (its square would overflow to infinity).
+    let speed = |i: usize| sys.vel[i].x.hypot(sys.vel[i].y);
+    let Some(i) = (0..sys.len()).max_by(|&i, &j| speed(i).total_cmp(&speed(j))) else {
         return Ok(());
     };
-    let v = sys.vel[i].norm();
+    let v = speed(i);
     if v * dt > r_min || !v.is_finite() {
         return Err(Error::config(
             key,

@@ -318,6 +318,33 @@ fn endless_files_and_oversized_grids_are_refused_in_one_line() {
     assert!(!t.path().join("x").exists(), "nothing written");
 }
 
+/// A run that could not end is refused in one line naming its key, before anything is written:
+/// a strain of 1e300, a time step of 1e-300 (for the run and for the preparation), more than
+/// 1e12 steps.
+#[test]
+fn runs_that_could_not_end_are_refused() {
+    let t = tempfile::tempdir().unwrap();
+    for (set, key) in [
+        ("run.strain=1e300", "run.strain"),
+        ("integrator.dt=1e-300", "run.strain"),
+        ("fluid.shear_rate=1e-300", "run.strain"),
+        ("run.steps=2000000000000", "run.steps"),
+        (
+            "preparation.elastic_until=1e300",
+            "preparation.elastic_until",
+        ),
+        ("preparation.dt=1e-300", "preparation.elastic_until"),
+    ] {
+        let out = t.path().join("x");
+        let mut a = args(&["run", "-o"]);
+        a.push(out.display().to_string());
+        a.extend(args(&["--set", set]));
+        let e = one_line_error(&a);
+        assert!(e.contains(key) && e.contains("at most 1e12"), "{set}: {e}");
+        assert!(!out.exists(), "{set}: nothing written");
+    }
+}
+
 /// A state of 0 disks is refused in one line (a state file and a data file).
 #[test]
 fn a_state_of_no_disks_is_refused() {
