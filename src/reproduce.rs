@@ -1,8 +1,10 @@
 //! `lanes reproduce`: the paper's results as sweeps with several seeds per point (one queue on
 //! all cores), with statistics: the snapshot sequences of Figs. 3 and 4, delta(t) for four
 //! viscosities with a band of one standard deviation (Fig. 5), delta_inf against zeta for the
-//! constant-gdot and constant-eta series with standard errors and a test of their collapse
-//! (Fig. 6), the Poiseuille channel at c = 0.4 and 0.6 (Fig. 7), and `report.md` with a row per
+//! constant-gdot and constant-eta series with standard errors and their collapse as an
+//! equivalence test at the zetas they share (Fig. 6), the scatter between seeds against the box
+//! size with its own interval, the rise of delta over its start out to zeta 25 and without fluid,
+//! the Poiseuille channel at c = 0.4 and 0.6 (Fig. 7), and `report.md` with a row per
 //! claim of the paper. `--quick` is the same on smaller boxes with fewer seeds (minutes);
 //! `--extended` adds the question of Appendix B (zeta / ell across area fractions).
 //!
@@ -65,6 +67,12 @@ impl Scale {
 pub const ETAS: [f64; 7] = [0.001, 0.0025, 0.004, 0.005, 0.01, 0.02, 0.03];
 /// Fig. 5's viscosities.
 pub const FIG5_ETAS: [f64; 4] = [0.001, 0.004, 0.01, 0.03];
+/// The constant-gdot series continued to large zeta (zeta_paper = 10 and 25) and without fluid
+/// (eta = 0: no drag), from the same starts as [`ETAS`].
+pub const LARGE_ZETA_ETAS: [f64; 3] = [2.5e-4, 1e-4, 0.0];
+/// The viscosity of the scatter's box series (its box of the scale's size is the
+/// constant-gdot series' point at this viscosity).
+pub const SCATTER_ETA: f64 = 0.01;
 /// The shear rates of the constant-eta series (eta = 0.01).
 pub const GDOTS: [f64; 4] = [0.005, 0.01, 0.02, 0.04];
 /// The channel's area fractions (Fig. 7).
@@ -127,6 +135,15 @@ pub struct Reproduction {
     pub collapse: Option<stats::NestedF>,
 }
 
+/// The box sizes of the scatter's series besides the scale's own: half and twice it (the
+/// quick scale: half only).
+fn scatter_boxes(s: &Scale) -> Vec<f64> {
+    match s.box_size >= 100.0 {
+        true => vec![0.5 * s.box_size, 2.0 * s.box_size],
+        false => vec![0.5 * s.box_size],
+    }
+}
+
 /// The sweeps of a reproduction: (folder, spec).
 fn specs(s: &Scale) -> Vec<(&'static str, Spec)> {
     let common = |pictures: bool| -> Vec<String> {
@@ -172,6 +189,31 @@ fn specs(s: &Scale) -> Vec<(&'static str, Spec)> {
             ),
         ),
         ("channel", channel(&CHANNEL_C, true)),
+        (
+            "shear_large_zeta",
+            spec(
+                common(false),
+                vec![vary("fluid.viscosity", &LARGE_ZETA_ETAS)],
+                s.seeds,
+            ),
+        ),
+        (
+            "scatter_box",
+            // The scatter between seeds at other box sizes (the scale's own is shear_eta's).
+            spec(
+                (common(false).into_iter())
+                    .filter(|k| !k.starts_with("system.box="))
+                    .chain([format!("fluid.viscosity={SCATTER_ETA:?}")])
+                    .collect(),
+                vec![Vary {
+                    key: "system.box".into(),
+                    values: (scatter_boxes(s).iter())
+                        .map(|b| format!("[{b:?},{b:?}]"))
+                        .collect(),
+                }],
+                s.seeds,
+            ),
+        ),
         (
             "fig3",
             spec(
@@ -351,6 +393,12 @@ struct Figures<'a> {
     scale: Scale,
 }
 
+/// The number of disks the default config places in a square box of side `b`.
+fn disks_in(b: f64) -> Result<usize> {
+    let c = crate::config::Config::load(None, &[format!("system.box=[{b:?},{b:?}]")])?;
+    Ok(c.species_counts().iter().sum())
+}
+
 /// The value of a sweep point's first varied key as a number.
 fn value(p: &sweep::Point, k: usize) -> f64 {
     p.values[k].parse().unwrap_or(f64::NAN)
@@ -427,13 +475,29 @@ fn pm(s: &Stats) -> String {
     format!("{:.*} ± {:.*}", digits, s.mean, digits, s.se)
 }
 
+/// The fixed parameter of each of Fig. 6's series: gdot of the constant-gdot series, eta of
+/// the constant-eta series (the default config's).
+const FIG6_FIXED: f64 = 0.01;
+/// The margin within which the two series' delta_inf count as equal (the collapse's
+/// equivalence test).
+pub const COLLAPSE_MARGIN: f64 = 0.03;
+
+/// The two series at a zeta they share: Welch's comparison of their delta_inf, and whether
+/// the two points are the same parameters (eta = gdot = [`FIG6_FIXED`]), which tests nothing.
+#[derive(Debug, Clone, Copy)]
+struct Shared {
+    zeta: f64,
+    identity: bool,
+    w: stats::Welch,
+}
+
 /// Fig. 6's table of the two series side by side (the report's rows), and the Welch test at
 /// each zeta both series share.
 fn fig6_table(
     by_eta: &[(f64, f64, Stats)],
     by_gdot: &[(f64, f64, Stats)],
     r: &mut String,
-) -> Vec<(f64, stats::Welch)> {
+) -> Vec<Shared> {
     r.push_str("\n## Fig. 6: delta_inf against zeta\n\n| zeta | gdot = 0.01, eta varied | eta = 0.01, gdot varied | difference / its standard error (Welch t) | p |\n| --- | --- | --- | --- | --- |\n");
     let mut rows: Vec<(f64, Option<Valued>, Option<Valued>)> = vec![];
     for &(eta, z, d) in by_eta {
@@ -455,7 +519,11 @@ fn fig6_table(
         let (t, p) = match (a, b) {
             (Some(a), Some(b)) => {
                 let w = stats::welch(&a.1, &b.1);
-                pairs.push((*z, w));
+                pairs.push(Shared {
+                    zeta: *z,
+                    identity: a.0 == FIG6_FIXED && b.0 == FIG6_FIXED,
+                    w,
+                });
                 (format!("{:.2}", w.t), format!("{:.2}", w.p))
             }
             _ => (String::new(), String::new()),
@@ -470,16 +538,52 @@ fn fig6_table(
     pairs
 }
 
-/// Fig. 6's common-curve test over the zeta range both series cover (with its claim).
+/// Fig. 6's collapse: at each zeta both series share, the difference of their delta_inf with
+/// its 95% interval, the two one-sided tests of equivalence within [`COLLAPSE_MARGIN`] and the
+/// smallest offset the comparison detects (80% power); the series start from independent
+/// states (seeds 1-10 and 1001-1010), so Welch's comparison of independent samples holds.
+/// "Collapses" means equivalence shown at every shared zeta but the identity point. The
+/// F-test of one common curve over the shared zeta range is reported beside it.
 fn fig6_collapse(
     eta_sweep: &Outcome,
     gdot_sweep: &Outcome,
     by_eta: &[(f64, f64, Stats)],
     by_gdot: &[(f64, f64, Stats)],
-    pairs: &[(f64, stats::Welch)],
+    pairs: &[Shared],
     r: &mut String,
     claims: &mut Vec<Claim>,
 ) -> Option<stats::NestedF> {
+    let _ = writeln!(
+        r,
+        "\nThe two series at the zetas they share: difference (constant gdot minus constant eta) with its 95% interval; \
+         equivalence within ±{COLLAPSE_MARGIN} by the two one-sided tests (the 90% interval inside the margin); \
+         the smallest true offset the comparison detects with 80% power at 5%.\n\n\
+         | zeta | difference | 95% interval | 90% interval | equal within ±{COLLAPSE_MARGIN} | detectable offset |\n| --- | --- | --- | --- | --- | --- |"
+    );
+    let mut tested = vec![];
+    for p in pairs {
+        let (lo95, hi95) = p.w.interval(0.95);
+        let (lo90, hi90) = p.w.interval(0.90);
+        let verdict = match (p.identity, p.w.equivalent_within(COLLAPSE_MARGIN)) {
+            (true, _) => "identity check (the same parameters, eta = gdot = 0.01)".to_string(),
+            (false, true) => "shown".into(),
+            (false, false) => "not shown".into(),
+        };
+        let _ = writeln!(
+            r,
+            "| {:.3} | {:+.4} | ({:+.4}, {:+.4}) | ({:+.4}, {:+.4}) | {verdict} | {:.3} |",
+            p.zeta,
+            p.w.difference,
+            lo95,
+            hi95,
+            lo90,
+            hi90,
+            p.w.detectable(0.8)
+        );
+        if !p.identity {
+            tested.push(p);
+        }
+    }
     // The common-curve test over the zeta range both series cover.
     let (lo, hi) = by_gdot.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
         (lo.min(p.1), hi.max(p.1))
@@ -495,14 +599,14 @@ fn fig6_collapse(
         }
     }
     let collapse = stats::common_curve_test(&samples, 2);
-    let worst = pairs.iter().map(|p| p.1.t.abs()).fold(0.0, f64::max);
-    match &collapse {
+    let f_text = match &collapse {
         Some(f) => {
             let _ = writeln!(
                 r,
-                "\nCollapse test over zeta in [{lo:.3}, {hi:.3}] ({} runs): one quadratic in ln zeta through both series against one per series, \
-                     F = {:.2} with ({}, {}) degrees of freedom, p = {:.3} (residual sums of squares {:.4} and {:.4}). \
-                     At the {} zetas both series share, the largest |t| is {worst:.2}.\n",
+                "\nOne quadratic in ln zeta through both series against one per series over zeta in [{lo:.3}, {hi:.3}] ({} runs): \
+                 F = {:.2} with ({}, {}) degrees of freedom, p = {:.3} (residual sums of squares {:.4} and {:.4}). \
+                 Within a series every zeta starts from the same states, so the residuals are correlated and these degrees of freedom overstate the evidence; \
+                 failing to reject one curve is not a collapse.\n",
                 samples.len(),
                 f.f,
                 f.dof_numerator,
@@ -510,21 +614,39 @@ fn fig6_collapse(
                 f.p,
                 f.rss_common,
                 f.rss_separate,
-                pairs.len()
             );
-            claims.push(Claim {
-                    claim: "the two series collapse onto one curve of zeta".into(),
-                    paper: "Final values of delta plotted vs. viscous length zeta ... for several values of viscosity and shear rate (Fig. 6; the scatter is rather large)".into(),
-                    measured: format!(
-                        "F-test of one curve against two over zeta {lo:.3}-{hi:.3}: p = {:.3}; Welch t at the shared zetas: {}",
-                        f.p,
-                        pairs.iter().map(|(z, w)| format!("{z:.3}: {:.2}", w.t)).collect::<Vec<_>>().join(", ")
-                    ),
-                    agrees: f.p >= 0.05,
-                });
+            format!(
+                "; the F-test of one curve against two (zeta {lo:.3}-{hi:.3}, residuals correlated within a series) p = {:.3}",
+                f.p
+            )
         }
-        None => r.push_str("\nToo few runs for the collapse test.\n"),
-    }
+        None => {
+            r.push_str("\nToo few runs for the common-curve test.\n");
+            String::new()
+        }
+    };
+    let shown = tested
+        .iter()
+        .filter(|p| p.w.equivalent_within(COLLAPSE_MARGIN))
+        .count();
+    let detectable = tested.iter().map(|p| p.w.detectable(0.8));
+    let (dmin, dmax) = detectable.fold((f64::MAX, f64::MIN), |(a, b), d| (a.min(d), b.max(d)));
+    claims.push(Claim {
+        claim: "the two series collapse onto one curve of zeta".into(),
+        paper: "Final values of delta plotted vs. viscous length zeta ... for several values of viscosity and shear rate (Fig. 6; the scatter is rather large)".into(),
+        measured: format!(
+            "equal within ±{COLLAPSE_MARGIN} (two one-sided tests) at {shown} of the {} shared zetas that test anything ({}); offsets below {dmin:.3}-{dmax:.3} are not detectable (80% power){f_text}",
+            tested.len(),
+            (tested.iter())
+                .map(|p| {
+                    let (lo, hi) = p.w.interval(0.95);
+                    format!("zeta {:.3}: {:+.3}, 95% interval ({lo:+.3}, {hi:+.3})", p.zeta, p.w.difference)
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        ),
+        agrees: !tested.is_empty() && shown == tested.len(),
+    });
     collapse
 }
 
@@ -556,11 +678,7 @@ impl Figures<'_> {
     fn draw(&self, by: &Done) -> Result<Reproduction> {
         let s = &self.scale;
         let mut r = String::from("# lanes reproduce: Santra, Schwarzer, Herrmann\n\n");
-        let n =
-            crate::config::Config::load(None, &[format!("system.box=[{0:?},{0:?}]", s.box_size)])?
-                .species_counts()
-                .iter()
-                .sum::<usize>();
+        let n = disks_in(s.box_size)?;
         let _ = writeln!(
             r,
             "Shear runs of {n} disks (box {0} x {0}, c = 0.6) to gdot t = {1}, the channel to gdot t = {2}; {3} seeds per point. \
@@ -573,6 +691,8 @@ impl Figures<'_> {
         self.snapshots(by, &mut r)?;
         self.fig5(by, &mut r, &mut claims)?;
         let (by_eta, by_gdot, collapse) = self.fig6(by, &mut r, &mut claims)?;
+        self.scatter(by, &mut r, &mut claims)?;
+        self.large_zeta(by, &mut r, &mut claims)?;
         self.fig7(by, &mut r, &mut claims)?;
         self.navier_stokes(by, &mut r, &mut claims)?;
 
@@ -592,7 +712,7 @@ impl Figures<'_> {
                 if c.agrees { "yes" } else { "no" }
             );
         }
-        r.push_str("\nEach point's runs are in the sweep folders (`shear_eta/`, `shear_gdot/`, `channel/`, `fig3/`, `fig4/`, `fig8_ns/`, `fig8_fixed/`), with `sweep.csv` and `summary.csv`.\n");
+        r.push_str("\nEach point's runs are in the sweep folders (`shear_eta/`, `shear_gdot/`, `shear_large_zeta/`, `scatter_box/`, `channel/`, `fig3/`, `fig4/`, `fig8_ns/`, `fig8_fixed/`), with `sweep.csv` and `summary.csv`.\n");
         write_atomic(&self.out("report.md")?, r.as_bytes())?;
         Ok(Reproduction {
             report: r,
@@ -715,26 +835,6 @@ impl Figures<'_> {
                 ),
                 agrees: w.difference > 2.0 * w.se,
             });
-            // At large zeta: delta_inf against the same runs' initial delta, seed by seed.
-            let rows: Vec<&sweep::Row> = (eta_sweep.rows.iter())
-                .filter(|row| row.values[0].parse::<f64>().ok() == Some(0.001))
-                .collect();
-            let gain = Stats::of(
-                &rows
-                    .iter()
-                    .map(|r| r.delta_inf - r.delta_initial)
-                    .collect::<Vec<_>>(),
-            );
-            let total = stats::welch(&small.delta_inf, &small.delta_initial);
-            claims.push(Claim {
-                claim: "no significant segregation at large zeta".into(),
-                paper: "At large zeta, the segregation does not increase significantly over the initial value".into(),
-                measured: format!(
-                    "at zeta {:.2}: delta_inf - delta_initial = {:.3} ± {:.3} (seed by seed), against {:.3} at zeta {:.2}",
-                    large.zeta_paper, gain.mean, gain.se, total.difference, small.zeta_paper
-                ),
-                agrees: gain.mean < 2.0 * gain.se,
-            });
         }
         Ok(())
     }
@@ -753,7 +853,7 @@ impl Figures<'_> {
         self.fig6_files(eta_sweep, gdot_sweep, &by_eta, &by_gdot)?;
         let pairs = fig6_table(&by_eta, &by_gdot, r);
         let collapse = fig6_collapse(eta_sweep, gdot_sweep, &by_eta, &by_gdot, &pairs, r, claims);
-        self.fig6_claims(eta_sweep, gdot_sweep, &by_eta, claims);
+        self.fig6_claims(&by_eta, claims);
         Ok((by_eta, by_gdot, collapse))
     }
 
@@ -814,33 +914,8 @@ impl Figures<'_> {
         Ok(())
     }
 
-    /// Fig. 6's claims on the scatter between seeds and on the trend of delta_inf with zeta.
-    fn fig6_claims(
-        &self,
-        eta_sweep: &Outcome,
-        gdot_sweep: &Outcome,
-        by_eta: &[(f64, f64, Stats)],
-        claims: &mut Vec<Claim>,
-    ) {
-        let s = &self.scale;
-        let scatter: Vec<f64> = (eta_sweep.points.iter().chain(&gdot_sweep.points))
-            .map(|p| p.delta_inf.std / p.delta_inf.mean)
-            .filter(|x| x.is_finite())
-            .collect();
-        let sc = Stats::of(&scatter);
-        let (smin, smax) = scatter
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        claims.push(Claim {
-            claim: "sample-to-sample scatter of about 0.2 delta_inf".into(),
-            paper: "the sample-to-sample fluctuations are large and values of 0.2 delta_inf are typical in samples of size 100 x 100".into(),
-            measured: format!(
-                "delta_std / delta_inf over the {} shear points: mean {:.2}, from {smin:.2} to {smax:.2} (box {})",
-                scatter.len(), sc.mean, s.box_size
-            ),
-            // "About 0.2": within 30%.
-            agrees: (0.14..=0.26).contains(&sc.mean),
-        });
+    /// Fig. 6's claim on the trend of delta_inf with zeta.
+    fn fig6_claims(&self, by_eta: &[(f64, f64, Stats)], claims: &mut Vec<Claim>) {
         let trend = {
             let first = by_eta.last().map(|p| p.2);
             let last = by_eta.first().map(|p| p.2);
@@ -859,6 +934,196 @@ impl Figures<'_> {
                 agrees: rho < 0.0 && w.difference > 2.0 * w.se,
             });
         }
+    }
+
+    /// The scatter between seeds against the box size at eta = [`SCATTER_ETA`]: std / mean of
+    /// delta_inf (the mean over the last fifth) and of the final instantaneous delta, each with
+    /// its 95% interval (chi-squared at n - 1 degrees of freedom on the standard deviation; the
+    /// mean's own relative error, about the ratio over sqrt(n), is left out), in
+    /// `scatter_box.csv`; and the claim on the paper's 0.2 from every shear point of the
+    /// scale's box, pooled: sqrt(sum (n_i - 1)(s_i / m_i)^2 / sum (n_i - 1)) at sum (n_i - 1)
+    /// degrees of freedom.
+    fn scatter(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
+        let s = &self.scale;
+        let (eta_sweep, _) = by.get("shear_eta");
+        let (gdot_sweep, _) = by.get("shear_gdot");
+        let (box_sweep, _) = by.get("scatter_box");
+        let box_of = |p: &sweep::Point| -> f64 {
+            (p.values[0].trim_start_matches('[').split(',').next())
+                .and_then(|x| x.parse().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let mut rows: Vec<(f64, &sweep::Point)> = (box_sweep.points.iter())
+            .map(|p| (box_of(p), p))
+            .chain(
+                (eta_sweep.points.iter())
+                    .filter(|p| value(p, 0) == SCATTER_ETA)
+                    .map(|p| (s.box_size, p)),
+            )
+            .collect();
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let relative = |d: &Stats| {
+            let (lo, hi) = stats::std_interval(d.std, d.n as f64 - 1.0, 0.95);
+            (d.std / d.mean, lo / d.mean, hi / d.mean)
+        };
+        let mut csv = String::from(
+            "box,disks,seeds,delta_inf_mean,delta_inf_std,delta_inf_rel,delta_inf_rel_lo,delta_inf_rel_hi,delta_final_mean,delta_final_std,delta_final_rel,delta_final_rel_lo,delta_final_rel_hi\n",
+        );
+        let _ = writeln!(
+            r,
+            "\n## The scatter between seeds against the box size (eta = {SCATTER_ETA}, gdot = 0.01, c = 0.6, gdot t = {})\n\n\
+             std / mean over the seeds with its 95% interval (chi-squared on the standard deviation).\n\n\
+             | box | disks | seeds | delta_inf | its std / mean | final delta | its std / mean |\n| --- | --- | --- | --- | --- | --- | --- |",
+            s.strain
+        );
+        let mut by_box = vec![];
+        for (b, p) in &rows {
+            let disks = disks_in(*b)?;
+            let (ri, li, hi) = relative(&p.delta_inf);
+            let (rf, lf, hf) = relative(&p.delta_final);
+            let _ = writeln!(
+                csv,
+                "{b},{disks},{},{},{},{ri},{li},{hi},{},{},{rf},{lf},{hf}",
+                p.delta_inf.n,
+                p.delta_inf.mean,
+                p.delta_inf.std,
+                p.delta_final.mean,
+                p.delta_final.std
+            );
+            let _ = writeln!(
+                r,
+                "| {b} | {disks} | {} | {} | {ri:.3} ({li:.3}, {hi:.3}) | {} | {rf:.3} ({lf:.3}, {hf:.3}) |",
+                p.delta_inf.n,
+                pm(&p.delta_inf),
+                pm(&p.delta_final)
+            );
+            by_box.push((*b, ri, li, hi, rf));
+        }
+        write_atomic(&self.out("scatter_box.csv")?, csv.as_bytes())?;
+        // Every shear point of the scale's box, pooled.
+        let (mut sum, mut dof, mut count) = (0.0, 0.0, 0);
+        for p in eta_sweep.points.iter().chain(&gdot_sweep.points) {
+            let d = &p.delta_inf;
+            let x = d.std / d.mean;
+            if x.is_finite() && d.n >= 2 {
+                sum += (d.n as f64 - 1.0) * x * x;
+                dof += d.n as f64 - 1.0;
+                count += 1;
+            }
+        }
+        let pooled = (sum / dof).sqrt();
+        let (plo, phi) = stats::std_interval(pooled, dof, 0.95);
+        let _ = writeln!(
+            r,
+            "\nPooled over the {count} shear points of the {0} x {0} box (both series): std / mean of delta_inf {pooled:.3}, 95% interval ({plo:.3}, {phi:.3}) at {dof} degrees of freedom.",
+            s.box_size
+        );
+        let slope = match (by_box.first(), by_box.last()) {
+            (Some(a), Some(b)) if b.0 > a.0 => {
+                let slope = (b.1 / a.1).ln() / (b.0 / a.0).ln();
+                let _ = writeln!(
+                    r,
+                    "From box {} to {} the relative scatter of delta_inf scales as box^{slope:.2} (independent regions: box^-1).",
+                    a.0, b.0
+                );
+                format!("; against the box from {} to {}: box^{slope:.2}", a.0, b.0)
+            }
+            _ => String::new(),
+        };
+        claims.push(Claim {
+            claim: "sample-to-sample scatter of about 0.2 delta_inf".into(),
+            paper: "the sample-to-sample fluctuations are large and values of 0.2 delta_inf are typical in samples of size 100 x 100".into(),
+            measured: format!(
+                "std / mean of delta_inf pooled over the {count} shear points of box {}: {pooled:.3}, 95% interval ({plo:.3}, {phi:.3}); at eta = {SCATTER_ETA}: {}{slope}",
+                s.box_size,
+                (by_box.iter())
+                    .map(|(b, ri, li, hi, rf)| format!("box {b}: {ri:.3} ({li:.3}, {hi:.3}), final delta {rf:.3}"))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+            // "About 0.2": the interval meets 0.2 within 30%.
+            agrees: plo <= 0.26 && phi >= 0.14,
+        });
+        Ok(())
+    }
+
+    /// Large zeta: the rise of delta over its start, delta_inf - delta_initial seed by seed
+    /// (the same runs), at every viscosity of the constant-gdot series, its continuation to
+    /// [`LARGE_ZETA_ETAS`] and without fluid, in `large_zeta.csv`; the zeta from which on the
+    /// rise is within 2 standard errors of 0.
+    fn large_zeta(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
+        let mut points: Vec<(f64, f64, f64, Stats)> = vec![];
+        for name in ["shear_eta", "shear_large_zeta"] {
+            let (sw, _) = by.get(name);
+            for (k, p) in sw.points.iter().enumerate() {
+                let rise: Vec<f64> = (sw.rows.iter())
+                    .filter(|row| row.point == k)
+                    .map(|row| row.delta_inf - row.delta_initial)
+                    .collect();
+                let eta = value(p, 0);
+                let zeta = if eta > 0.0 {
+                    p.zeta_paper
+                } else {
+                    f64::INFINITY
+                };
+                points.push((eta, zeta, p.delta_initial.mean, Stats::of(&rise)));
+            }
+        }
+        points.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let zeta_text = |z: f64| match z.is_finite() {
+            true => format!("{z:.3}"),
+            false => "no fluid".to_string(),
+        };
+        let mut csv =
+            String::from("eta,zeta_paper,seeds,delta_initial_mean,rise_mean,rise_std,rise_se\n");
+        r.push_str("\n## Large zeta: the rise of delta over its start (gdot = 0.01)\n\ndelta_inf - delta_initial of each run (the same runs' start), mean ± standard error over the seeds.\n\n| eta | zeta | delta at start | rise | rise / its standard error |\n| --- | --- | --- | --- | --- |\n");
+        for (eta, z, d0, rise) in &points {
+            let _ = writeln!(
+                csv,
+                "{eta},{z},{},{d0},{},{},{}",
+                rise.n, rise.mean, rise.std, rise.se
+            );
+            let _ = writeln!(
+                r,
+                "| {eta} | {} | {d0:.3} | {} | {:.1} |",
+                zeta_text(*z),
+                pm(rise),
+                rise.mean / rise.se
+            );
+        }
+        write_atomic(&self.out("large_zeta.csv")?, csv.as_bytes())?;
+        // The smallest zeta from which on every rise is within 2 standard errors of 0.
+        let vanished = |p: &(f64, f64, f64, Stats)| p.3.mean.abs() < 2.0 * p.3.se;
+        let from = (0..points.len()).find(|&k| points[k..].iter().all(vanished));
+        let crossover = match from {
+            Some(0) => "the rise is within 2 standard errors of 0 at every zeta".to_string(),
+            Some(k) => format!(
+                "the rise is within 2 standard errors of 0 from zeta {} (eta = {}) on, and beyond 2 below",
+                zeta_text(points[k].1),
+                points[k].0
+            ),
+            None => format!(
+                "the rise is beyond 2 standard errors at the largest zeta ({})",
+                points.last().map_or(String::new(), |p| zeta_text(p.1))
+            ),
+        };
+        let _ = writeln!(r, "\n{}.", crossover[..1].to_uppercase() + &crossover[1..]);
+        let fig5_large = (points.iter()).find(|p| p.0 == FIG5_ETAS[0]);
+        claims.push(Claim {
+            claim: "no significant segregation at large zeta".into(),
+            paper: "At large zeta, the segregation does not increase significantly over the initial value".into(),
+            measured: format!(
+                "delta_inf - delta_initial seed by seed: {}; {crossover}",
+                (points.iter())
+                    .filter(|p| !p.1.is_finite() || p.1 > 1.0)
+                    .map(|p| format!("zeta {}: {:.3} ± {:.3}", zeta_text(p.1), p.3.mean, p.3.se))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            // The paper's large zeta is Fig. 5's largest (eta = 0.001, zeta 2.5).
+            agrees: fig5_large.is_some_and(vanished),
+        });
+        Ok(())
     }
 
     /// Fig. 7: the channel's profiles, snapshots and claims.

@@ -1,11 +1,13 @@
 //! Statistics over independent samples (the seeds of a sweep point): mean, standard deviation
-//! and standard error, Welch's t-test of two means, and the F-test of one common least-squares
-//! curve against one curve per group (the collapse test of the paper's Fig. 6).
+//! and standard error, the standard deviation's confidence interval, Welch's t-test of two
+//! means with its confidence interval, the two one-sided tests of their equivalence within a
+//! margin and the smallest difference the test detects, and the F-test of one common
+//! least-squares curve against one curve per group.
 //!
-//! The distributions are `statrs`'s (Student's t, Fisher-Snedecor F); the least-squares fit is
-//! solved by `nalgebra`'s SVD.
+//! The distributions are `statrs`'s (Student's t, chi-squared, Fisher-Snedecor F); the
+//! least-squares fit is solved by `nalgebra`'s SVD.
 
-use statrs::distribution::{ContinuousCDF, FisherSnedecor, StudentsT};
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT};
 
 /// Mean, sample standard deviation (n - 1 in the denominator) and standard error of the mean
 /// of `n` samples; the deviation and the error are NaN for fewer than 2 samples.
@@ -64,6 +66,51 @@ pub fn welch(a: &Stats, b: &Stats) -> Welch {
         t,
         dof,
         p,
+    }
+}
+
+/// Student's t quantile: P(T <= t) = `q` at `dof` degrees of freedom (NaN when undefined).
+pub fn t_quantile(q: f64, dof: f64) -> f64 {
+    match StudentsT::new(0.0, 1.0, dof) {
+        Ok(d) => d.inverse_cdf(q),
+        Err(_) => f64::NAN,
+    }
+}
+
+impl Welch {
+    /// The two-sided confidence interval of the difference at `level` (0.95: 95%):
+    /// difference -+ t_{(1 + level)/2, dof} se.
+    pub fn interval(&self, level: f64) -> (f64, f64) {
+        let half = t_quantile(0.5 * (1.0 + level), self.dof) * self.se;
+        (self.difference - half, self.difference + half)
+    }
+
+    /// The two one-sided tests (TOST) of equivalence within `margin` at 5% each: the
+    /// difference is shown to lie inside (-margin, margin) when the 90% interval does.
+    pub fn equivalent_within(&self, margin: f64) -> bool {
+        let (lo, hi) = self.interval(0.90);
+        lo > -margin && hi < margin
+    }
+
+    /// The smallest true difference this comparison detects with probability `power` in the
+    /// two-sided test at 5%: (t_{0.975} + t_{power}) se at its degrees of freedom.
+    pub fn detectable(&self, power: f64) -> f64 {
+        (t_quantile(0.975, self.dof) + t_quantile(power, self.dof)) * self.se
+    }
+}
+
+/// The two-sided confidence interval at `level` of a normal population's standard deviation
+/// from an estimate `std` with `dof` degrees of freedom (n - 1 for one sample; the sum of the
+/// groups' n - 1 for a pooled estimate): (std sqrt(dof / chi2_{(1+level)/2}), std sqrt(dof /
+/// chi2_{(1-level)/2})); NaN for fewer than 1 degree of freedom.
+pub fn std_interval(std: f64, dof: f64, level: f64) -> (f64, f64) {
+    match ChiSquared::new(dof) {
+        Ok(c) if dof >= 1.0 => {
+            let hi_q = c.inverse_cdf(0.5 * (1.0 + level));
+            let lo_q = c.inverse_cdf(0.5 * (1.0 - level));
+            (std * (dof / hi_q).sqrt(), std * (dof / lo_q).sqrt())
+        }
+        _ => (f64::NAN, f64::NAN),
     }
 }
 
@@ -191,6 +238,46 @@ mod tests {
         assert_relative_eq!(w.t, -2.0, max_relative = 1e-12);
         assert_relative_eq!(w.dof, 8.0, max_relative = 1e-12);
         assert!((w.p - 0.0805).abs() < 1e-3, "{}", w.p);
+    }
+
+    /// Welch's interval, the equivalence test and the detectable difference against the
+    /// textbook case above (R: t.test(a, b)$conf.int = (-4.306, 0.306) at 95%; at 90%
+    /// -2 -+ 1.860 * 1; power.t.test gives about 2.6 sd units at 8 dof for 80% power).
+    #[test]
+    fn welch_interval_equivalence_and_detectable_difference() {
+        let a = Stats::of(&[1.0, 2.0, 3.0, 4.0, 5.0]);
+        let b = Stats::of(&[3.0, 4.0, 5.0, 6.0, 7.0]);
+        let w = welch(&a, &b);
+        let (lo, hi) = w.interval(0.95);
+        assert!(
+            (lo + 4.306).abs() < 1e-3 && (hi - 0.306).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        let (lo, hi) = w.interval(0.90);
+        assert!(
+            (lo + 3.860).abs() < 1e-3 && (hi + 0.140).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        // Within 4.5 the 90% interval (-3.86, -0.14) lies inside; within 3.5 it does not.
+        assert!(w.equivalent_within(4.5) && !w.equivalent_within(3.5));
+        // (t_0.975 + t_0.8) at 8 dof = 2.306 + 0.889, times se = 1.
+        assert!(
+            (w.detectable(0.8) - 3.195).abs() < 2e-3,
+            "{}",
+            w.detectable(0.8)
+        );
+    }
+
+    /// The standard deviation's interval against the chi-squared table: n = 10, s = 1, 95%:
+    /// (sqrt(9 / 19.023), sqrt(9 / 2.700)) = (0.688, 1.826).
+    #[test]
+    fn std_interval_matches_the_chi_squared_table() {
+        let x: Vec<f64> = (0..10).map(|k| k as f64).collect();
+        let s = Stats::of(&x);
+        let (lo, hi) = std_interval(s.std, 9.0, 0.95);
+        assert!((lo / s.std - 0.688).abs() < 1e-3, "{}", lo / s.std);
+        assert!((hi / s.std - 1.826).abs() < 1e-3, "{}", hi / s.std);
+        assert!(std_interval(1.0, 0.0, 0.95).0.is_nan());
     }
 
     /// Two groups on one line: no evidence against one curve; two groups on lines of different

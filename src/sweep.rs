@@ -674,13 +674,22 @@ fn tables_of(runs: &[SweepRun], folders: &[PathBuf]) -> Result<(Vec<Row>, Vec<Po
     for (r, f) in runs.iter().zip(folders) {
         let summary = RunSummary::read(f)?;
         let field = |k: &str| summary.number(k);
+        // summary.json writes a zeta that is not finite as null (JSON has no infinity): a run
+        // without fluid (eta = 0) under shear has zeta infinite.
+        let zeta = |k: &str| match summary.is_null(k) {
+            true if r.config.fluid.viscosity == 0.0 && r.config.fluid.shear_rate > 0.0 => {
+                Ok(f64::INFINITY)
+            }
+            true => Ok(f64::NAN),
+            false => field(k),
+        };
         rows.push(Row {
             name: r.name.clone(),
             point: r.point,
             values: r.values.clone(),
             seed: r.seed,
-            zeta: field("zeta")?,
-            zeta_paper: field("zeta_paper")?,
+            zeta: zeta("zeta")?,
+            zeta_paper: zeta("zeta_paper")?,
             delta_initial: field("delta_initial")?,
             delta_final: field("delta_final")?,
             delta_inf: last_fifth_delta(&f.join("timeseries.csv"))?,
@@ -733,6 +742,11 @@ impl RunSummary {
         let value = serde_json::from_str(&text)
             .map_err(|e| Error::io(&path, format!("not a run summary: {e}")))?;
         Ok(RunSummary { path, value })
+    }
+
+    /// Whether `key` holds null (a number that was not finite).
+    pub fn is_null(&self, key: &str) -> bool {
+        self.value.get(key).is_some_and(serde_json::Value::is_null)
     }
 
     /// The number under `key` (a missing key or another type is an error naming the file).

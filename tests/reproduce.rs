@@ -39,6 +39,8 @@ fn quick_reproduction_gives_every_figure_and_the_qualitative_results() {
         "fig5_delta_t.csv",
         "fig6_collapse.png",
         "fig6_collapse.csv",
+        "scatter_box.csv",
+        "large_zeta.csv",
         "fig7_profiles_c0.4.png",
         "fig7_profiles_c0.6.png",
         "fig7_snapshots.png",
@@ -75,6 +77,22 @@ fn quick_reproduction_gives_every_figure_and_the_qualitative_results() {
     assert!(claim("Fig. 5's zeta values").agrees);
     assert!(claim("Navier-Stokes: the particle load reduces the flow rate").agrees);
     assert!(r.collapse.is_some());
+    // The statistics of the collapse, the scatter and large zeta are reported.
+    for section in [
+        "equal within ±0.03",
+        "## The scatter between seeds against the box size",
+        "## Large zeta",
+        "| no fluid |",
+    ] {
+        assert!(r.report.contains(section), "report lacks {section}");
+    }
+    for name in [
+        "the two series collapse onto one curve of zeta",
+        "sample-to-sample scatter of about 0.2 delta_inf",
+        "no significant segregation at large zeta",
+    ] {
+        claim(name);
+    }
 
     // Again with the same options: the sweeps are complete, the same report.
     let again = reproduce(&o).unwrap();
