@@ -781,7 +781,7 @@ impl Config {
         }
         positive("preparation.dt", p.dt)?;
         let steps = p.elastic_until / p.dt;
-        if p.enabled && !(steps <= MAX_STEPS as f64) {
+        if p.enabled && (steps.is_nan() || steps > MAX_STEPS as f64) {
             return Err(Error::config(
                 "preparation.elastic_until",
                 p.elastic_until,
@@ -819,7 +819,10 @@ impl Config {
             ));
         }
         let steps = self.run.strain / self.fluid.shear_rate / self.integrator.dt;
-        if self.run.steps == 0 && self.run.strain > 0.0 && !(steps <= MAX_STEPS as f64) {
+        if self.run.steps == 0
+            && self.run.strain > 0.0
+            && (steps.is_nan() || steps > MAX_STEPS as f64)
+        {
             return Err(Error::config(
                 "run.strain",
                 self.run.strain,

@@ -250,9 +250,17 @@ impl Simulation {
                     ),
                 });
             }
-            // The next step some observer reads (or a checkpoint is written after).
-            let next = (self.observers.iter().map(|(t, _)| t).chain(&checkpoint))
-                .filter_map(|t| t.next_after(k, steps))
+            // The next step some observer reads whole (or a checkpoint is written after); the
+            // observers that run between folded steps run within the stretch up to it.
+            let (state, dt) = (&self.state, self.dynamics.dt);
+            let next = (self.observers.iter())
+                .filter(|(_, o)| !o.between_steps())
+                .map(|(t, o)| match t {
+                    Trigger::Always => Some(o.next_needed(k, state, dt)),
+                    t => t.next_after(k, steps),
+                })
+                .chain(checkpoint.map(|t| t.next_after(k, steps)))
+                .flatten()
                 .min()
                 .unwrap_or(steps)
                 .min(steps);
@@ -260,18 +268,27 @@ impl Simulation {
                 .observers
                 .iter()
                 .any(|(t, o)| o.reads_contact_stats() && t.fires(next, steps));
-            let (sys, d) = (&mut self.state, &mut self.dynamics);
-            let mut todo = next - k;
-            if full && todo > 1 {
-                d.forces.full_stats = false;
-                self.integrator.advance_by(sys, d, todo - 1);
-                todo = 1;
+            // Without the whole statistics up to the step before the one that reads them.
+            let first = if full { next - k - 1 } else { 0 };
+            let mut whole = true;
+            if first > 0 {
+                self.dynamics.forces.full_stats = false;
+                let (done, seen) = self.stretch(k, steps, first);
+                whole = done == first;
+                (k, outcome) = (k + done, seen);
             }
-            d.forces.full_stats = full;
-            self.integrator.advance_by(sys, d, todo);
-            k = next;
+            if outcome.is_ok() && whole {
+                self.dynamics.forces.full_stats = full;
+                let (done, seen) = self.stretch(k, steps, next - k);
+                (k, outcome) = (k + done, seen);
+            }
+            if outcome.is_err() || k < next {
+                // An observer between the steps failed, or a stop was asked for (handled at
+                // the top of the loop).
+                continue;
+            }
             for (t, o) in self.observers.iter_mut() {
-                if !t.fires(k, steps) {
+                if o.between_steps() || !t.fires(k, steps) {
                     continue;
                 }
                 let view = View::new(&self.state, &self.dynamics, k, steps);
@@ -293,6 +310,29 @@ impl Simulation {
             }
         }
         outcome
+    }
+
+    /// `todo` steps from step `k` of a run of `steps`, the observers that run between folded
+    /// steps called after each step their trigger names; stops early after a step at which one
+    /// of them fails or a stop is asked for. Gives the steps done and the failure.
+    fn stretch(&mut self, k: u64, steps: u64, todo: u64) -> (u64, Result<()>) {
+        let observers = &mut self.observers;
+        let mut check = |b: crate::integrate::Between| -> Result<bool> {
+            if crate::stop::requested().is_some() {
+                return Ok(true);
+            }
+            let j = k + b.step;
+            for (t, o) in observers.iter_mut() {
+                if o.between_steps() && t.fires(j, steps) {
+                    let mut view = View::new(b.state, b.dynamics, j, steps);
+                    view.pending = b.pending;
+                    o.observe(&view)?;
+                }
+            }
+            Ok(false)
+        };
+        let (sys, d) = (&mut self.state, &mut self.dynamics);
+        self.integrator.advance_checked(sys, d, todo, &mut check)
     }
 
     /// Run `steps` steps with no observer (the integrator folds its work between them; the

@@ -61,3 +61,78 @@ fn advance_by_equals_single_steps() {
         assert!(same, "{disks} disks, {boundary:?}, {kind:?}: runs differ");
     }
 }
+
+/// The health check runs between the steps Verlet folds (the velocities there lack the closing
+/// half kick, which the check adds as the kick would): a run that blows up stops at the same
+/// step, with the same words, as with a check that makes every step close.
+#[test]
+fn the_health_check_between_folded_steps_sees_the_closed_steps() {
+    use lanes::observe::{Health, Observer, Trigger, View};
+    /// The same check, but not allowed between folded steps.
+    struct Closing(Health);
+    impl Observer for Closing {
+        fn name(&self) -> &'static str {
+            "closing health"
+        }
+        fn observe(&mut self, v: &View) -> lanes::error::Result<()> {
+            assert!(
+                v.pending.is_none(),
+                "a step left open for an observer that needs it closed"
+            );
+            self.0.observe(v)
+        }
+    }
+    /// A sampler's trigger, so that the steps between are folded.
+    struct Idle;
+    impl Observer for Idle {
+        fn name(&self) -> &'static str {
+            "idle"
+        }
+        fn observe(&mut self, _v: &View) -> lanes::error::Result<()> {
+            Ok(())
+        }
+    }
+    // Pairs of small disks meeting head on, far apart at the start: with the model's contact
+    // the overlap limit stops the run; with a contact far too stiff for the time step the
+    // first collision throws the disks off faster than half the box per step.
+    let blow_up = |stiffness: f64, limit: Option<f64>, closing: bool| -> (String, u64) {
+        let set = ["system.box=[30.0,30.0]", "integrator.kind=\"verlet\""].map(String::from);
+        let mut cfg = Config::load(None, &set).unwrap();
+        // (Past the time-step check, which lanes run makes and a Simulation does not.)
+        cfg.contact.stiffness = stiffness;
+        let mut sys = System::new(recipe::cell(&cfg), recipe::species(&cfg));
+        for k in 0..6 {
+            let y = 2.5 + 5.0 * k as f64;
+            for (x, v) in [(5.0 + 0.3 * k as f64, 2.0), (12.0, -2.0)] {
+                let (x, v) = (
+                    lanes::boundary::Vec2::new(x, y),
+                    lanes::boundary::Vec2::new(v, 0.0),
+                );
+                sys.push(0, x, v);
+            }
+        }
+        let d = recipe::dynamics(&cfg, &mut sys, Stage::new(0.8, true, 3000)).unwrap();
+        let integrator = recipe::integrator(cfg.integrator.kind);
+        let mut sim = lanes::simulation::Simulation::new(sys, d, integrator);
+        sim.observe(Trigger::Every(50), Box::new(Idle));
+        let health = Health::new(limit);
+        match closing {
+            true => sim.observe(Trigger::Always, Box::new(Closing(health))),
+            false => sim.observe(Trigger::Always, Box::new(health)),
+        }
+        let e = sim.run(3000).expect_err("the run blows up").to_string();
+        (e, sim.state.step)
+    };
+    let model = Config::default().contact.stiffness;
+    for (stiffness, limit) in [(model, Some(0.5)), (1e12, None)] {
+        let folded = blow_up(stiffness, limit, false);
+        let closed = blow_up(stiffness, limit, true);
+        assert_eq!(folded, closed, "stiffness {stiffness}, limit {limit:?}");
+        assert!(
+            folded.0.starts_with("simulation blew up at step"),
+            "{}",
+            folded.0
+        );
+        assert!(folded.1 % 50 != 0, "at a folded step: {}", folded.1);
+    }
+}

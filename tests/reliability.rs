@@ -422,12 +422,13 @@ fn reference_run(dir: &Path, extra: &[&str]) -> PathBuf {
 #[test]
 fn signals_stop_with_a_checkpoint_and_resume_exactly() {
     let t = tempfile::tempdir().unwrap();
-    // A few seconds of production (524 disks, 66 667 steps).
+    // About 2 s of production on a 2-core AMD EPYC host (524 disks, 266 667 steps), so that
+    // the signals below (0.1-0.9 s into it) land within it.
     let extra = [
         "--set",
         "system.box=[60.0,60.0]",
         "--set",
-        "run.strain=100",
+        "run.strain=400",
         "--set",
         "output.checkpoint_every=0",
     ];

@@ -131,9 +131,39 @@ pub trait Integrator: Send {
         self.advance_by(sys, d, 1);
     }
 
+    /// The half kick the last step left to the next (dt/2m per disk) when it was taken
+    /// without `sync`: the step's velocities are then v + pending f, each component rounded as
+    /// the closing kick rounds it. None when the velocities are the step's.
+    fn pending_kick(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// Make the velocities the step's: the closing kick the last step left to the next, if
+    /// any (the next step then begins with its own kick only; the same roundings in the same
+    /// order, so the trajectory is unchanged to the bit).
+    fn sync(&mut self, sys: &mut System, dyn_: &mut Dynamics) {
+        let _ = (sys, dyn_);
+    }
+
     /// `steps` times [`advance`](Self::advance), the state whole (velocities at the step) only
     /// at the end: what a caller that observes nothing in between should call.
     fn advance_by(&mut self, sys: &mut System, d: &mut Dynamics, steps: u64) {
+        let (_, outcome) = self.advance_checked(sys, d, steps, &mut |_| Ok(false));
+        debug_assert!(outcome.is_ok(), "a check that cannot fail failed");
+    }
+
+    /// [`advance_by`](Self::advance_by) with `check` called after every step on the state as
+    /// it stands ([`Between`]: within the stretch the velocities may lack a pending kick). A
+    /// check's error, or its `true` (stop), ends the stretch after that step; the velocities
+    /// are made the step's ([`sync`](Self::sync)) whenever this returns. Gives the steps done
+    /// and the check's error.
+    fn advance_checked(
+        &mut self,
+        sys: &mut System,
+        d: &mut Dynamics,
+        steps: u64,
+        check: &mut Check,
+    ) -> (u64, crate::error::Result<()>) {
         let tuning = d.forces.tuning;
         crate::parallel::keep_awake(sys.len(), &tuning, || {
             for k in 1..=steps {
@@ -144,10 +174,34 @@ pub trait Integrator: Send {
                     self.reorder(&order, &tuning);
                     d.forces.reorder(&order);
                 }
+                let seen = check(Between {
+                    step: k,
+                    state: sys,
+                    dynamics: d,
+                    pending: self.pending_kick(),
+                });
+                if !matches!(seen, Ok(false)) {
+                    self.sync(sys, d);
+                    return (k, seen.map(|_| ()));
+                }
             }
+            (steps, Ok(()))
         })
     }
 }
+
+/// The state after a step of [`Integrator::advance_checked`]'s stretch, for its check.
+pub struct Between<'a> {
+    /// The step's index within the stretch (1 for the first).
+    pub step: u64,
+    pub state: &'a System,
+    pub dynamics: &'a Dynamics,
+    /// The kick the velocities lack ([`Integrator::pending_kick`]).
+    pub pending: Option<&'a [f64]>,
+}
+
+/// A check after each step of a stretch: `Ok(true)` stops it, an error ends it.
+pub type Check<'c> = dyn FnMut(Between) -> crate::error::Result<bool> + Send + 'c;
 
 /// [`Integrator::save`] and [`Integrator::restore`] for an integrator that is its own state.
 macro_rules! state_is_self {

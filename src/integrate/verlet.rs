@@ -184,6 +184,16 @@ impl Integrator for VelocityVerlet {
         d.schedule.end_of_step(sys, n);
     }
 
+    fn pending_kick(&self) -> Option<&[f64]> {
+        self.kick_pending.then_some(&self.dtfm[..])
+    }
+
+    fn sync(&mut self, sys: &mut System, d: &mut Dynamics) {
+        if std::mem::take(&mut self.kick_pending) {
+            self.closing_kick(sys, &d.forces.tuning);
+        }
+    }
+
     super::state_is_self!();
 
     fn name(&self) -> &'static str {

@@ -58,21 +58,26 @@ pub fn write_frame_in(
         Some(cell) => Box::new(sys.wrapped_states_in(cell)),
         None => Box::new(as_held()),
     };
+    // Each line made in one buffer (the numbers appended, not formatted into strings of
+    // their own), then written.
+    let mut line = String::with_capacity(200);
     for (i, (x, v, image)) in states.enumerate() {
-        writeln!(
-            out,
-            "{} {} {} {} {} {} 0 {} {} 0 {} {}",
-            i + 1,
-            sys.kind[i] as usize + 1,
-            g17(sys.radius[i]),
-            g17(sys.mass[i]),
-            g17(x.x),
-            g17(x.y),
-            g17(v.x),
-            g17(v.y),
-            image[0],
-            image[1]
-        )?;
+        use std::fmt::Write as _;
+        line.clear();
+        let _ = write!(line, "{} {}", i + 1, sys.kind[i] as usize + 1);
+        for (k, value) in [sys.radius[i], sys.mass[i], x.x, x.y, 0.0, v.x, v.y, 0.0]
+            .into_iter()
+            .enumerate()
+        {
+            line.push(' ');
+            match k {
+                // The z columns, written as the integer 0.
+                4 | 7 => line.push('0'),
+                _ => super::push_g17(&mut line, value),
+            }
+        }
+        let _ = writeln!(line, " {} {}", image[0], image[1]);
+        out.write_all(line.as_bytes())?;
     }
     Ok(())
 }

@@ -18,33 +18,69 @@ use std::path::Path;
 /// magnitude) is written as a zero of its sign: C's `strtod` reports it as out of range, and
 /// chemfiles then refuses the whole file.
 pub fn g17(x: f64) -> String {
+    let mut out = String::with_capacity(24);
+    push_g17(&mut out, x);
+    out
+}
+
+/// [`g17`] appended to `out`.
+pub fn push_g17(out: &mut String, x: f64) {
+    use std::fmt::Write as _;
     if x == 0.0 || x.is_subnormal() {
-        return if x.is_sign_negative() {
-            "-0".into()
-        } else {
-            "0".into()
-        };
+        out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
+        return;
     }
     if !x.is_finite() {
-        return if x.is_nan() {
-            "nan".into()
-        } else if x > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
+        out.push_str(match (x.is_nan(), x > 0.0) {
+            (true, _) => "nan",
+            (false, true) => "inf",
+            (false, false) => "-inf",
+        });
+        return;
     }
-    let sci = format!("{:.16e}", x);
-    let (mant, exp) = sci.split_once('e').expect("exponent");
-    let exp: i32 = exp.parse().expect("integer exponent");
+    // The 17 significant digits, correctly rounded, once; the fixed form is made from the same
+    // digits (rounding at the same decimal place gives the same ones), not formatted again.
+    let start = out.len();
+    let _ = write!(out, "{x:.16e}");
+    let e = out[start..].find('e').expect("exponent") + start;
+    let exp: i32 = out[e + 1..].parse().expect("integer exponent");
+    out.truncate(e);
     if !(-4..17).contains(&exp) {
-        let mant = strip_zeros(mant);
+        strip_zeros_in(out, start);
         let sign = if exp < 0 { '-' } else { '+' };
-        format!("{mant}e{sign}{:02}", exp.abs())
-    } else {
-        let decimals = (16 - exp).max(0) as usize;
-        strip_zeros(&format!("{:.*}", decimals, x)).to_string()
+        let _ = write!(out, "e{sign}{:02}", exp.unsigned_abs());
+        return;
     }
+    // The mantissa d.ddd...: its 17 digits after the sign, the point moved by the exponent.
+    let first = start + usize::from(out[start..].starts_with('-'));
+    let mut digits = [0u8; 17];
+    for (d, c) in digits
+        .iter_mut()
+        .zip(out[first..].bytes().filter(|c| *c != b'.'))
+    {
+        *d = c;
+    }
+    out.truncate(first);
+    fn text(d: &[u8]) -> &str {
+        std::str::from_utf8(d).expect("ASCII digits")
+    }
+    if exp < 0 {
+        out.push_str("0.");
+        out.extend(std::iter::repeat_n('0', (-exp - 1) as usize));
+        out.push_str(text(&digits));
+    } else {
+        let (int, frac) = digits.split_at(exp as usize + 1);
+        out.push_str(text(int));
+        out.push('.');
+        out.push_str(text(frac));
+    }
+    strip_zeros_in(out, start);
+}
+
+/// [`strip_zeros`] of `out[start..]`, in place.
+fn strip_zeros_in(out: &mut String, start: usize) {
+    let kept = strip_zeros(&out[start..]).len();
+    out.truncate(start + kept);
 }
 
 fn strip_zeros(s: &str) -> &str {
@@ -368,6 +404,53 @@ mod tests {
             assert_eq!(g17(x), s, "{x}");
             assert_eq!(g17(x).parse::<f64>().unwrap(), x);
         }
+    }
+
+    /// The fixed form made from the 17 digits of the exponent form is the fixed form formatted
+    /// again at its own decimal place, for numbers of every magnitude that takes it (10^-5 to
+    /// 10^17) and at the roundings that carry into the next power of ten.
+    #[test]
+    fn fixed_form_from_the_digits_is_the_formatted_one() {
+        use rand::{RngExt, SeedableRng};
+        let again = |x: f64| -> String {
+            let sci = format!("{x:.16e}");
+            let exp: i32 = sci.split_once('e').unwrap().1.parse().unwrap();
+            if !(-4..17).contains(&exp) {
+                return g17(x);
+            }
+            let fixed = format!("{:.*}", (16 - exp).max(0) as usize, x);
+            super::strip_zeros(&fixed).to_string()
+        };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(17);
+        let mut checked = 0;
+        for _ in 0..200_000 {
+            let e: i32 = rng.random_range(-6..19);
+            let x = rng.random_range(1.0..10.0) * 10f64.powi(e);
+            let x = if rng.random_bool(0.5) { -x } else { x };
+            assert_eq!(g17(x), again(x), "{x:e}");
+            checked += 1;
+        }
+        for k in -6..19 {
+            let p = 10f64.powi(k);
+            for x in [
+                p,
+                p * (1.0 - f64::EPSILON),
+                p * (1.0 + f64::EPSILON),
+                9.999_999_999_999_999 * p / 10.0,
+            ] {
+                for y in [
+                    x,
+                    -x,
+                    f64::from_bits(x.to_bits() + 1),
+                    f64::from_bits(x.to_bits() - 1),
+                ] {
+                    assert_eq!(g17(y), again(y), "{y:e}");
+                    assert_eq!(g17(y).parse::<f64>().unwrap(), y);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 200_000);
     }
 
     /// Subnormals become zeros of their sign; the smallest normal numbers are kept.

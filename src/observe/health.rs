@@ -10,34 +10,92 @@ use crate::system::System;
 /// Check a state after a step: finite positions and velocities, and (when `overlap_limit` is
 /// given) no overlap deeper than `overlap_limit` times the smaller radius of the pair.
 pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -> Result<()> {
-    // A NaN or an infinity in any coordinate makes the sum non-finite (one vectorisable pass;
-    // the disk is looked for only then).
-    // The same pass keeps the largest velocity component.
-    let coordinate_sum = |x: &Vec2, v: &Vec2| (x.x + x.y) + (v.x + v.y);
+    check_step(sys, None, dyn_, overlap_limit)
+}
+
+/// v + dtfm f, each component rounded as the closing kick rounds it.
+#[inline(always)]
+fn kicked(v: Vec2, f: Vec2, dtfm: f64) -> Vec2 {
+    let mut v = v;
+    v.x += dtfm * f.x;
+    v.y += dtfm * f.y;
+    v
+}
+
+/// The sum of every coordinate (non-finite when one is) and the largest velocity component
+/// of the step, in one pass that vectorises; with `KICK` the velocities are the state's plus
+/// the pending kick `dtfm` f.
+fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
+    let coordinate_sum = |x: Vec2, v: Vec2| (x.x + x.y) + (v.x + v.y);
     // (Compared by `>`, not f64::max, so that the loop vectorises: a NaN is caught by the sum.)
     let larger = |a: f64, b: f64| if a > b { a } else { b };
-    let speed = |v: &Vec2| larger(v.x.abs(), v.y.abs());
+    let speed = |v: Vec2| larger(v.x.abs(), v.y.abs());
     let (mut lanes, mut fastest) = ([0.0f64; 4], [0.0f64; 4]);
+    let mut add = |l: usize, x: Vec2, v: Vec2| {
+        lanes[l] += coordinate_sum(x, v);
+        fastest[l] = larger(fastest[l], speed(v));
+    };
     let (pos, vel) = (sys.pos.chunks_exact(4), sys.vel.chunks_exact(4));
     let (pos_rest, vel_rest) = (pos.remainder(), vel.remainder());
-    for (x, v) in pos.zip(vel) {
-        for l in 0..4 {
-            lanes[l] += coordinate_sum(&x[l], &v[l]);
-            fastest[l] = larger(fastest[l], speed(&v[l]));
+    // The last disks (fewer than 4) apart, so that the lanes stay in registers.
+    let (mut rest_sum, mut rest_max) = (0.0, 0.0f64);
+    let mut add_rest = |x: Vec2, v: Vec2| {
+        rest_sum += coordinate_sum(x, v);
+        rest_max = rest_max.max(speed(v));
+    };
+    match KICK {
+        true => {
+            let (force, kick) = (sys.force.chunks_exact(4), dtfm.chunks_exact(4));
+            let (force_rest, kick_rest) = (force.remainder(), kick.remainder());
+            for (((x, v), f), m) in pos.zip(vel).zip(force).zip(kick) {
+                for l in 0..4 {
+                    add(l, x[l], kicked(v[l], f[l], m[l]));
+                }
+            }
+            let rest = pos_rest.iter().zip(vel_rest).zip(force_rest).zip(kick_rest);
+            for (((x, v), f), m) in rest {
+                add_rest(*x, kicked(*v, *f, *m));
+            }
+        }
+        false => {
+            for (x, v) in pos.zip(vel) {
+                for l in 0..4 {
+                    add(l, x[l], v[l]);
+                }
+            }
+            for (x, v) in pos_rest.iter().zip(vel_rest) {
+                add_rest(*x, *v);
+            }
         }
     }
-    let rest: f64 = pos_rest
-        .iter()
-        .zip(vel_rest)
-        .map(|(x, v)| coordinate_sum(x, v))
-        .sum();
-    let v_max =
-        (vel_rest.iter().map(speed)).fold(fastest.iter().cloned().fold(0.0, f64::max), f64::max);
-    let total = lanes.iter().sum::<f64>() + rest;
+    let v_max = fastest.iter().fold(rest_max, |a, &b| a.max(b));
+    (lanes.iter().sum::<f64>() + rest_sum, v_max)
+}
+
+/// [`check_health`] of the step's velocities: the state's, or the state's plus the kick
+/// `pending` (dt/2m per disk) the integrator left to the next step.
+fn check_step(
+    sys: &System,
+    pending: Option<&[f64]>,
+    dyn_: &Dynamics,
+    overlap_limit: Option<f64>,
+) -> Result<()> {
+    // A NaN or an infinity in any coordinate makes the sum non-finite (the disk is looked for
+    // only then); the same pass keeps the largest velocity component.
+    let (total, v_max) = match pending {
+        Some(dtfm) => scan::<true>(sys, dtfm),
+        None => scan::<false>(sys, &[]),
+    };
+    let step_velocity = |i: usize| match pending {
+        Some(dtfm) => kicked(sys.vel[i], sys.force[i], dtfm[i]),
+        None => sys.vel[i],
+    };
+    let coordinate_sum = |x: &Vec2, v: &Vec2| (x.x + x.y) + (v.x + v.y);
+    let speed = |v: &Vec2| v.x.abs().max(v.y.abs());
     let bad = if total.is_finite() {
         None
     } else {
-        (0..sys.len()).find(|&i| !coordinate_sum(&sys.pos[i], &sys.vel[i]).is_finite())
+        (0..sys.len()).find(|&i| !coordinate_sum(&sys.pos[i], &step_velocity(i)).is_finite())
     };
     if let Some(i) = bad {
         return Err(Error::BlowUp {
@@ -53,7 +111,7 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
     let half_box = 0.5 * sys.cell.lx.min(sys.cell.ly);
     if v_max * dyn_.dt > half_box {
         let i = (0..sys.len())
-            .find(|&i| speed(&sys.vel[i]) == v_max)
+            .find(|&i| speed(&step_velocity(i)) == v_max)
             .unwrap_or(0);
         return Err(Error::BlowUp {
             step: sys.step,
@@ -61,7 +119,7 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
                 "the particle with id {} moves {:.3e} per step (speed {:.3e}), more than half the box ({half_box})",
                 sys.id[i] + 1,
                 v_max * dyn_.dt,
-                sys.vel[i].norm()
+                step_velocity(i).norm()
             ),
         });
     }
@@ -88,7 +146,9 @@ pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -
     Ok(())
 }
 
-/// [`check_health`] after every step it observes; keeps the deepest overlap seen.
+/// [`check_health`] after every step it observes; keeps the deepest overlap seen. It runs
+/// between the steps an integrator folds ([`Observer::between_steps`]): where the velocities
+/// lack a pending kick it checks the step's, v + pending f, rounded as the kick rounds them.
 #[derive(Debug, Clone)]
 pub struct Health {
     /// The deepest overlap allowed, in units of the smaller radius (None: any).
@@ -136,8 +196,12 @@ impl Observer for Health {
         Ok(())
     }
 
+    fn between_steps(&self) -> bool {
+        true
+    }
+
     fn observe(&mut self, v: &View) -> Result<()> {
-        check_health(v.state, v.dynamics, self.overlap_limit)?;
+        check_step(v.state, v.pending, v.dynamics, self.overlap_limit)?;
         self.max_overlap = self
             .max_overlap
             .max(v.dynamics.forces.stats.max_overlap_ratio);

@@ -186,6 +186,10 @@ pub struct View<'a> {
     pub step: u64,
     /// Steps of this run.
     pub steps: u64,
+    /// The kick the state's velocities lack (dt/2m per disk: the step's are v + pending f),
+    /// within a stretch of steps an integrator folds; only for an observer that runs there
+    /// ([`Observer::between_steps`]).
+    pub pending: Option<&'a [f64]>,
 }
 
 impl<'a> View<'a> {
@@ -196,6 +200,7 @@ impl<'a> View<'a> {
             dynamics,
             step,
             steps,
+            pending: None,
         }
     }
 }
@@ -235,6 +240,23 @@ pub trait Observer: Send {
     fn resume(&mut self, saved: Option<&str>, view: &View) -> Result<()> {
         let _ = (saved, view);
         Ok(())
+    }
+
+    /// For an observer of every step ([`Trigger::Always`]): the first step after `k` at which a
+    /// call could do anything, so that the steps before it are folded (one that waits for a
+    /// condition it can foresee, a strain, says when; foreseen early, never late). k + 1
+    /// unless it says otherwise.
+    fn next_needed(&self, k: u64, state: &System, dt: f64) -> u64 {
+        let _ = (state, dt);
+        k + 1
+    }
+
+    /// Whether it can be called between the steps an integrator folds, where the velocities
+    /// may lack a pending kick (the view's `pending`), so that calling it after every step
+    /// does not make the integrator close every step. At a step it runs before the observers
+    /// that cannot.
+    fn between_steps(&self) -> bool {
+        false
     }
 
     /// Whether it reads the whole contact statistics (virial, elastic energy), which the steps

@@ -35,6 +35,13 @@ impl Sample {
 
     /// Measure the current state (`gdot` gives the strain gdot t).
     pub fn measure(sys: &System, d: &Dynamics, gdot: f64) -> Sample {
+        Sample::with_strips(sys, d, gdot, &Strips::measure(sys, 1.0))
+    }
+
+    /// [`measure`](Self::measure) with the state's unit strips already measured (delta is
+    /// theirs: [`analysis::delta`] measures the same strips).
+    pub fn with_strips(sys: &System, d: &Dynamics, gdot: f64, strips: &Strips) -> Sample {
+        let radii: Vec<f64> = sys.species.iter().map(|s| s.radius).collect();
         let st = &d.forces.stats;
         let flow = d.forces.flow.as_ref();
         let pc = st.virial[1] / sys.cell.area();
@@ -43,7 +50,7 @@ impl Sample {
             step: sys.step,
             time: sys.time,
             strain: gdot * sys.time,
-            delta: analysis::delta(sys),
+            delta: strips.delta_by_size(&radii),
             kinetic_energy: analysis::fluctuation_kinetic_energy(sys, flow),
             contacts: st.contacts,
             max_overlap: st.max_overlap_ratio,
@@ -321,10 +328,12 @@ impl Observer for Sampler {
     }
 
     fn observe(&mut self, v: &View) -> Result<()> {
-        let s = Sample::measure(v.state, v.dynamics, self.gdot);
+        // The strips once: the sample's delta and the profiles' window both read them.
+        let strips = Strips::measure(v.state, 1.0);
+        let s = Sample::with_strips(v.state, v.dynamics, self.gdot, &strips);
         self.row(&s)?;
         if v.step >= self.window_start {
-            self.profiles.add(&Strips::measure(v.state, 1.0));
+            self.profiles.add(&strips);
             self.window_deltas.push(s.delta);
         }
         self.bar.set_position(v.step);

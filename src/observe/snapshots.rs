@@ -43,8 +43,8 @@ impl Snapshots {
     }
 }
 
-/// The registry's snapshots: looked at after every step (drawn at the strains), when pictures
-/// are on.
+/// The registry's snapshots: looked at after every step from shortly before each strain
+/// (drawn when it is reached), when pictures are on.
 pub const ENTRY: Entry = Entry {
     name: "snapshots",
     appends: &[],
@@ -79,6 +79,20 @@ impl Observer for Snapshots {
             self.next += 1;
         }
         self.draw(v.state, "snapshot_initial.png")
+    }
+
+    /// Two steps before the next strain by the time step (against the rounding of the
+    /// accumulated time; it is then looked at after every step until it is reached), never
+    /// when no strain is left or nothing shears.
+    fn next_needed(&self, k: u64, state: &System, dt: f64) -> u64 {
+        match self.strains.get(self.next) {
+            Some(&strain) if self.gdot > 0.0 => {
+                let ahead = ((strain - 1e-9) / self.gdot - state.time) / dt;
+                // (A float cast saturates; NaN gives 0.)
+                k.saturating_add(((ahead.floor() as u64).saturating_sub(2)).max(1))
+            }
+            _ => u64::MAX,
+        }
     }
 
     fn observe(&mut self, v: &View) -> Result<()> {
