@@ -523,17 +523,20 @@ impl Tables {
 /// bounded and positive at any distance (a disk that slips steadily away from its wake, as a
 /// pulled one does, leaves it behind instead of seeing a second-order term grow without
 /// bound), and without the exponential's cost.
+///
+/// With one division: W^2 (1 + d^2 / (2 W^2)) = w^2 + sigma^2 + d^2 / 2, and multiplied
+/// through by a^2, sigma^2 a^2 = max(c a - |b|^2, 0) / 2 and d^2 a^2 = |a s - b|^2, so the
+/// value is a^3 w^2 / (a^2 w^2 + (max(c a - |b|^2, 0) + |a s - b|^2) / 2). (Measured:
+/// the correction's two divisions per mode took most of a coupled step.)
 #[inline(always)]
 fn seen(a: f64, b: [f64; 2], c: f64, s: [f64; 2], w2: f64) -> f64 {
     if a == 0.0 {
         return 0.0;
     }
-    let inv = 1.0 / a;
-    let centroid = [b[0] * inv, b[1] * inv];
-    let sigma2 = (0.5 * (c * inv - centroid[0] * centroid[0] - centroid[1] * centroid[1])).max(0.0);
-    let (dx, dy) = (s[0] - centroid[0], s[1] - centroid[1]);
-    let big_w2 = w2 + sigma2;
-    a * w2 / (big_w2 * (1.0 + (dx * dx + dy * dy) / (2.0 * big_w2)))
+    let a2 = a * a;
+    let spread = (c * a - (b[0] * b[0] + b[1] * b[1])).max(0.0);
+    let (dx, dy) = (a * s[0] - b[0], a * s[1] - b[1]);
+    a2 * a * w2 / (a2 * w2 + 0.5 * (spread + dx * dx + dy * dy))
 }
 
 impl SelfInduced {
