@@ -450,3 +450,90 @@ fn the_fluids_momentum_budget_closes_every_step() {
         );
     }
 }
+
+/// Only a driven channel (walls at rest, a body force), whose laminar profile is a parabola,
+/// reports its mean profile against a parabolic fit (`flattening`, `parabolic_fit`,
+/// `fit_deviation_*`, `fit_wall_values` in summary.json, the fit's column in
+/// fluid_profile.csv); a solved Couette flow and a periodic box report neither, and draw their
+/// profile without it.
+#[test]
+fn only_a_driven_channel_reports_its_profile_against_a_parabola() {
+    let channel = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/ns_channel.toml");
+    let small = [
+        "system.box=[40.0,40.0]",
+        "run.strain=2",
+        "output.trajectory_every=0",
+    ];
+    let cases: [(&str, Option<&std::path::Path>, Vec<&str>, bool); 3] = [
+        (
+            "channel",
+            Some(&channel),
+            vec!["run.strain=2", "output.trajectory_every=0"],
+            true,
+        ),
+        (
+            "Couette",
+            None,
+            [
+                &small[..],
+                &[
+                    "system.boundary=\"walls\"",
+                    "fluid.flow=\"ns_couette\"",
+                    "fluid.reynolds=50",
+                ],
+            ]
+            .concat(),
+            false,
+        ),
+        (
+            "periodic",
+            None,
+            [
+                &small[..],
+                &[
+                    "system.boundary=\"periodic\"",
+                    "fluid.flow=\"ns_periodic\"",
+                    "fluid.density=1",
+                ],
+            ]
+            .concat(),
+            false,
+        ),
+    ];
+    for (name, file, set, shaped) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let cfg = Config::load(file, &set).unwrap();
+        let opts = lanes::run::RunOptions {
+            out_dir: dir.path().to_path_buf(),
+            progress: false,
+            replace: false,
+        };
+        lanes::run::execute(&cfg, lanes::run::Start::Prepare, &opts).unwrap();
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        for key in [
+            "flattening",
+            "parabolic_fit",
+            "fit_deviation_rms",
+            "fit_deviation_max",
+            "fit_wall_values",
+        ] {
+            assert_eq!(summary.get(key).is_some(), shaped, "{name}: {key}");
+        }
+        assert!(summary.get("flow_rate").is_some(), "{name}: flow_rate");
+        let profile = std::fs::read_to_string(dir.path().join("fluid_profile.csv")).unwrap();
+        let header = profile.lines().next().unwrap();
+        assert_eq!(
+            header.ends_with(",parabolic_fit"),
+            shaped,
+            "{name}: {header}"
+        );
+        assert!(
+            dir.path().join("fluid_profile.png").exists(),
+            "{name}: the picture"
+        );
+    }
+}

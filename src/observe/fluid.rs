@@ -41,6 +41,22 @@ pub struct FluidSummary {
     /// Re with the disks: rho u(centre) (L/2) / eta, u(centre) the mean profile's centre value
     /// (the rows within L/10 of the centre line) over the last half.
     pub reynolds_with_disks: f64,
+    /// The mean profile's shape against a parabola: a driven channel's only (whose laminar
+    /// profile is one); absent for Couette flow and a periodic box.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<ProfileShape>,
+    /// The largest |div u| after a step, in units of u_c / h (0 for a fluid without a velocity
+    /// scale).
+    pub max_divergence: f64,
+    /// The fluid's x-momentum change since its start less the impulses of its budget (body
+    /// force, walls' stress, point forces; [`crate::fluid::Budget`]), over the largest of those
+    /// impulses: rounding level.
+    pub momentum_budget_residual: f64,
+}
+
+/// A driven channel's mean profile against its parabolic fit.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProfileShape {
     /// 1 - u(centre) / fit(centre): how much flatter than the parabolic fit the mean profile is
     /// in the centre (u and the fit averaged over the rows within L/10 of the centre line;
     /// positive: flatter; 0 for a parabola).
@@ -54,13 +70,6 @@ pub struct FluidSummary {
     /// The fit at the two walls (y = 0, L) in units of its largest value (0 for a parabola
     /// that meets the no-slip walls).
     pub fit_wall_values: [f64; 2],
-    /// The largest |div u| after a step, in units of u_c / h (0 for a fluid without a velocity
-    /// scale).
-    pub max_divergence: f64,
-    /// The fluid's x-momentum change since its start less the impulses of its budget (body
-    /// force, walls' stress, point forces; [`crate::fluid::Budget`]), over the largest of those
-    /// impulses: rounding level.
-    pub momentum_budget_residual: f64,
 }
 
 /// The columns of `fluid_timeseries.csv`: the flow rate, then the x forces of the fluid's last
@@ -235,16 +244,27 @@ impl FluidRecorder {
         let eta = f.grid().params.viscosity;
         let reynolds_with_disks =
             f.grid().params.density * (u_centre / centre_rows) * 0.5 * height / eta;
-        let mut csv = String::from("y,ux,ux_std,laminar,parabolic_fit\n");
+        // A driven channel (walls at rest, a body force): its laminar profile is a parabola, and
+        // the mean profile is held against a parabolic fit.
+        let p = &f.grid().params;
+        let channel = matches!(p.boundary, crate::fluid::FluidBoundary::Walls { bottom, top } if bottom == 0.0 && top == 0.0)
+            && p.body_force[0] != 0.0;
+        let mut csv = String::from(match channel {
+            true => "y,ux,ux_std,laminar,parabolic_fit\n",
+            false => "y,ux,ux_std,laminar\n",
+        });
         for j in 0..ny {
             csv.push_str(&format!(
-                "{},{},{},{},{}\n",
+                "{},{},{},{}",
                 ys[j],
                 mean[j],
                 std[j],
-                f.laminar(ys[j]),
-                at(ys[j])
+                f.laminar(ys[j])
             ));
+            match channel {
+                true => csv.push_str(&format!(",{}\n", at(ys[j]))),
+                false => csv.push('\n'),
+            }
         }
         let summary = FluidSummary {
             reynolds: f.reynolds(),
@@ -259,15 +279,17 @@ impl FluidRecorder {
             flow_rate_drift: relative(drift),
             stationarity_detrended: relative(q_std_detrended),
             reynolds_with_disks,
-            flattening: if fit_centre != 0.0 {
-                1.0 - u_centre / fit_centre
-            } else {
-                0.0
-            },
-            parabolic_fit: fit,
-            fit_deviation_rms: unit(dev_rms),
-            fit_deviation_max: unit(dev_max),
-            fit_wall_values: [unit(at(0.0)), unit(at(height))],
+            shape: channel.then(|| ProfileShape {
+                flattening: if fit_centre != 0.0 {
+                    1.0 - u_centre / fit_centre
+                } else {
+                    0.0
+                },
+                parabolic_fit: fit,
+                fit_deviation_rms: unit(dev_rms),
+                fit_deviation_max: unit(dev_max),
+                fit_wall_values: [unit(at(0.0)), unit(at(height))],
+            }),
             max_divergence: self.max_div,
             momentum_budget_residual: budget_residual(f.grid()),
         };
@@ -452,25 +474,34 @@ fn fluid_pictures(
     let rows: Vec<Vec<f64>> = (csv.lines().skip(1))
         .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
         .collect();
-    let col = |k: usize| -> Vec<(f64, f64)> { rows.iter().map(|r| (r[0], r[k])).collect() };
+    let col = |k: usize| -> Vec<(f64, f64)> {
+        (rows.iter())
+            .filter_map(|r| Some((*r.first()?, *r.get(k)?)))
+            .collect()
+    };
     let (measured, laminar, fit) = (col(1), col(3), col(4));
     let series = |label: &str, points| crate::plot::Series {
         label: label.into(),
         points,
     };
+    let (shape, mut lines) = match &summary.shape {
+        Some(s) => (
+            format!("flattening {:.3}, ", s.flattening),
+            vec![series("parabolic fit", &fit)],
+        ),
+        None => (String::new(), vec![]),
+    };
+    lines.insert(0, series("laminar, pure fluid", &laminar));
     crate::plot::points_and_lines(
         &folder.file("fluid_profile.png")?,
         &format!(
-            "fluid velocity profile, last half (flattening {:.3}, flow rate {:.3} of laminar {:.3})",
-            summary.flattening, summary.flow_rate, summary.flow_rate_pure
+            "fluid velocity profile, last half ({shape}flow rate {:.3} of laminar {:.3})",
+            summary.flow_rate, summary.flow_rate_pure
         ),
         "y",
         "u_x",
         &[series("with disks", &measured)],
-        &[
-            series("laminar, pure fluid", &laminar),
-            series("parabolic fit", &fit),
-        ],
+        &lines,
     )
 }
 
