@@ -530,13 +530,12 @@ impl Tables {
 /// the correction's two divisions per mode took most of a coupled step.)
 #[inline(always)]
 fn seen(a: f64, b: [f64; 2], c: f64, s: [f64; 2], w2: f64) -> f64 {
-    if a == 0.0 {
-        return 0.0;
-    }
     let a2 = a * a;
     let spread = (c * a - (b[0] * b[0] + b[1] * b[1])).max(0.0);
     let (dx, dy) = (a * s[0] - b[0], a * s[1] - b[1]);
-    a2 * a * w2 / (a2 * w2 + 0.5 * (spread + dx * dx + dy * dy))
+    let value = a2 * a * w2 / (a2 * w2 + 0.5 * (spread + dx * dx + dy * dy));
+    // (A select, not a branch, so that the modes' loop vectorises; a = 0 may give 0 / 0.)
+    if a == 0.0 { 0.0 } else { value }
 }
 
 impl SelfInduced {
@@ -556,15 +555,24 @@ impl SelfInduced {
         };
         let t = &*self.tables;
         let (cu, cv) = (t.coefficients(&t.u, ku, wu), t.coefficients(&t.v, kv, wv));
-        let [sx, sy] = m.slip;
-        let (mut ux, mut uy) = (0.0, 0.0);
+        // Every mode's share first (independent: the loop vectorises), then the two sums.
+        let (mut seen_x, mut seen_y) = ([0.0; MODES], [0.0; MODES]);
         for j in 0..MODES {
             let [ax, ay, bxx, bxy, byx, byy, cx, cy] = m.modes[j];
             let w2 = t.width2[j];
-            ux += cu[j] * seen(ax, [bxx, bxy], cx, [sx, sy], w2);
-            uy += cv[j] * seen(ay, [byx, byy], cy, [sx, sy], w2);
+            seen_x[j] = seen(ax, [bxx, bxy], cx, m.slip, w2);
+            seen_y[j] = seen(ay, [byx, byy], cy, m.slip, w2);
         }
-        Vec2::new(ux * t.scale, uy * t.scale)
+        let dot = |c: &[f64; MODES], v: &[f64; MODES]| -> f64 {
+            let mut lanes = [0.0; 4];
+            for (c, v) in c.chunks_exact(4).zip(v.chunks_exact(4)) {
+                for l in 0..4 {
+                    lanes[l] += c[l] * v[l];
+                }
+            }
+            (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+        };
+        Vec2::new(dot(&cu, &seen_x) * t.scale, dot(&cv, &seen_y) * t.scale)
     }
 
     /// Take this step's forces of the disks on the fluid (minus their drag, the drag's
