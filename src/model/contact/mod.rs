@@ -63,7 +63,7 @@ impl Real for f64x4 {
 /// Gather one number per lane.
 #[inline(always)]
 pub fn lanes(f: impl Fn(usize) -> f64) -> f64x4 {
-    f64x4::new(std::array::from_fn(f))
+    f64x4::from(std::array::from_fn::<f64, 4, _>(f))
 }
 
 /// What the kernel of one touching pair knows, in f64 or in lanes.
