@@ -16,7 +16,7 @@ fn inputs(dir: &Path) -> Vec<std::path::PathBuf> {
 
 /// The regression inputs each target has in tests/fuzz/ (a file added there is counted here).
 const REGRESSIONS: [(&str, usize); 4] =
-    [("config", 1), ("data", 17), ("dump", 12), ("checkpoint", 3)];
+    [("config", 1), ("data", 17), ("dump", 13), ("checkpoint", 3)];
 
 fn target(name: &str) -> fn(&[u8]) {
     match name {

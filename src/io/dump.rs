@@ -353,6 +353,17 @@ impl<'p> DumpLines<'p> {
     fn columns(&mut self) -> Result<Columns> {
         let (n, cols) = self.item("ITEM: ATOMS")?;
         let names: Vec<String> = cols.split_whitespace().map(String::from).collect();
+        // A column named twice is ambiguous (and chemfiles frees memory twice on a repeated
+        // `id`: found by fuzzing, tests/fuzz/dump/).
+        if let Some(twice) =
+            (names.iter().enumerate()).find_map(|(k, c)| names[..k].contains(c).then_some(c))
+        {
+            return Err(Error::parse(
+                self.path,
+                n,
+                format!("dump names the column `{twice}` twice in `ITEM: ATOMS`; each column once"),
+            ));
+        }
         let col = |name: &str| names.iter().position(|c| c == name);
         let (Some(id), Some(kind)) = (col("id"), col("type")) else {
             return Err(Error::parse(
