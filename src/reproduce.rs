@@ -948,13 +948,9 @@ impl Figures<'_> {
         let (eta_sweep, _) = by.get("shear_eta");
         let (gdot_sweep, _) = by.get("shear_gdot");
         let (box_sweep, _) = by.get("scatter_box");
-        let box_of = |p: &sweep::Point| -> f64 {
-            (p.values[0].trim_start_matches('[').split(',').next())
-                .and_then(|x| x.parse().ok())
-                .unwrap_or(f64::NAN)
-        };
-        let mut rows: Vec<(f64, &sweep::Point)> = (box_sweep.points.iter())
-            .map(|p| (box_of(p), p))
+        // The sweep's points are its boxes in order (its one varied key).
+        let mut rows: Vec<(f64, &sweep::Point)> = (scatter_boxes(s).into_iter())
+            .zip(&box_sweep.points)
             .chain(
                 (eta_sweep.points.iter())
                     .filter(|p| value(p, 0) == SCATTER_ETA)

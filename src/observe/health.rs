@@ -22,14 +22,29 @@ fn kicked(v: Vec2, f: Vec2, dtfm: f64) -> Vec2 {
     v
 }
 
+/// The sum of a disk's coordinates: non-finite when one is.
+#[inline(always)]
+fn coordinate_sum(x: Vec2, v: Vec2) -> f64 {
+    (x.x + x.y) + (v.x + v.y)
+}
+
+/// The larger of two numbers by `>`, not f64::max, so that the loops vectorise (a NaN is
+/// caught by the coordinate sum).
+#[inline(always)]
+fn larger(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
+}
+
+/// A velocity's largest component.
+#[inline(always)]
+fn speed(v: Vec2) -> f64 {
+    larger(v.x.abs(), v.y.abs())
+}
+
 /// The sum of every coordinate (non-finite when one is) and the largest velocity component
 /// of the step, in one pass that vectorises; with `KICK` the velocities are the state's plus
 /// the pending kick `dtfm` f.
 fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
-    let coordinate_sum = |x: Vec2, v: Vec2| (x.x + x.y) + (v.x + v.y);
-    // (Compared by `>`, not f64::max, so that the loop vectorises: a NaN is caught by the sum.)
-    let larger = |a: f64, b: f64| if a > b { a } else { b };
-    let speed = |v: Vec2| larger(v.x.abs(), v.y.abs());
     let (mut lanes, mut fastest) = ([0.0f64; 4], [0.0f64; 4]);
     let mut add = |l: usize, x: Vec2, v: Vec2| {
         lanes[l] += coordinate_sum(x, v);
@@ -90,12 +105,10 @@ fn check_step(
         Some(dtfm) => kicked(sys.vel[i], sys.force[i], dtfm[i]),
         None => sys.vel[i],
     };
-    let coordinate_sum = |x: &Vec2, v: &Vec2| (x.x + x.y) + (v.x + v.y);
-    let speed = |v: &Vec2| v.x.abs().max(v.y.abs());
     let bad = if total.is_finite() {
         None
     } else {
-        (0..sys.len()).find(|&i| !coordinate_sum(&sys.pos[i], &step_velocity(i)).is_finite())
+        (0..sys.len()).find(|&i| !coordinate_sum(sys.pos[i], step_velocity(i)).is_finite())
     };
     if let Some(i) = bad {
         return Err(Error::BlowUp {
@@ -111,7 +124,7 @@ fn check_step(
     let half_box = 0.5 * sys.cell.lx.min(sys.cell.ly);
     if v_max * dyn_.dt > half_box {
         let i = (0..sys.len())
-            .find(|&i| speed(&step_velocity(i)) == v_max)
+            .find(|&i| speed(step_velocity(i)) == v_max)
             .unwrap_or(0);
         return Err(Error::BlowUp {
             step: sys.step,
