@@ -531,6 +531,16 @@ fn bench_command(a: BenchArgs) -> Result<()> {
                 g.crank_nicolson_ns_per_cell_log
             );
         }
+        println!("  Lees-Edwards fluid against the periodic fluid, no disks (100 x 100 box):");
+        for g in &r.sheared {
+            println!(
+                "  {:>15} {:>9.1} us/step against {:>9.1}  ({:.2}x)",
+                format!("{} x {}", g.nx, g.ny),
+                g.sheared_step_seconds * 1e6,
+                g.periodic_step_seconds * 1e6,
+                g.cost
+            );
+        }
         if let Some(s) = r.stolen_seconds {
             println!("  {s:.1} s of CPU time taken by the host during the rounds");
         }

@@ -119,6 +119,7 @@ pub fn flow(config: &Config, cell: &Cell) -> Result<Box<dyn Flow>> {
         filter_width: f.filter_width,
         dt: config.integrator.dt,
         r_max: config.scaled_radii().iter().cloned().fold(0.0, f64::max),
+        tilt: cell.tilt,
         table: config.flow_table(),
     })
 }

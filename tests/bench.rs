@@ -197,6 +197,15 @@ fn fluid_bench_times_the_coupled_step_and_every_grid() {
             "{g:?}"
         );
     }
+    let sheared: Vec<usize> = r.sheared.iter().map(|g| g.nx).collect();
+    assert_eq!(sheared, [29, 100, 200]);
+    assert!(
+        (r.sheared.iter()).all(|g| g.sheared_step_seconds > 0.0
+            && g.periodic_step_seconds > 0.0
+            && g.cost.is_finite()),
+        "{:?}",
+        r.sheared
+    );
 }
 
 /// The scaling benchmark with LAMMPS: every size up to `lammps_max` timed by LAMMPS in every

@@ -357,29 +357,34 @@ fn a_disk_released_at_rest_reaches_the_common_velocity() {
 /// A config with a solved fluid cannot be exported to LAMMPS: a refusal naming the key and why.
 #[test]
 fn lammps_export_of_a_solved_fluid_is_refused() {
-    let mut cfg = Config::default();
-    cfg.system.boundary = lanes::config::BoundaryKind::Walls;
-    cfg.system.box_size = [80.0, 40.0];
-    cfg.fluid.flow = "ns_channel".into();
-    let sys = lanes::recipe::random_state(&cfg);
-    let opts = lanes::lammps::deck::DeckOptions {
-        title: "t".into(),
-        data_file: "state.data".into(),
-        dump_file: "t.lammpstrj".into(),
-        final_data: None,
-        thermo_every: 10,
-        check: true,
-        skin: 1.0,
-        sort: false,
-    };
-    let segs = lanes::lammps::deck::export_segments(&cfg, true);
-    let e = lanes::lammps::deck::deck(&cfg, &sys, &segs, &opts)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("fluid.flow") && e.contains("no 2D Navier-Stokes"),
-        "{e}"
-    );
+    for (boundary, flow) in [
+        (lanes::config::BoundaryKind::Walls, "ns_channel"),
+        (lanes::config::BoundaryKind::LeesEdwards, "ns_lees_edwards"),
+    ] {
+        let mut cfg = Config::default();
+        cfg.system.boundary = boundary;
+        cfg.system.box_size = [80.0, 40.0];
+        cfg.fluid.flow = flow.into();
+        let sys = lanes::recipe::random_state(&cfg);
+        let opts = lanes::lammps::deck::DeckOptions {
+            title: "t".into(),
+            data_file: "state.data".into(),
+            dump_file: "t.lammpstrj".into(),
+            final_data: None,
+            thermo_every: 10,
+            check: true,
+            skin: 1.0,
+            sort: false,
+        };
+        let segs = lanes::lammps::deck::export_segments(&cfg, true);
+        let e = lanes::lammps::deck::deck(&cfg, &sys, &segs, &opts)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("fluid.flow") && e.contains(flow) && e.contains("no 2D Navier-Stokes"),
+            "{e}"
+        );
+    }
 }
 
 /// The solved fluid's x-momentum budget closes every step: the change of the fluid's momentum

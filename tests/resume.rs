@@ -64,6 +64,14 @@ fn cases() -> Vec<(&'static str, Vec<&'static str>)> {
                 "fluid.grid_spacing=2.5",
             ]),
         ),
+        (
+            "ns_lees_edwards",
+            with(&[
+                "fluid.flow=\"ns_lees_edwards\"",
+                "fluid.density=0.25",
+                "fluid.shear_rate=0.05",
+            ]),
+        ),
     ]
 }
 

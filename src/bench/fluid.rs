@@ -7,7 +7,9 @@
 //! alone (no disks) on grids from 80 x 40 to 1024 x 512 cells of the same box, with the time per
 //! cell and per cell and log2(cells), with the viscosity explicit (the default there: one
 //! Poisson solve a step) and by Crank-Nicolson (two Helmholtz solves more): an FFT solver's cost
-//! grows as N log N.
+//! grows as N log N; (3) a step of the Lees-Edwards fluid (`ns_lees_edwards`) against one of
+//! the periodic fluid (`ns_periodic`) on the same grid ([`SHEARED_GRIDS`] of the default
+//! config's 100 x 100 box, no disks), in rounds that time both back to back.
 
 use super::{median, stolen_cpu_seconds, stolen_since};
 use crate::config::{Config, NS_CHANNEL};
@@ -19,6 +21,23 @@ use std::time::Instant;
 
 /// The grids of the solver's scaling (columns x rows of the 80 x 40 box).
 pub const GRIDS: [[usize; 2]; 5] = [[80, 40], [160, 80], [320, 160], [640, 320], [1024, 512]];
+
+/// The grids of the Lees-Edwards fluid's rows: the default config's (its spacing about the
+/// largest radius) and spacings 1 and 0.5.
+pub const SHEARED_GRIDS: [f64; 3] = [100.0 / 29.0, 1.0, 0.5];
+
+/// The Lees-Edwards fluid against the periodic fluid on one grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct ShearedRow {
+    pub nx: usize,
+    pub ny: usize,
+    pub steps: u64,
+    /// Seconds per step, the best of the rounds.
+    pub sheared_step_seconds: f64,
+    pub periodic_step_seconds: f64,
+    /// The median over the rounds of the round's Lees-Edwards / periodic ratio.
+    pub cost: f64,
+}
 
 /// The other couplings the benchmark times against the particle-only step: (name, its keys).
 pub const COUPLINGS: [(&str, &[&str]); 3] = [
@@ -64,6 +83,7 @@ pub struct FluidBench {
     pub coupled_cost: f64,
     pub couplings: Vec<CouplingRow>,
     pub scaling: Vec<GridRow>,
+    pub sheared: Vec<ShearedRow>,
     pub stolen_seconds: Option<f64>,
 }
 
@@ -189,6 +209,7 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
             crank_nicolson_ns_per_cell_log: cn_per_cell_log,
         });
     }
+    let sheared = sheared_rows(steps, repeat)?;
     let flow = recipe::flow(&coupled, &state.cell)?;
     let grid = (flow.fluid()).map_or([0, 0], |f| [f.grid().params.nx, f.grid().params.ny]);
     Ok(FluidBench {
@@ -201,6 +222,49 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
         coupled_cost: median(rounds.iter().map(|r| r.0 / r.1)),
         couplings,
         scaling,
+        sheared,
         stolen_seconds: stolen_since(stolen),
     })
+}
+
+/// The rows of [`SHEARED_GRIDS`]: the pure fluid (no disks, fluid density 2.5, which the drag
+/// limit of the default species allows on the finest grid; the default's
+/// eta = 0.01 and gdot = 0.01) under Lees-Edwards and in the periodic box.
+fn sheared_rows(steps: u64, repeat: usize) -> Result<Vec<ShearedRow>> {
+    let config = |flow: &str, boundary: &str, h: f64| {
+        let keys = [
+            format!("fluid.flow=\"{flow}\""),
+            format!("system.boundary=\"{boundary}\""),
+            "system.area_fraction=0.0".into(),
+            "fluid.density=2.5".into(),
+            format!("fluid.grid_spacing={h}"),
+        ];
+        Config::from_toml_str(crate::config::DEFAULT_TOML, "default", &keys)
+    };
+    let mut rows = vec![];
+    for h in SHEARED_GRIDS {
+        let (le, periodic) = (
+            config("ns_lees_edwards", "lees_edwards", h)?,
+            config("ns_periodic", "periodic", h)?,
+        );
+        let (s_le, s_p) = (recipe::prepare(&le)?, recipe::prepare(&periodic)?);
+        let n = (le.system.box_size[0] / h).round() as usize;
+        let fluid_steps = (steps * 30 / n as u64).max(20);
+        let mut rounds = vec![];
+        for _ in 0..repeat {
+            rounds.push((
+                time_steps(&le, &s_le, fluid_steps),
+                time_steps(&periodic, &s_p, fluid_steps),
+            ));
+        }
+        rows.push(ShearedRow {
+            nx: n,
+            ny: n,
+            steps: fluid_steps,
+            sheared_step_seconds: fastest(rounds.iter().map(|r| r.0)),
+            periodic_step_seconds: fastest(rounds.iter().map(|r| r.1)),
+            cost: median(rounds.iter().map(|r| r.0 / r.1)),
+        });
+    }
+    Ok(rows)
 }

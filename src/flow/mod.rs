@@ -353,6 +353,8 @@ pub struct FlowParams<'a> {
     pub filter_width: Option<f64>,
     pub dt: f64,
     pub r_max: f64,
+    /// The cell's Lees-Edwards offset (its tilt) when the flow is built.
+    pub tilt: f64,
     /// `[fluid.<name>]`, when the config gives it.
     pub table: Option<&'a toml::Table>,
 }
@@ -374,6 +376,7 @@ impl FlowParams<'static> {
             filter_width: None,
             dt: 0.0,
             r_max: 0.0,
+            tilt: 0.0,
             table: None,
         }
     }
@@ -490,6 +493,7 @@ pub const REGISTRY: &[FlowEntry] = &[
     navier_stokes::CHANNEL,
     navier_stokes::COUETTE,
     navier_stokes::PERIODIC,
+    navier_stokes::LEES_EDWARDS,
 ];
 
 /// The registry's flow of this name.

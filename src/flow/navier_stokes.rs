@@ -5,11 +5,14 @@
 //!   gradient) that gives the pure fluid the centre velocity u_c = gdot_{L/4} L / 2 (the
 //!   Poiseuille flow's), G = 8 eta u_c / L^2; the counterpart of `poiseuille`;
 //! - `ns_couette`: walls moving with -+ gdot L / 2, the counterpart of `couette`;
-//! - `ns_periodic`: a doubly periodic box, no driving (for tests and relaxation studies).
+//! - `ns_periodic`: a doubly periodic box, no driving (for tests and relaxation studies);
+//! - `ns_lees_edwards`: shear-periodic in y (Lees-Edwards, `system.boundary = "lees_edwards"`),
+//!   driven by the boundary alone, the counterpart of `shear` ([`crate::fluid::shear`]); it
+//!   starts as the pure shear gdot (y - L_y / 2), the image above offset by the cell's tilt.
 //!
 //! The fluid starts as the pure fluid's laminar profile. Its density is `fluid.density`, or
 //! follows from `fluid.reynolds`, Re = rho u_c (L/2) / eta: the pure fluid's centre velocity
-//! (the walls' speed for Couette) and the half-width. Its viscosity is the drag's, `eta`. The
+//! (the walls' speed for Couette and Lees-Edwards, gdot L / 2) and the half-width. Its viscosity is the drag's, `eta`. The
 //! grid's cells are squares of side `fluid.grid_spacing` (default: about the largest disk
 //! radius, L_y / round(L_y / r_max)), which must divide both box sides. The fluid takes
 //! `fluid.substeps` steps per particle step; the limits: advective CFL u dt_f / h <= 0.5, and
@@ -70,6 +73,7 @@ pub enum Kind {
     Channel,
     Couette,
     Periodic,
+    LeesEdwards,
 }
 
 /// The solved fluid and what it was built with.
@@ -165,6 +169,17 @@ pub const PERIODIC: FlowEntry = FlowEntry {
     table: None,
 };
 
+/// See [`CHANNEL`].
+pub const LEES_EDWARDS: FlowEntry = FlowEntry {
+    name: "ns_lees_edwards",
+    about: "Navier-Stokes simple shear with Lees-Edwards boundaries, driven by the boundary",
+    boundaries: &[BoundaryKind::LeesEdwards],
+    build: |p| build(p, Kind::LeesEdwards),
+    solved: true,
+    lammps_case: None,
+    table: None,
+};
+
 /// The number of cells of side `h` along `l`, when they fit to 1e-9.
 fn cells(l: f64, h: f64) -> Option<usize> {
     let n = (l / h).round();
@@ -183,12 +198,20 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
     }
     let height = p.ly;
     let u_centre = match kind {
-        Kind::Channel | Kind::Couette => p.shear_rate * height / 2.0,
+        Kind::Channel | Kind::Couette | Kind::LeesEdwards => p.shear_rate * height / 2.0,
         Kind::Periodic => 0.0,
     };
     let density = density(p, u_centre)?;
     let (h, nx, ny) = grid(p)?;
     let coupling = p.coupling.unwrap_or_default();
+    if kind == Kind::LeesEdwards && coupling != Coupling::Uncorrected {
+        return Err(Error::config(
+            "fluid.coupling",
+            format!("\"{}\"", coupling.name()),
+            "fluid.flow = \"ns_lees_edwards\" is coupled \"uncorrected\" only (the other \
+             couplings' kernels and responses are built for walls and periodic boxes)",
+        ));
+    }
     let filter = filter(p, coupling, h)?;
     // The area a filtered disk's force acts on, as its relaxation of the fluid sees it.
     let kernel_area = filter.map(|f| h * h / f.self_weight(h).powi(2));
@@ -209,6 +232,7 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
             0.0,
         ),
         Kind::Periodic => (FluidBoundary::Periodic, 0.0),
+        Kind::LeesEdwards => (FluidBoundary::Sheared { rate: p.shear_rate }, 0.0),
     };
     let mut ns = NavierStokes::new(FluidParams {
         nx,
@@ -220,7 +244,11 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         boundary,
         viscous,
     });
-    ns.set_profile(|y| laminar(kind, u_centre, height, y));
+    match kind {
+        // At rest in the frame of the mean shear: the pure shear, exactly.
+        Kind::LeesEdwards => ns.set_shift(p.tilt),
+        _ => ns.set_profile(|y| laminar(kind, u_centre, height, y)),
+    }
     let correction = match coupling {
         Coupling::Undisturbed => Some(
             SelfInduced::cached(&ns.params, p.dt)
@@ -415,7 +443,7 @@ fn limits(
 pub fn laminar(kind: Kind, u_centre: f64, height: f64, y: f64) -> f64 {
     match kind {
         Kind::Channel => 4.0 * u_centre * y * (height - y) / (height * height),
-        Kind::Couette => u_centre * (2.0 * y / height - 1.0),
+        Kind::Couette | Kind::LeesEdwards => u_centre * (2.0 * y / height - 1.0),
         Kind::Periodic => 0.0,
     }
 }
@@ -439,7 +467,13 @@ impl Flow for SolvedFluid {
             Kind::Channel => CHANNEL.name,
             Kind::Couette => COUETTE.name,
             Kind::Periodic => PERIODIC.name,
+            Kind::LeesEdwards => LEES_EDWARDS.name,
         }
+    }
+
+    fn boundary_rate(&self) -> Option<super::Rate> {
+        let rate = self.ns.shear_rate()?;
+        (rate != 0.0).then_some(super::Rate::Constant(rate))
     }
 
     fn velocity(&self, x: Vec2, _t: f64) -> Vec2 {
@@ -494,7 +528,7 @@ impl Flow for SolvedFluid {
                 self.reference_centre,
                 Shape::parabolic(0.5 * height, height),
             )),
-            Kind::Couette => Some(Profile::steady(
+            Kind::Couette | Kind::LeesEdwards => Some(Profile::steady(
                 2.0 * self.u_centre / height,
                 Shape::linear(0.5 * height),
             )),
@@ -712,6 +746,7 @@ mod tests {
             filter_width: None,
             dt,
             r_max,
+            tilt: 0.0,
             table: None,
         }
     }

@@ -36,10 +36,12 @@
 
 pub mod filter;
 pub mod selfinduced;
+pub mod shear;
 pub mod spectral;
 
 use crate::boundary::Vec2;
 use serde::{Deserialize, Serialize};
+use shear::{Ghosts, RowShift};
 use spectral::{Rows, Spectral};
 
 /// The interpolation (and spreading) stencil of one point: four u nodes and four v nodes with
@@ -210,6 +212,8 @@ struct Locator {
     nx: i32,
     ny: i32,
     walls: bool,
+    /// Lees-Edwards: the offset s of the image above (in [0, L_x)) and L_y; None otherwise.
+    sheared: Option<(f64, f64)>,
 }
 
 /// How [`Locator::place`] brings a point's cell within a period each way of the grid's.
@@ -227,6 +231,9 @@ impl Locator {
     /// wrapped at the list's builds; one farther off is wrapped here), between the walls in y.
     #[inline(always)]
     fn stencil(self, x: Vec2) -> Stencil {
+        if let Some((shift, ly)) = self.sheared {
+            return self.place_sheared(x, shift, ly);
+        }
         let near = if self.walls {
             self.place::<true, { reach::CLAMP }>(x)
         } else {
@@ -258,6 +265,12 @@ impl Locator {
     /// check.
     fn stencils(self, pos: &[Vec2], out: &mut Stencils) {
         out.resize(pos.len());
+        if let Some((shift, ly)) = self.sheared {
+            for (i, x) in pos.iter().enumerate() {
+                out.set(i, &self.place_sheared(*x, shift, ly));
+            }
+            return;
+        }
         let near = self.all_near(pos);
         let mut done = 0;
         if near && self.walls {
@@ -362,6 +375,39 @@ impl Locator {
                 w[7].to_array(),
             ],
         }
+    }
+
+    /// The stencil of a point in a Lees-Edwards box (offset `shift`, height `ly`): the point is
+    /// first taken to its image in the box, (x - n s, y - n L_y) with n = floor(y / L_y) (the
+    /// peculiar field is the same there), then placed on the node rows with the rows beyond the
+    /// box ([`NavierStokes::u_nodes`]: u's rows at (j - 1/2) h for j in 0..=ny + 1; v's at j h
+    /// for j in 0..=ny). A point that is not finite is placed at the origin (the run's health
+    /// check stops on it): every node lies in the arrays.
+    fn place_sheared(self, x: Vec2, shift: f64, ly: f64) -> Stencil {
+        let Locator { inv_h, nx, ny, .. } = self;
+        let x = if x.x.is_finite() && x.y.is_finite() {
+            let n = (x.y / ly).floor();
+            Vec2::new(x.x - n * shift, x.y - n * ly)
+        } else {
+            Vec2::zeros()
+        };
+        let (mut s, _) = self.place::<false, { reach::WRAP }>(Vec2::new(x.x, 0.5 / inv_h));
+        let gy = x.y * inv_h;
+        // v: the row below (0..ny - 1) and the next (up to the row beyond, ny).
+        let jv = (gy.floor().max(0.0) as i32).min(ny - 1);
+        let tv = (gy - f64::from(jv)).clamp(0.0, 1.0);
+        // u: node row r at (r - 1/2) h.
+        let gu = gy + 0.5;
+        let ju = (gu.floor().max(0.0) as i32).min(ny);
+        let tu = (gu - f64::from(ju)).clamp(0.0, 1.0);
+        let wx = |w: [f64; 4]| (w[0] + w[2], w[1] + w[3]);
+        let ((u0, u1), (v0, v1)) = (wx(s.wu), wx(s.wv));
+        let (iu, iv) = (s.u[0] % nx as u32, s.v[0] % nx as u32);
+        s.u = [ju as u32 * nx as u32 + iu, s.u[1], nx as u32];
+        s.v = [jv as u32 * nx as u32 + iv, s.v[1], nx as u32];
+        s.wu = [u0 * (1.0 - tu), u1 * (1.0 - tu), u0 * tu, u1 * tu];
+        s.wv = [v0 * (1.0 - tv), v1 * (1.0 - tv), v0 * tv, v1 * tv];
+        s
     }
 
     /// The stencil of a point between walls (`WALLS`) or in a periodic box, and whether its
@@ -518,6 +564,30 @@ fn periodic_row(n: usize, mut f: impl FnMut(usize, usize, usize)) {
     f(n - 2, n - 1, 0);
 }
 
+/// The rows below and above row `j` of a field of `rows` rows: rows `below` and `above`, or
+/// at the first and last row the rows beyond the box when `edges` gives them (Lees-Edwards).
+#[inline(always)]
+fn edge_rows<'a>(
+    field: &'a [f64],
+    nx: usize,
+    rows: usize,
+    j: usize,
+    below: usize,
+    above: usize,
+    edges: Option<(&'a [f64], &'a [f64])>,
+) -> (&'a [f64], &'a [f64]) {
+    let (mut b, mut a) = (&field[below * nx..][..nx], &field[above * nx..][..nx]);
+    if let Some((eb, ea)) = edges {
+        if j == 0 {
+            b = eb;
+        }
+        if j + 1 == rows {
+            a = ea;
+        }
+    }
+    (b, a)
+}
+
 /// The fluid's boundary in y.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum FluidBoundary {
@@ -525,6 +595,9 @@ pub enum FluidBoundary {
     Periodic,
     /// Walls at y = 0 and y = L_y moving along x with velocities `bottom` and `top`.
     Walls { bottom: f64, top: f64 },
+    /// Lees-Edwards: shear-periodic in y with shear rate `rate` (the image above moves with
+    /// rate L_y; [`shear`]); the fields hold the peculiar velocity u - rate (y - L_y/2) e_x.
+    Sheared { rate: f64 },
 }
 
 /// The fluid's grid and physical parameters.
@@ -588,6 +661,8 @@ pub const BYTES_PER_CELL: f64 = 1024.0;
 /// Scratch arrays of a step, kept between steps.
 #[derive(Debug, Default)]
 struct Work {
+    /// The rows beyond a Lees-Edwards box.
+    ghost: Ghosts,
     corners: Vec<f64>,
     adv_u: Vec<f64>,
     adv_v: Vec<f64>,
@@ -637,6 +712,14 @@ pub struct Budget {
     pub start_momentum: f64,
     /// The walls' stress of the last step from its own field (Adams-Bashforth's history).
     pub last_walls: [f64; 2],
+    /// Lees-Edwards: the mean shear's term rate sum v' over the u nodes of the last step
+    /// (Adams-Bashforth's history; the driving is -rho h^2 times its extrapolation).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub last_production: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Budget {
@@ -666,10 +749,20 @@ pub struct NavierStokes {
     /// steps until changed).
     f_u: Vec<f64>,
     f_v: Vec<f64>,
-    /// u with the walls' velocity rows below and above (walls; empty for a periodic box): the
-    /// nodes the interpolation reads, refreshed after every change of u.
+    /// u with the walls' velocity rows below and above (walls; Lees-Edwards: the rows beyond
+    /// the box; empty for a periodic box): the nodes the interpolation reads, refreshed after
+    /// every change of u.
     #[serde(skip)]
     u_nodes: Vec<f64>,
+    /// Lees-Edwards: v with the row beyond the top (empty otherwise).
+    #[serde(skip)]
+    v_nodes: Vec<f64>,
+    /// Lees-Edwards: the offset of the image above at time 0 (the cell's tilt when the fluid
+    /// started); the offset at time t is this + rate L_y t.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub shift_origin: f64,
+    #[serde(skip)]
+    row_shift: Option<RowShift>,
     /// 1 / h.
     #[serde(skip)]
     inv_h: f64,
@@ -697,6 +790,9 @@ impl Clone for NavierStokes {
             f_u: self.f_u.clone(),
             f_v: self.f_v.clone(),
             u_nodes: self.u_nodes.clone(),
+            v_nodes: self.v_nodes.clone(),
+            shift_origin: self.shift_origin,
+            row_shift: self.row_shift.clone(),
             inv_h: self.inv_h,
             time: self.time,
             steps: self.steps,
@@ -713,6 +809,7 @@ impl PartialEq for NavierStokes {
             == (o.params, &o.u, &o.v, &o.p, &o.n_u, &o.n_v)
             && (&self.f_u, &self.f_v, self.time, self.steps) == (&o.f_u, &o.f_v, o.time, o.steps)
             && self.budget == o.budget
+            && self.shift_origin == o.shift_origin
     }
 }
 
@@ -720,10 +817,12 @@ impl NavierStokes {
     /// A fluid at rest with these parameters (nx, ny >= 3).
     pub fn new(params: FluidParams) -> NavierStokes {
         let (nx, ny) = (params.nx, params.ny);
-        let (v_rows, u_node_rows) = match params.boundary {
-            FluidBoundary::Periodic => (ny, ny),
-            FluidBoundary::Walls { .. } => (ny + 1, ny + 2),
+        let (v_rows, u_node_rows, v_node_rows) = match params.boundary {
+            FluidBoundary::Periodic => (ny, ny, ny),
+            FluidBoundary::Walls { .. } => (ny + 1, ny + 2, ny + 1),
+            FluidBoundary::Sheared { .. } => (ny, ny + 2, ny + 1),
         };
+        let sheared = matches!(params.boundary, FluidBoundary::Sheared { .. });
         let mut ns = NavierStokes {
             params,
             u: vec![0.0; nx * ny],
@@ -732,8 +831,11 @@ impl NavierStokes {
             n_u: vec![],
             n_v: vec![],
             f_u: vec![0.0; nx * u_node_rows],
-            f_v: vec![0.0; nx * v_rows],
+            f_v: vec![0.0; nx * v_node_rows],
             u_nodes: vec![],
+            v_nodes: vec![],
+            shift_origin: 0.0,
+            row_shift: sheared.then(|| RowShift::new(nx)),
             inv_h: 1.0 / params.h,
             time: 0.0,
             steps: 0,
@@ -754,8 +856,88 @@ impl NavierStokes {
     fn walls(&self) -> Option<(f64, f64)> {
         match self.params.boundary {
             FluidBoundary::Walls { bottom, top } => Some((bottom, top)),
-            FluidBoundary::Periodic => None,
+            FluidBoundary::Periodic | FluidBoundary::Sheared { .. } => None,
         }
+    }
+
+    /// The Lees-Edwards shear rate (None for walls and a periodic box).
+    pub fn shear_rate(&self) -> Option<f64> {
+        match self.params.boundary {
+            FluidBoundary::Sheared { rate } => Some(rate),
+            _ => None,
+        }
+    }
+
+    /// Whether the point-force arrays have a row below and above the field's (walls and
+    /// Lees-Edwards): the u forces of the field's rows start a row on.
+    fn ghost_rows(&self) -> bool {
+        !matches!(self.params.boundary, FluidBoundary::Periodic)
+    }
+
+    /// The mean shear's velocity at height y, rate (y - L_y / 2) (zero but under Lees-Edwards).
+    pub fn mean_shear(&self, y: f64) -> f64 {
+        match self.params.boundary {
+            FluidBoundary::Sheared { rate } => {
+                rate * (y - 0.5 * self.params.ny as f64 * self.params.h)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The Lees-Edwards offset at time t as a fraction of the width, in [0, 1).
+    fn shift_at(&self, t: f64) -> f64 {
+        let Some(rate) = self.shear_rate() else {
+            return 0.0;
+        };
+        let (lx, ly) = self.size();
+        let f = ((self.shift_origin + rate * ly * t) / lx).rem_euclid(1.0);
+        if f < 1.0 { f } else { 0.0 }
+    }
+
+    /// The Lees-Edwards offset now, in [0, L_x) (zero without the boundary).
+    pub fn offset(&self) -> f64 {
+        self.shift_at(self.time) * self.size().0
+    }
+
+    /// Set the Lees-Edwards offset at the fluid's present time to `tilt` (the cell's).
+    pub fn set_shift(&mut self, tilt: f64) {
+        if let Some(rate) = self.shear_rate() {
+            self.shift_origin = tilt - rate * self.size().1 * self.time;
+            self.refresh_nodes();
+        }
+    }
+
+    /// Shift a row by `fraction` of the width (Lees-Edwards).
+    fn shift_row(&self, src: &[f64], fraction: f64, out: &mut [f64]) {
+        self.row_shift
+            .as_ref()
+            .expect("a Lees-Edwards fluid")
+            .shift(src, fraction, out);
+    }
+
+    /// The rows beyond the box of the fields (u, v) at offset `f` (a fraction of the width):
+    /// u's and v's last rows shifted by +s (below the box) and first rows by -s (above).
+    fn edges(&self, u: &[f64], v: &[f64], f: f64, g: &mut Ghosts) {
+        let (nx, ny) = (self.params.nx, self.params.ny);
+        let rows = [
+            &u[(ny - 1) * nx..][..nx],
+            &u[..nx],
+            &v[(ny - 1) * nx..][..nx],
+            &v[..nx],
+        ];
+        let same = |(kf, kr): &(f64, Vec<f64>)| {
+            *kf == f
+                && kr.len() == 4 * nx
+                && (rows.iter().enumerate()).all(|(k, r)| kr[k * nx..][..nx] == **r)
+        };
+        if g.key.as_ref().is_some_and(same) {
+            return;
+        }
+        g.key = Some((f, rows.concat()));
+        g.resize(nx);
+        let s = self.row_shift.as_ref().expect("a Lees-Edwards fluid");
+        s.shift_pair(rows[0], -f, rows[1], f, &mut g.u_below, &mut g.u_above);
+        s.shift_pair(rows[2], -f, rows[3], f, &mut g.v_below, &mut g.v_above);
     }
 
     /// Rows of v.
@@ -767,7 +949,8 @@ impl NavierStokes {
     pub fn set_profile(&mut self, u: impl Fn(f64) -> f64) {
         let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
         for j in 0..ny {
-            let uj = u((j as f64 + 0.5) * h);
+            let y = (j as f64 + 0.5) * h;
+            let uj = u(y) - self.mean_shear(y);
             self.u[j * nx..(j + 1) * nx].fill(uj);
         }
         self.v.fill(0.0);
@@ -842,6 +1025,11 @@ impl NavierStokes {
         {
             return Err("the checkpoint's fluid holds a non-finite value".into());
         }
+        if !saved.shift_origin.is_finite() {
+            return Err(
+                "the checkpoint's fluid has a Lees-Edwards offset that is not finite".into(),
+            );
+        }
         let (solvers, work) = (self.solvers.take(), std::mem::take(&mut self.work));
         *self = NavierStokes {
             solvers,
@@ -858,14 +1046,33 @@ impl NavierStokes {
         let nx = self.params.nx;
         self.inv_h = 1.0 / self.params.h;
         self.u_nodes.clear();
+        self.v_nodes.clear();
         if let Some((bottom, top)) = self.walls() {
             self.u_nodes.extend(std::iter::repeat_n(bottom, nx));
             self.u_nodes.extend_from_slice(&self.u);
             self.u_nodes.extend(std::iter::repeat_n(top, nx));
         }
+        if self.shear_rate().is_some() {
+            if self.row_shift.is_none() {
+                self.row_shift = Some(RowShift::new(nx));
+            }
+            let mut g = std::mem::take(&mut self.work.ghost);
+            self.edges(&self.u, &self.v, self.shift_at(self.time), &mut g);
+            let mut u_nodes = std::mem::take(&mut self.u_nodes);
+            u_nodes.extend_from_slice(&g.u_below);
+            u_nodes.extend_from_slice(&self.u);
+            u_nodes.extend_from_slice(&g.u_above);
+            self.u_nodes = u_nodes;
+            let mut v_nodes = std::mem::take(&mut self.v_nodes);
+            v_nodes.extend_from_slice(&self.v);
+            v_nodes.extend_from_slice(&g.v_above);
+            self.v_nodes = v_nodes;
+            self.work.ghost = g;
+        }
     }
 
-    /// The u nodes the interpolation reads: u between rows of the walls' velocity (walls), or u.
+    /// The u nodes the interpolation reads: u between rows of the walls' velocity (walls),
+    /// between the rows beyond the box (Lees-Edwards: the peculiar velocity), or u.
     pub fn u_nodes(&self) -> &[f64] {
         if self.u_nodes.is_empty() {
             &self.u
@@ -874,12 +1081,23 @@ impl NavierStokes {
         }
     }
 
-    /// Set the velocity field from u(x, y) at every face.
+    /// The v nodes the interpolation reads: v, with the row beyond the top under Lees-Edwards.
+    pub fn v_nodes(&self) -> &[f64] {
+        if self.v_nodes.is_empty() {
+            &self.v
+        } else {
+            &self.v_nodes
+        }
+    }
+
+    /// Set the velocity field from u(x, y) at every face (the lab frame's: under Lees-Edwards
+    /// the fields take u less the mean shear).
     pub fn set_field(&mut self, f: impl Fn(Vec2) -> Vec2) {
         let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
         for j in 0..ny {
+            let y = (j as f64 + 0.5) * h;
             for i in 0..nx {
-                self.u[j * nx + i] = f(Vec2::new(i as f64 * h, (j as f64 + 0.5) * h)).x;
+                self.u[j * nx + i] = f(Vec2::new(i as f64 * h, y)).x - self.mean_shear(y);
             }
         }
         let walls = self.walls().is_some();
@@ -900,7 +1118,16 @@ impl NavierStokes {
     /// The largest |u| dt / h and |v| dt / h of the field: the advective CFL number.
     pub fn cfl(&self, dt: f64) -> f64 {
         let m = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        m(&self.u).max(m(&self.v)) * dt / self.params.h
+        let u = match self.shear_rate() {
+            None => m(&self.u),
+            Some(_) => (self.u.chunks(self.params.nx).enumerate())
+                .map(|(j, r)| {
+                    let s = self.mean_shear((j as f64 + 0.5) * self.params.h);
+                    r.iter().fold(0.0f64, |m, x| m.max((x + s).abs()))
+                })
+                .fold(0.0, f64::max),
+        };
+        u.max(m(&self.v)) * dt / self.params.h
     }
 
     /// The interpolation stencil of a point (bilinear in the staggered grid; see [`Stencil`]).
@@ -919,13 +1146,16 @@ impl NavierStokes {
             nx: p.nx as i32,
             ny: p.ny as i32,
             walls: self.walls().is_some(),
+            sheared: self
+                .shear_rate()
+                .map(|_| (self.shift_at(self.time) * self.size().0, self.size().1)),
         }
     }
 
     /// The fluid velocity of a stencil's point.
     #[inline(always)]
     pub fn velocity_of(&self, s: &Stencil) -> Vec2 {
-        let (u, v) = (self.u_nodes(), &self.v[..]);
+        let (u, v) = (self.u_nodes(), self.v_nodes());
         Vec2::new(
             Stencil::interpolate(Stencil::nodes(s.u), s.wu, |k| u[k]),
             Stencil::interpolate(Stencil::nodes(s.v), s.wv, |k| v[k]),
@@ -933,9 +1163,14 @@ impl NavierStokes {
     }
 
     /// The fluid velocity at `x`, interpolated bilinearly from the u and v nodes (the walls'
-    /// nodes with the walls' values).
+    /// nodes with the walls' values; Lees-Edwards: the peculiar velocity at the point's image
+    /// in the box, plus the mean shear at `x`).
     pub fn velocity_at(&self, x: Vec2) -> Vec2 {
-        self.velocity_of(&self.stencil(x))
+        let mut u = self.velocity_of(&self.stencil(x));
+        if self.shear_rate().is_some() {
+            u.x += self.mean_shear(x.y);
+        }
+        u
     }
 
     /// Forget the point forces.
@@ -980,10 +1215,12 @@ impl NavierStokes {
         // every node it places lies in the node and force arrays, for any position, NaN and
         // infinities included: the cell index is wrapped into 0..nx (clamped or wrapped first
         // when it lies beyond a period, `Locator::place`), the row into the rows of u's nodes
-        // (0..=ny + 1 between walls, 0..ny periodic) and of v (0..=ny, 0..ny), and the offsets
-        // lead to the neighbouring column and row, wrapped; `forces` has the node arrays'
-        // lengths (above). Checked in debug builds and by `batch_drag_is_point_by_point`.
-        let (u_nodes, v_nodes) = (self.u_nodes(), &self.v[..]);
+        // (0..=ny + 1 between walls and under Lees-Edwards, 0..ny periodic) and of v (0..=ny,
+        // 0..ny), and the offsets lead to the neighbouring column and row, wrapped (under
+        // Lees-Edwards the lower row clamped to ny for u and ny - 1 for v, the image found
+        // first, `Locator::place_sheared`); `forces` has the node arrays' lengths (above).
+        // Checked in debug builds and by `batch_drag_is_point_by_point`.
+        let (u_nodes, v_nodes) = (self.u_nodes(), self.v_nodes());
         let (f_u, f_v) = (&mut forces.u[..], &mut forces.v[..]);
         let st = &forces.stencils;
         if cfg!(debug_assertions) {
@@ -1000,6 +1237,14 @@ impl NavierStokes {
         if let Some(c) = correction {
             sv.resize(pos.len(), Vec2::zeros());
             st.for_each(|i, (ku, wu, kv, wv)| sv[i] = c.velocity(i, ku, wu, kv, wv));
+        }
+        // Lees-Edwards: the nodes hold the peculiar velocity; the mean shear at the disk is
+        // added as minus a velocity removed.
+        if self.shear_rate().is_some() {
+            sv.resize(pos.len(), Vec2::zeros());
+            for (o, x) in sv.iter_mut().zip(pos) {
+                o.x -= self.mean_shear(x.y);
+            }
         }
         let sv = &forces.self_velocity;
         // The interpolation and the drag of whole blocks in f64x4 lanes (each lane the scalar's
@@ -1085,17 +1330,38 @@ impl NavierStokes {
     /// walls' velocity, v's rows on the walls, which the fluid does not take) to the interior
     /// node of their column: the forces the fluid takes then sum to the forces spread, next to
     /// the walls too (momentum kept exactly). Nothing to do in a periodic box.
+    /// Lees-Edwards: the shares on the rows beyond the box go to the rows they are images of,
+    /// by the transpose of the shift that made the rows beyond (the opposite shift): the
+    /// forces the fluid takes then sum to the forces spread.
     pub fn fold_wall_shares(&self, f_u: &mut [f64], f_v: &mut [f64]) {
         if self.walls().is_some() {
             fold_wall_rows(self.params.nx, self.params.ny, f_u, f_v);
+        }
+        if self.shear_rate().is_some() {
+            let (nx, ny) = (self.params.nx, self.params.ny);
+            let f = self.shift_at(self.time);
+            let mut row = vec![0.0; nx];
+            // (ghost row, the row it folds into, the shift): u's below into the last field
+            // row, u's above into the first, v's above into the first.
+            let mut fold = |a: &mut [f64], ghost: usize, inner: usize, by: f64| {
+                let g = a[ghost * nx..][..nx].to_vec();
+                a[ghost * nx..][..nx].fill(0.0);
+                self.shift_row(&g, by, &mut row);
+                for (x, r) in a[inner * nx..][..nx].iter_mut().zip(&row) {
+                    *x += r;
+                }
+            };
+            fold(f_u, 0, ny, f);
+            fold(f_u, ny + 1, 1, -f);
+            fold(f_v, ny, 0, -f);
         }
     }
 
     /// [`fold_wall_shares`](Self::fold_wall_shares) of the fluid's own point forces.
     pub fn fold_own_wall_shares(&mut self) {
-        if self.walls().is_some() {
-            fold_wall_rows(self.params.nx, self.params.ny, &mut self.f_u, &mut self.f_v);
-        }
+        let (mut f_u, mut f_v) = (std::mem::take(&mut self.f_u), std::mem::take(&mut self.f_v));
+        self.fold_wall_shares(&mut f_u, &mut f_v);
+        (self.f_u, self.f_v) = (f_u, f_v);
     }
 
     /// Exchange the fluid's point forces with `forces` (of the same layout, as
@@ -1125,7 +1391,8 @@ impl NavierStokes {
         )
     }
 
-    /// The fluid's momentum, rho h^2 sum u (x) and sum v (y).
+    /// The fluid's momentum, rho h^2 sum u (x) and sum v (y) (Lees-Edwards: the peculiar
+    /// momentum, u less the mean shear).
     pub fn momentum(&self) -> Vec2 {
         let area = self.params.h * self.params.h * self.params.density;
         Vec2::new(
@@ -1134,30 +1401,50 @@ impl NavierStokes {
         )
     }
 
-    /// u averaged along x in each row (at y = (j + 1/2) h).
+    /// u averaged along x in each row (at y = (j + 1/2) h; Lees-Edwards: with the mean
+    /// shear).
     pub fn mean_profile(&self) -> Vec<f64> {
         let nx = self.params.nx;
-        self.u
-            .chunks(nx)
-            .map(|r| r.iter().sum::<f64>() / nx as f64)
-            .collect()
+        let m = self.u.chunks(nx).map(|r| r.iter().sum::<f64>() / nx as f64);
+        match self.shear_rate() {
+            None => m.collect(),
+            Some(_) => (m.enumerate())
+                .map(|(j, u)| u + self.mean_shear((j as f64 + 0.5) * self.params.h))
+                .collect(),
+        }
     }
 
     /// The largest |div u| of the cells times h (a velocity: divided by the velocity scale U
     /// it is the divergence in units of U/h).
     pub fn divergence_max(&self) -> f64 {
         let mut d = vec![0.0; self.params.nx * self.params.ny];
-        self.divergence(&self.u, &self.v, &mut d);
+        let above = self.v_above(&self.v, self.shift_at(self.time));
+        self.divergence(&self.u, &self.v, above.as_deref(), &mut d);
         d.iter().fold(0.0f64, |m, x| m.max(x.abs()))
     }
 
-    /// The divergence of (u, v) at every cell, div * h.
-    fn divergence(&self, u: &[f64], v: &[f64], out: &mut [f64]) {
+    /// Lees-Edwards: v's first row shifted to the row beyond the top at offset `f` (None
+    /// otherwise).
+    fn v_above(&self, v: &[f64], f: f64) -> Option<Vec<f64>> {
+        self.shear_rate().map(|_| {
+            let mut a = vec![0.0; self.params.nx];
+            self.shift_row(&v[..self.params.nx], f, &mut a);
+            a
+        })
+    }
+
+    /// The divergence of (u, v) at every cell, div * h (`above`: Lees-Edwards, the v row
+    /// beyond the top).
+    fn divergence(&self, u: &[f64], v: &[f64], above: Option<&[f64]>, out: &mut [f64]) {
         let (nx, ny) = (self.params.nx, self.params.ny);
         let vr = v.len() / nx;
         for j in 0..ny {
             let jn = if j + 1 == vr { 0 } else { j + 1 };
-            let (ur, vr0, vr1) = (&u[j * nx..][..nx], &v[j * nx..][..nx], &v[jn * nx..][..nx]);
+            let (ur, vr0) = (&u[j * nx..][..nx], &v[j * nx..][..nx]);
+            let vr1 = match above {
+                Some(a) if j + 1 == ny => a,
+                _ => &v[jn * nx..][..nx],
+            };
             let o = &mut out[j * nx..][..nx];
             periodic_row(nx, |_, i, ip| o[i] = (ur[ip] - ur[i]) + (vr1[i] - vr0[i]));
         }
@@ -1172,6 +1459,8 @@ impl NavierStokes {
         let inv_h = 1.0 / h;
         // uv at the corners (i h, j h), j in 0..=ny (zero on walls, where v = 0; periodic: row
         // ny is row 0).
+        let sheared = self.shear_rate().map(|_| self.shift_at(self.time));
+        let g = &w.ghost;
         let corners = &mut w.corners;
         corners.resize((ny + 1) * nx, 0.0);
         for j in 0..=ny {
@@ -1180,16 +1469,41 @@ impl NavierStokes {
                 row.fill(0.0);
                 continue;
             }
+            if sheared.is_some() && j == ny {
+                // The flux through the top is the bottom's, shifted (below).
+                continue;
+            }
             let (js, jc) = if j == 0 { (ny - 1, 0) } else { (j - 1, j % ny) };
             let jv = if j == vr { 0 } else { j };
             let (us, un, vv) = (
-                &u[js * nx..][..nx],
+                match sheared {
+                    Some(_) if j == 0 => &g.u_below[..],
+                    _ => &u[js * nx..][..nx],
+                },
                 &u[jc * nx..][..nx],
                 &v[jv * nx..][..nx],
             );
             periodic_row(nx, |im, i, _| {
                 row[i] = 0.25 * (us[i] + un[i]) * (vv[im] + vv[i]);
             });
+        }
+        // Lees-Edwards: the y fluxes through the boundary computed once and shifted, so that
+        // what leaves through the top enters through the bottom: uv at the top's corners, and
+        // v^2 at the centres below the first row (from those above the last).
+        let mut south = None;
+        if let Some(f) = sheared {
+            let (first, top) = corners.split_at_mut(ny * nx);
+            let (last, above) = (&v[(ny - 1) * nx..][..nx], &g.v_above);
+            let flux: Vec<f64> = (0..nx)
+                .map(|i| {
+                    let c = 0.5 * (last[i] + above[i]);
+                    c * c
+                })
+                .collect();
+            let mut below = vec![0.0; nx];
+            let s = self.row_shift.as_ref().expect("a Lees-Edwards fluid");
+            s.shift_pair(&first[..nx], f, &flux, -f, &mut top[..nx], &mut below);
+            south = Some(below);
         }
         for j in 0..ny {
             let (ur, c0, c1) = (
@@ -1213,7 +1527,18 @@ impl NavierStokes {
             let js = if j == 0 { vr - 1 } else { j - 1 };
             let jn = if j + 1 == vr { 0 } else { j + 1 };
             let (vs, vc, vn) = (&v[js * nx..][..nx], &v[j * nx..][..nx], &v[jn * nx..][..nx]);
+            let vn = match sheared {
+                Some(_) if j + 1 == ny => &g.v_above[..],
+                _ => vn,
+            };
             let c = &corners[j * nx..][..nx];
+            if let (Some(fs), 0) = (&south, j) {
+                periodic_row(nx, |_, i, ip| {
+                    let vc_n = 0.5 * (vc[i] + vn[i]);
+                    o[i] = ((c[ip] - c[i]) + (vc_n * vc_n - fs[i])) * inv_h;
+                });
+                continue;
+            }
             periodic_row(nx, |_, i, ip| {
                 let vc_n = 0.5 * (vc[i] + vn[i]);
                 let vc_s = 0.5 * (vs[i] + vc[i]);
@@ -1222,8 +1547,63 @@ impl NavierStokes {
         }
     }
 
-    /// The Laplacian of u at its nodes, with the walls' values by quadratic extrapolation.
-    fn laplacian_u(&self, u: &[f64], out: &mut [f64]) {
+    /// Lees-Edwards: the mean shear's terms of the peculiar field joined to the advection,
+    /// U du'/dx + rate v' (x) and U dv'/dx (y), U = rate (y - L_y / 2) at each row, central
+    /// differences, v' at a u node the mean of its four neighbours (the row above the last from
+    /// the rows beyond, `w.ghost`); returns rate times the sum of v' over the u nodes (the
+    /// term's sum, the budget's driving).
+    fn mean_shear_terms(&self, u: &[f64], v: &[f64], w: &mut Work) -> f64 {
+        let Some(rate) = self.shear_rate() else {
+            return 0.0;
+        };
+        let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
+        let half_inv_h = 0.5 / h;
+        let mut production = 0.0;
+        for j in 0..ny {
+            let shear = self.mean_shear((j as f64 + 0.5) * h);
+            let (ur, vb) = (&u[j * nx..][..nx], &v[j * nx..][..nx]);
+            let va = if j + 1 == ny {
+                &w.ghost.v_above[..]
+            } else {
+                &v[(j + 1) * nx..][..nx]
+            };
+            let o = &mut w.adv_u[j * nx..][..nx];
+            periodic_row(nx, |im, i, ip| {
+                let vm = 0.25 * ((vb[im] + vb[i]) + (va[im] + va[i]));
+                o[i] += shear * (ur[ip] - ur[im]) * half_inv_h + rate * vm;
+            });
+        }
+        // The term's sum: over the u nodes the means of v count each v node once, the rows
+        // beyond the top for the first (the same sum, to rounding): (S_0 + S_ny) / 2 + S_1 +
+        // ... + S_(ny-1) with S_j the row sums (in lanes: a sum of the terms in their order
+        // is a chain of dependent additions).
+        let ones = [1.0; 4];
+        let row_sum = |r: &[f64]| {
+            let (c, rest) = (r.chunks_exact(4), r.chunks_exact(4).remainder());
+            let mut lanes = [0.0; 4];
+            for c in c {
+                for l in 0..4 {
+                    lanes[l] += c[l] * ones[l];
+                }
+            }
+            (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest.iter().sum::<f64>()
+        };
+        let inner: f64 = (1..ny).map(|j| row_sum(&v[j * nx..][..nx])).sum();
+        production += rate * (inner + 0.5 * (row_sum(&v[..nx]) + row_sum(&w.ghost.v_above)));
+        for j in 0..ny {
+            let shear = self.mean_shear(j as f64 * h);
+            let vr = &v[j * nx..][..nx];
+            let o = &mut w.adv_v[j * nx..][..nx];
+            periodic_row(nx, |im, i, ip| {
+                o[i] += shear * (vr[ip] - vr[im]) * half_inv_h
+            });
+        }
+        production
+    }
+
+    /// The Laplacian of u at its nodes, with the walls' values by quadratic extrapolation
+    /// (`edges`: Lees-Edwards, the rows beyond the box, below and above).
+    fn laplacian_u(&self, u: &[f64], edges: Option<(&[f64], &[f64])>, out: &mut [f64]) {
         let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
         let inv_h2 = 1.0 / (h * h);
         let walls = self.walls();
@@ -1243,7 +1623,7 @@ impl NavierStokes {
                 Some((_, top)) if j == ny - 1 => (4.0 / 3.0, ny - 2, -4.0, 0.0, 0, 8.0 / 3.0 * top),
                 Some(_) => (1.0, j - 1, -2.0, 1.0, j + 1, 0.0),
             };
-            let (b, a) = (&u[below * nx..][..nx], &u[above * nx..][..nx]);
+            let (b, a) = edge_rows(u, nx, ny, j, below, above, edges);
             periodic_row(nx, |im, i, ip| {
                 let lx = c[ip] - 2.0 * c[i] + c[im];
                 let ly = wa * a[i] + wc * c[i] + wb * b[i] + k;
@@ -1252,8 +1632,8 @@ impl NavierStokes {
         }
     }
 
-    /// The Laplacian of v at its nodes (zero on the walls' rows).
-    fn laplacian_v(&self, v: &[f64], out: &mut [f64]) {
+    /// The Laplacian of v at its nodes (zero on the walls' rows; `edges` as for u).
+    fn laplacian_v(&self, v: &[f64], edges: Option<(&[f64], &[f64])>, out: &mut [f64]) {
         let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
         let inv_h2 = 1.0 / (h * h);
         let vr = v.len() / nx;
@@ -1268,7 +1648,8 @@ impl NavierStokes {
                 if j == 0 { vr - 1 } else { j - 1 },
                 if j + 1 == vr { 0 } else { j + 1 },
             );
-            let (c, b, a) = (&v[j * nx..][..nx], &v[js * nx..][..nx], &v[jn * nx..][..nx]);
+            let c = &v[j * nx..][..nx];
+            let (b, a) = edge_rows(v, nx, vr, j, js, jn, edges);
             periodic_row(nx, |im, i, ip| {
                 let lx = c[ip] - 2.0 * c[i] + c[im];
                 let ly = a[i] - 2.0 * c[i] + b[i];
@@ -1277,8 +1658,8 @@ impl NavierStokes {
         }
     }
 
-    /// The Neumann (walls) or periodic Laplacian of a cell field.
-    fn laplacian_p(&self, p: &[f64], out: &mut [f64]) {
+    /// The Neumann (walls) or periodic Laplacian of a cell field (`edges` as for u).
+    fn laplacian_p(&self, p: &[f64], edges: Option<(&[f64], &[f64])>, out: &mut [f64]) {
         let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
         let inv_h2 = 1.0 / (h * h);
         let walls = self.walls().is_some();
@@ -1301,7 +1682,7 @@ impl NavierStokes {
                     if j + 1 == ny { 0 } else { j + 1 },
                 )
             };
-            let (rb, ra) = (&p[b * nx..][..nx], &p[a * nx..][..nx]);
+            let (rb, ra) = edge_rows(p, nx, ny, j, b, a, edges);
             periodic_row(nx, |im, i, ip| {
                 let lx = c[ip] - 2.0 * c[i] + c[im];
                 let ly = wa * (ra[i] - c[i]) + wb * (rb[i] - c[i]);
@@ -1317,6 +1698,9 @@ impl NavierStokes {
             let beta = -0.5 * nu * dt;
             let (bc_u, bc_v, bc_p, v_rows) = match p.boundary {
                 FluidBoundary::Periodic => (Rows::Periodic, Rows::Periodic, Rows::Periodic, p.ny),
+                FluidBoundary::Sheared { .. } => {
+                    (Rows::Sheared, Rows::Sheared, Rows::ShearedPoisson, p.ny)
+                }
                 FluidBoundary::Walls { .. } => {
                     (Rows::WallRows, Rows::WallNodes, Rows::Neumann, p.ny - 1)
                 }
@@ -1350,9 +1734,29 @@ impl NavierStokes {
         ] {
             buf.resize(len, 0.0);
         }
+        // Lees-Edwards: the offset at the step's start, middle and end, and the rows beyond
+        // the box at its start.
+        let sheared = self.shear_rate().is_some();
+        let (f_start, f_mid, f_end) = (
+            self.shift_at(self.time),
+            self.shift_at(self.time + 0.5 * dt),
+            self.shift_at(self.time + dt),
+        );
+        if sheared {
+            self.edges(&self.u, &self.v, f_start, &mut w.ghost);
+        }
         self.advection(&self.u, &self.v, &mut w);
-        self.laplacian_u(&self.u, &mut w.lap_u);
-        self.laplacian_v(&self.v, &mut w.lap_v);
+        let production = self.mean_shear_terms(&self.u, &self.v, &mut w);
+        let g = &w.ghost;
+        let (eu, ev) = match sheared {
+            true => (
+                Some((&g.u_below[..], &g.u_above[..])),
+                Some((&g.v_below[..], &g.v_above[..])),
+            ),
+            false => (None, None),
+        };
+        self.laplacian_u(&self.u, eu, &mut w.lap_u);
+        self.laplacian_v(&self.v, ev, &mut w.lap_v);
         let explicit = p.viscous == ViscousScheme::Explicit;
         if explicit {
             // N = advection - nu lap: the viscous term joins the Adams-Bashforth terms.
@@ -1365,6 +1769,22 @@ impl NavierStokes {
             self.n_u = w.adv_u.clone();
             self.n_v = w.adv_v.clone();
         }
+        // The mean shear's term as Adams-Bashforth 2 applies it (the first step: its own).
+        let production = sheared.then(|| {
+            let last = match first_step {
+                true => production,
+                false => self.budget.last_production,
+            };
+            (1.5 * production - 0.5 * last, production)
+        });
+        if sheared {
+            // The pressure's row below the box, at the middle of the step.
+            let (nx, ny) = (p.nx, p.ny);
+            let mut below = std::mem::take(&mut w.ghost.a);
+            below.resize(nx, 0.0);
+            self.shift_row(&self.p[(ny - 1) * nx..][..nx], -f_mid, &mut below);
+            w.ghost.a = below;
+        }
         // The predictor's right-hand sides: u^n + dt (-AB2 N - grad p / rho + nu/2 lap u^n +
         // f / rho), and the implicit half's wall terms (Crank-Nicolson; explicit: neither, the
         // viscous term being in N).
@@ -1374,6 +1794,12 @@ impl NavierStokes {
         let (v_first, v_last) = self.predict_v(&mut w, dt, half_nu);
         std::mem::swap(&mut self.n_u, &mut w.adv_u);
         std::mem::swap(&mut self.n_v, &mut w.adv_v);
+        if sheared {
+            let s = self.solvers(dt);
+            for s in [&mut s.helm_u, &mut s.helm_v, &mut s.poisson] {
+                s.set_shift(f_end);
+            }
+        }
         if !explicit {
             let s = self.solvers(dt);
             s.helm_u.solve(&mut w.ru);
@@ -1394,16 +1820,16 @@ impl NavierStokes {
                 [0, 1].map(|k| 0.5 * (walls_now[k] + predicted[k]))
             }
         };
-        self.book(dt, walls_now, walls_applied);
+        self.book(dt, walls_now, walls_applied, production);
         // u* = ru, v* = vs (wall rows zero).
         w.vs.fill(0.0);
         w.vs[v_first * nx..(v_last + 1) * nx].copy_from_slice(&w.rv);
-        self.project(&mut w, dt);
-        self.update_pressure(&mut w, dt);
+        self.project(&mut w, dt, f_end);
+        self.update_pressure(&mut w, dt, f_end);
         self.work = w;
-        self.refresh_nodes();
         self.time += dt;
         self.steps += 1;
+        self.refresh_nodes();
     }
 
     /// The predictor's right-hand sides of u into `w.ru` (see [`step`](Self::step)); `half_nu`
@@ -1415,7 +1841,7 @@ impl NavierStokes {
         let walls = self.walls();
         let wall_term = half_nu * dt * 8.0 / 3.0 / (h * h);
         // The u forces' rows: after the bottom wall's node row between walls.
-        let f_off = if walls.is_some() { nx } else { 0 };
+        let f_off = if self.ghost_rows() { nx } else { 0 };
         for j in 0..ny {
             let wall_u = match walls {
                 Some((bottom, _)) if j == 0 => wall_term * bottom,
@@ -1461,10 +1887,17 @@ impl NavierStokes {
             (0, vr - 1)
         };
         w.rv.resize((v_last + 1 - v_first) * nx, 0.0);
+        let sheared = self.shear_rate().is_some();
         for j in v_first..=v_last {
             let (jc, jm) = (j % ny, if j == 0 { ny - 1 } else { j - 1 });
             let r = j * nx..(j + 1) * nx;
             let (pc, pm) = (&self.p[jc * nx..][..nx], &self.p[jm * nx..][..nx]);
+            // Lees-Edwards: the row below the box, shifted (`w.ghost.a`, set by the step).
+            let pm = if sheared && j == 0 {
+                &w.ghost.a[..]
+            } else {
+                pm
+            };
             let (adv, old, f) = (
                 &w.adv_v[r.clone()],
                 &self.n_v[r.clone()],
@@ -1484,17 +1917,23 @@ impl NavierStokes {
 
     /// The projection: lap phi = div u* / dt, then u = u* - dt grad phi (u* in `w.ru`, v*
     /// in `w.vs`).
-    fn project(&mut self, w: &mut Work, dt: f64) {
+    fn project(&mut self, w: &mut Work, dt: f64, f_end: f64) {
         let (nx, ny, h) = (self.params.nx, self.params.ny, self.params.h);
         let inv_h = 1.0 / h;
         let (walls, vr) = (self.walls(), self.v_rows());
-        // Projection: lap phi = div u* / dt.
-        self.divergence(&w.ru, &w.vs, &mut w.phi);
+        // Projection: lap phi = div u* / dt (Lees-Edwards: with the shift at the step's end).
+        let above = self.v_above(&w.vs, f_end);
+        self.divergence(&w.ru, &w.vs, above.as_deref(), &mut w.phi);
         let scale = 1.0 / (h * dt);
         w.phi.iter_mut().for_each(|x| *x *= scale);
         self.solvers(dt).poisson.solve(&mut w.phi);
         let g = dt * inv_h;
         let phi = &w.phi;
+        let phi_below = self.shear_rate().map(|_| {
+            let mut b = vec![0.0; nx];
+            self.shift_row(&phi[(ny - 1) * nx..][..nx], -f_end, &mut b);
+            b
+        });
         for j in 0..ny {
             let (ph, us) = (&phi[j * nx..][..nx], &w.ru[j * nx..][..nx]);
             let u = &mut self.u[j * nx..][..nx];
@@ -1510,7 +1949,10 @@ impl NavierStokes {
             let (vs, pc, pm) = (
                 &w.vs[j * nx..][..nx],
                 &phi[jc * nx..][..nx],
-                &phi[jm * nx..][..nx],
+                match (&phi_below, j) {
+                    (Some(b), 0) => &b[..],
+                    _ => &phi[jm * nx..][..nx],
+                },
             );
             for i in 0..nx {
                 row[i] = vs[i] - g * (pc[i] - pm[i]);
@@ -1520,13 +1962,24 @@ impl NavierStokes {
 
     /// Book a step of `dt` in the budget: the body force over the box, the walls' stress
     /// applied (`walls`; `walls_now` from the step's own field, for the next step's history)
-    /// and the point forces (the u nodes between the walls).
-    fn book(&mut self, dt: f64, walls_now: [f64; 2], walls: [f64; 2]) {
+    /// and the point forces (the u nodes between the walls); Lees-Edwards: the mean shear's
+    /// term as applied and as computed this step (`production`, sum over the u nodes).
+    fn book(
+        &mut self,
+        dt: f64,
+        walls_now: [f64; 2],
+        walls: [f64; 2],
+        production: Option<(f64, f64)>,
+    ) {
         let p = self.params;
         let area = p.h * p.h;
-        let off = if self.walls().is_some() { p.nx } else { 0 };
+        let off = if self.ghost_rows() { p.nx } else { 0 };
         let points = self.f_u[off..off + p.nx * p.ny].iter().sum::<f64>() * area;
-        let driving = p.body_force[0] * area * (p.nx * p.ny) as f64;
+        let mut driving = p.body_force[0] * area * (p.nx * p.ny) as f64;
+        if let Some((applied, now)) = production {
+            driving -= p.density * area * applied;
+            self.budget.last_production = now;
+        }
         let b = &mut self.budget;
         (b.driving, b.walls, b.points, b.last_walls) = (driving, walls, points, walls_now);
         b.impulse_driving += dt * driving;
@@ -1536,7 +1989,7 @@ impl NavierStokes {
     }
 
     /// The pressure after the projection's phi (in `w.phi`).
-    fn update_pressure(&mut self, w: &mut Work, dt: f64) {
+    fn update_pressure(&mut self, w: &mut Work, dt: f64, f_end: f64) {
         let p = self.params;
         let nu = p.viscosity / p.density;
         let explicit = p.viscous == ViscousScheme::Explicit;
@@ -1547,7 +2000,15 @@ impl NavierStokes {
                 *p_ += p.density * ph;
             }
         } else {
-            self.laplacian_p(&w.phi, &mut w.lap_phi);
+            let (nx, ny) = (p.nx, p.ny);
+            let edges = self.shear_rate().map(|_| {
+                let (mut b, mut a) = (vec![0.0; nx], vec![0.0; nx]);
+                self.shift_row(&w.phi[(ny - 1) * nx..][..nx], -f_end, &mut b);
+                self.shift_row(&w.phi[..nx], f_end, &mut a);
+                (b, a)
+            });
+            let edges = edges.as_ref().map(|(b, a)| (&b[..], &a[..]));
+            self.laplacian_p(&w.phi, edges, &mut w.lap_phi);
             for ((p_, ph), l) in self.p.iter_mut().zip(&w.phi).zip(&w.lap_phi) {
                 *p_ += p.density * (ph - 0.5 * nu * dt * l);
             }

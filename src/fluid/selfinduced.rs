@@ -394,7 +394,7 @@ impl Tables {
             + 2.0;
         let rows = match params.boundary {
             FluidBoundary::Walls { .. } => ny.max(1.0),
-            FluidBoundary::Periodic => 2.0,
+            FluidBoundary::Periodic | FluidBoundary::Sheared { .. } => 2.0,
         };
         nx * ny * steps * rows
     }

@@ -27,6 +27,18 @@ pub enum Rows {
     /// Rows of nodes strictly between walls at whose nodes the variable is zero (the y
     /// velocity): the plain second difference with zero ends.
     WallNodes,
+    /// Shear-periodic rows (Lees-Edwards): the row above the last is the first shifted by the
+    /// offset s along x, x_rows(x) = x_0(x - s), and the row below the first the last shifted
+    /// back; in the wavenumber domain x_rows = e^(i theta_k) x_0 with theta_k = -2 pi k s / L_x
+    /// ([`Spectral::set_shift`]). The Nyquist mode of an even width, which a shift cannot move
+    /// on the grid, is scaled by cos theta instead (the real part of the phase, as
+    /// [`crate::fluid::shear::RowShift`] shifts rows).
+    Sheared,
+    /// [`Sheared`](Rows::Sheared) rows of cell centres for the projection's Poisson equation,
+    /// whose operator is the divergence of the gradient with the shift applied once to the
+    /// gradient's row on the boundary and once to the divergence's: the same as `Sheared` for
+    /// every mode but the Nyquist mode, whose last row's diagonal is -(1 + cos^2 theta).
+    ShearedPoisson,
 }
 
 /// The y second difference of `rows` rows with boundary `bc`, times h^2: (lower, diagonal,
@@ -36,7 +48,9 @@ fn y_operator(bc: Rows, rows: usize) -> Vec<[f64; 3]> {
         .map(|m| {
             let (first, last) = (m == 0, m + 1 == rows);
             match bc {
-                Rows::Periodic | Rows::WallNodes => [1.0, -2.0, 1.0],
+                Rows::Periodic | Rows::WallNodes | Rows::Sheared | Rows::ShearedPoisson => {
+                    [1.0, -2.0, 1.0]
+                }
                 Rows::Neumann => match (first, last) {
                     (true, true) => [0.0, 0.0, 0.0],
                     (true, false) => [0.0, -1.0, 1.0],
@@ -77,6 +91,35 @@ pub struct Spectral {
     row: Vec<f64>,
     scratch: Vec<Complex<f64>>,
     column: Vec<Complex<f64>>,
+    /// Sheared rows: the offset as a fraction of the width (s / L_x), the operator's numbers
+    /// and the Nyquist mode's scratch.
+    shear: Option<Twist>,
+}
+
+/// What a solve of [`Rows::Sheared`] rows needs beyond the Thomas factors of its tridiagonal
+/// part (see [`sheared_solve`]).
+#[derive(Debug, Clone)]
+struct Twist {
+    /// s / L_x.
+    fraction: f64,
+    alpha: f64,
+    beta: f64,
+    inv_h2: f64,
+    /// lambda_x of each wavenumber.
+    lambda_x: Vec<f64>,
+    /// The k = 0 column's eigenvalues (periodic: no offset at k = 0).
+    eig0: Vec<f64>,
+    poisson: bool,
+    /// T'^-1 e_0 and T'^-1 e_(rows-1) of each wavenumber (m nk + k), T' the tridiagonal part.
+    p: Vec<f64>,
+    q: Vec<f64>,
+    /// The Sherman-Morrison coefficients of a solve (by wavenumber), the columns solved apart
+    /// (k = 0 and the Nyquist mode) and scratch.
+    a: Vec<Complex<f64>>,
+    b: Vec<Complex<f64>>,
+    apart: Vec<Complex<f64>>,
+    nyquist: Vec<f64>,
+    work: Vec<f64>,
 }
 
 impl std::fmt::Debug for Spectral {
@@ -101,7 +144,61 @@ impl Spectral {
         };
         let mut columns = None;
         let mut thomas = vec![[0.0; 3]; nk * rows];
-        if bc == Rows::Periodic {
+        let sheared = matches!(bc, Rows::Sheared | Rows::ShearedPoisson);
+        let mut shear = None;
+        if sheared {
+            let mut cp = FftPlanner::<f64>::new();
+            let (fwd, inv) = (cp.plan_fft_forward(rows), cp.plan_fft_inverse(rows));
+            columns = Some((fwd, inv, vec![]));
+            let angle = |l: usize| std::f64::consts::TAU * l as f64 / rows as f64;
+            let off = beta * inv_h2;
+            let (mut p, mut q) = (vec![0.0; nk * rows], vec![0.0; nk * rows]);
+            for k in 0..nk {
+                // T': the cyclic matrix less u v^T (Sherman-Morrison with gamma = -d): the first
+                // diagonal 2 d, the last d + off^2 / d (the corners' product off^2 whatever the
+                // offset).
+                let d = alpha + beta * (lambda_x(k) - 2.0 * inv_h2);
+                let diag = |m: usize| match m {
+                    0 => 2.0 * d,
+                    m if m + 1 == rows => d + off * off / d,
+                    _ => d,
+                };
+                let mut c_prev = 0.0;
+                for m in 0..rows {
+                    let lo = if m == 0 { 0.0 } else { off };
+                    let denom = diag(m) - lo * c_prev;
+                    let cp = off / denom;
+                    thomas[m * nk + k] = [cp, 1.0 / denom, lo];
+                    c_prev = cp;
+                }
+                for (target, at) in [(&mut p, 0), (&mut q, rows - 1)] {
+                    let mut x = vec![0.0; rows];
+                    x[at] = 1.0;
+                    thomas_real(&thomas, nk, k, &mut x);
+                    for m in 0..rows {
+                        target[m * nk + k] = x[m];
+                    }
+                }
+            }
+            shear = Some(Twist {
+                fraction: 0.0,
+                alpha,
+                beta,
+                inv_h2,
+                lambda_x: (0..nk).map(lambda_x).collect(),
+                eig0: (0..rows)
+                    .map(|l| alpha + beta * (-2.0 * inv_h2 * (1.0 - angle(l).cos())))
+                    .collect(),
+                poisson: bc == Rows::ShearedPoisson,
+                p,
+                q,
+                a: vec![Complex::new(0.0, 0.0); nk],
+                b: vec![Complex::new(0.0, 0.0); nk],
+                apart: vec![Complex::new(0.0, 0.0); rows],
+                nyquist: vec![0.0; rows],
+                work: vec![0.0; 3 * rows],
+            });
+        } else if bc == Rows::Periodic {
             let mut cp = FftPlanner::<f64>::new();
             let (fwd, inv) = (cp.plan_fft_forward(rows), cp.plan_fft_inverse(rows));
             let mut eig = Vec::with_capacity(nk * rows);
@@ -150,6 +247,16 @@ impl Spectral {
             inverse,
             columns,
             thomas,
+            shear,
+        }
+    }
+
+    /// The offset of sheared rows for the solves that follow, as a fraction of the width: the
+    /// row above the last is the first at x - fraction L_x ([`Rows::Sheared`]; no effect on
+    /// other rows).
+    pub fn set_shift(&mut self, fraction: f64) {
+        if let Some(t) = self.shear.as_mut() {
+            t.fraction = fraction;
         }
     }
 
@@ -166,6 +273,21 @@ impl Spectral {
             let _ = (self.forward).process_with_scratch(&mut self.row, out, &mut self.scratch);
         }
         match &self.columns {
+            Some((fwd, inv, _)) if self.shear.is_some() => {
+                let t = self.shear.as_mut().expect("sheared");
+                let (spectrum, zero) = (&mut self.spectrum, &self.zero);
+                sheared_solve(
+                    t,
+                    &self.thomas,
+                    nx,
+                    rows,
+                    fwd,
+                    inv,
+                    spectrum,
+                    zero,
+                    &mut self.column,
+                );
+            }
             Some((fwd, inv, eig)) => {
                 for k in 0..nk {
                     for m in 0..rows {
@@ -186,27 +308,7 @@ impl Spectral {
                     }
                 }
             }
-            None => {
-                // Forward sweep: d'_m = (d_m - lo_m d'_{m-1}) / denom_m (d'_{-1} = 0).
-                let zero = &self.zero[..];
-                for m in 0..rows {
-                    let (done, rest) = self.spectrum.split_at_mut(m * nk);
-                    let prev = if m == 0 { zero } else { &done[(m - 1) * nk..] };
-                    let f = &self.thomas[m * nk..][..nk];
-                    for ((d, p), &[_, inv_denom, lo]) in rest[..nk].iter_mut().zip(prev).zip(f) {
-                        *d = (*d - *p * lo) * inv_denom;
-                    }
-                }
-                // Back substitution: x_m = d'_m - c'_m x_{m+1} (x_rows = 0).
-                for m in (0..rows).rev() {
-                    let (cur, after) = self.spectrum[m * nk..].split_at_mut(nk);
-                    let next = if m + 1 == rows { zero } else { &after[..nk] };
-                    let f = &self.thomas[m * nk..][..nk];
-                    for ((d, n), &[cp, ..]) in cur.iter_mut().zip(next).zip(f) {
-                        *d -= *n * cp;
-                    }
-                }
-            }
+            None => sweeps(&self.thomas, nk, rows, &mut self.spectrum, &self.zero),
         }
         // Back to rows; the imaginary parts of the k = 0 and (even nx) Nyquist modes are those
         // of a real field, zero.
@@ -227,6 +329,182 @@ impl Spectral {
     /// y boundary of the rows.
     pub fn rows_bc(&self) -> Rows {
         self.bc
+    }
+}
+
+/// The Thomas sweeps of every wavenumber at once (`thomas[m nk + k]` = (c'_m, 1 / denominator_m,
+/// lower_m)): forward, d'_m = (d_m - lo_m d'_(m-1)) / denom_m (d'_(-1) = 0), then back,
+/// x_m = d'_m - c'_m x_(m+1) (x_rows = 0); the loops over k vectorise.
+fn sweeps(
+    thomas: &[[f64; 3]],
+    nk: usize,
+    rows: usize,
+    spectrum: &mut [Complex<f64>],
+    zero: &[Complex<f64>],
+) {
+    for m in 0..rows {
+        let (done, rest) = spectrum.split_at_mut(m * nk);
+        let prev = if m == 0 { zero } else { &done[(m - 1) * nk..] };
+        let f = &thomas[m * nk..][..nk];
+        for ((d, p), &[_, inv_denom, lo]) in rest[..nk].iter_mut().zip(prev).zip(f) {
+            *d = (*d - *p * lo) * inv_denom;
+        }
+    }
+    for m in (0..rows).rev() {
+        let (cur, after) = spectrum[m * nk..].split_at_mut(nk);
+        let next = if m + 1 == rows { zero } else { &after[..nk] };
+        let f = &thomas[m * nk..][..nk];
+        for ((d, n), &[cp, ..]) in cur.iter_mut().zip(next).zip(f) {
+            *d -= *n * cp;
+        }
+    }
+}
+
+/// One wavenumber's Thomas solve of a real right-hand side (the factors of [`sweeps`]).
+fn thomas_real(thomas: &[[f64; 3]], nk: usize, k: usize, x: &mut [f64]) {
+    let rows = x.len();
+    for m in 0..rows {
+        let [_, inv_denom, lo] = thomas[m * nk + k];
+        let prev = if m == 0 { 0.0 } else { x[m - 1] };
+        x[m] = (x[m] - prev * lo) * inv_denom;
+    }
+    for m in (0..rows - 1).rev() {
+        x[m] -= thomas[m * nk + k][0] * x[m + 1];
+    }
+}
+
+/// The solve of sheared rows in the wavenumber domain (`spectrum[m nk + k]`). For a wavenumber
+/// k the phase across the boundary is e^(i theta), theta = -2 pi k s / L_x: the rows' system is
+/// cyclic tridiagonal, off-diagonals o = beta / h^2, corners o e^(-i theta) (top right) and
+/// o e^(i theta) (bottom left). Sherman-Morrison with gamma = -d (d the diagonal) splits it
+/// into a real tridiagonal T' that does not depend on the offset (its last diagonal takes the
+/// corners' product o^2, the same for every offset) and a rank-one term: x = y - (v.y) / (1 +
+/// v.z) z with y = T'^-1 r (the sweeps of every wavenumber at once), z = T'^-1 u = gamma p +
+/// o e^(i theta) q (p, q factorised once), u = (gamma, 0, .., o e^(i theta)), v = (1, 0, ..,
+/// o e^(-i theta) / gamma). The k = 0 column has no offset: periodic, by a column FFT (its
+/// zero eigenvalue, a Poisson problem's mean, gives zero). The Nyquist mode of an even width is
+/// real, its phase the real factor c = cos theta: a cyclic tridiagonal system with corners o c
+/// (the Poisson operator's last diagonal -(1 + c^2) / h^2 in place of -2 / h^2), solved
+/// directly.
+#[allow(clippy::too_many_arguments)]
+fn sheared_solve(
+    t: &mut Twist,
+    thomas: &[[f64; 3]],
+    nx: usize,
+    rows: usize,
+    fwd: &Arc<dyn Fft<f64>>,
+    inv: &Arc<dyn Fft<f64>>,
+    spectrum: &mut [Complex<f64>],
+    zero: &[Complex<f64>],
+    column: &mut [Complex<f64>],
+) {
+    let nk = nx / 2 + 1;
+    let nyquist = nx.is_multiple_of(2).then_some(nk - 1);
+    let off = t.beta * t.inv_h2;
+    // The columns solved apart: k = 0 by its FFT, the Nyquist mode directly.
+    for (m, c) in column.iter_mut().enumerate() {
+        *c = spectrum[m * nk];
+    }
+    fwd.process(column);
+    for (c, e) in column.iter_mut().zip(&t.eig0) {
+        *c = if *e == 0.0 {
+            Complex::new(0.0, 0.0)
+        } else {
+            *c / *e
+        };
+    }
+    inv.process(column);
+    for (a, c) in t.apart.iter_mut().zip(column.iter()) {
+        *a = *c / rows as f64;
+    }
+    if let Some(k) = nyquist {
+        let c = (-std::f64::consts::TAU * (k as f64 * t.fraction).fract()).cos();
+        let d = t.alpha + t.beta * (t.lambda_x[k] - 2.0 * t.inv_h2);
+        let last = match t.poisson {
+            true => t.alpha + t.beta * (t.lambda_x[k] - (1.0 + c * c) * t.inv_h2),
+            false => d,
+        };
+        for m in 0..rows {
+            t.nyquist[m] = spectrum[m * nk + k].re;
+        }
+        cyclic(rows, off, d, last, off * c, &mut t.nyquist, &mut t.work);
+    }
+    sweeps(thomas, nk, rows, spectrum, zero);
+    // The rank-one terms: e^(i theta_k) = e^(-2 pi i k fraction) by a rotation over k.
+    let (s1, c1) = (-std::f64::consts::TAU * t.fraction.fract()).sin_cos();
+    let step = Complex::new(c1, s1);
+    let mut phase = Complex::new(1.0, 0.0);
+    let last = (rows - 1) * nk;
+    for k in 0..nk {
+        let (a, b) = (&mut t.a[k], &mut t.b[k]);
+        if k > 0 {
+            phase *= step;
+        }
+        if k == 0 || Some(k) == nyquist {
+            (*a, *b) = (Complex::new(0.0, 0.0), Complex::new(0.0, 0.0));
+            continue;
+        }
+        let gamma = -(t.alpha + t.beta * (t.lambda_x[k] - 2.0 * t.inv_h2));
+        let (alpha_c, beta_c) = (phase * off, phase.conj() * off);
+        let z0 = alpha_c * t.q[k] + gamma * t.p[k];
+        let zl = alpha_c * t.q[last + k] + gamma * t.p[last + k];
+        let vy = spectrum[k] + beta_c * spectrum[last + k] / gamma;
+        let vz = z0 + beta_c * zl / gamma;
+        let fact = vy / (1.0 + vz);
+        (*a, *b) = (fact * gamma, fact * alpha_c);
+    }
+    for m in 0..rows {
+        let row = &mut spectrum[m * nk..][..nk];
+        let (p, q) = (&t.p[m * nk..][..nk], &t.q[m * nk..][..nk]);
+        for ((((x, a), b), p), q) in row.iter_mut().zip(&t.a).zip(&t.b).zip(p).zip(q) {
+            *x -= *a * *p + *b * *q;
+        }
+    }
+    for m in 0..rows {
+        spectrum[m * nk] = t.apart[m];
+        if let Some(k) = nyquist {
+            spectrum[m * nk + k] = Complex::new(t.nyquist[m], 0.0);
+        }
+    }
+}
+
+/// Solve the symmetric cyclic tridiagonal system of `n` rows with off-diagonal `a`, diagonal
+/// `b` (the last row's `last`) and corners `corner` in place (`x` the right-hand side, `work`
+/// 3 n scratch): Sherman-Morrison on the tridiagonal part, two Thomas sweeps.
+fn cyclic(n: usize, a: f64, b: f64, last: f64, corner: f64, x: &mut [f64], work: &mut [f64]) {
+    let gamma = -b;
+    let (z, rest) = work.split_at_mut(n);
+    let (cp, _) = rest.split_at_mut(n);
+    let diag = |m: usize| match m {
+        0 => b - gamma,
+        m if m + 1 == n => last - corner * corner / gamma,
+        _ => b,
+    };
+    z.fill(0.0);
+    z[0] = gamma;
+    z[n - 1] = corner;
+    // Thomas on x and z at once.
+    let mut c_prev = 0.0;
+    for m in 0..n {
+        let lo = if m == 0 { 0.0 } else { a };
+        let denom = diag(m) - lo * c_prev;
+        cp[m] = a / denom;
+        let (xp, zp) = if m == 0 {
+            (0.0, 0.0)
+        } else {
+            (x[m - 1], z[m - 1])
+        };
+        x[m] = (x[m] - lo * xp) / denom;
+        z[m] = (z[m] - lo * zp) / denom;
+        c_prev = cp[m];
+    }
+    for m in (0..n - 1).rev() {
+        x[m] -= cp[m] * x[m + 1];
+        z[m] -= cp[m] * z[m + 1];
+    }
+    let fact = (x[0] + corner * x[n - 1] / gamma) / (1.0 + z[0] + corner * z[n - 1] / gamma);
+    for (x, z) in x.iter_mut().zip(z.iter()) {
+        *x -= fact * *z;
     }
 }
 
@@ -264,10 +542,27 @@ pub fn apply(
     out
 }
 
+/// A random right-hand side of `n` values in [-1/2, 1/2), of zero mean when `zero_mean` (a
+/// singular Poisson problem's).
+#[cfg(test)]
+pub(crate) fn right_hand_side(
+    rng: &mut rand_chacha::ChaCha8Rng,
+    n: usize,
+    zero_mean: bool,
+) -> Vec<f64> {
+    use rand::RngExt;
+    let mut r: Vec<f64> = (0..n).map(|_| rng.random::<f64>() - 0.5).collect();
+    if zero_mean {
+        let mean = r.iter().sum::<f64>() / r.len() as f64;
+        r.iter_mut().for_each(|x| *x -= mean);
+    }
+    r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{RngExt, SeedableRng};
+    use rand::SeedableRng;
 
     /// Every kind of solve leaves a residual at rounding: Helmholtz (alpha 1, beta < 0) and
     /// Poisson (alpha 0; a right-hand side of zero mean), odd and even widths.
@@ -286,12 +581,7 @@ mod tests {
                         continue;
                     }
                     let h = 0.7;
-                    let mut r: Vec<f64> =
-                        (0..nx * rows).map(|_| rng.random::<f64>() - 0.5).collect();
-                    if alpha == 0.0 {
-                        let mean = r.iter().sum::<f64>() / r.len() as f64;
-                        r.iter_mut().for_each(|x| *x -= mean);
-                    }
+                    let r = right_hand_side(&mut rng, nx * rows, alpha == 0.0);
                     let mut x = r.clone();
                     let mut s = Spectral::new(nx, rows, h, alpha, beta, bc);
                     s.solve(&mut x);

@@ -166,7 +166,15 @@ impl FluidRecorder {
                 self.sum = vec![0.0; f.grid().params.ny];
                 self.sum2 = vec![0.0; f.grid().params.ny];
             }
-            for (j, row) in f.grid().u.chunks(nx).enumerate() {
+            let g = f.grid();
+            for (j, row) in g.u.chunks(nx).enumerate() {
+                // Lees-Edwards: the fields are peculiar; the profile is the lab frame's.
+                if g.shear_rate().is_some() {
+                    let s = g.mean_shear((j as f64 + 0.5) * g.params.h);
+                    self.sum[j] += row.iter().map(|u| u + s).sum::<f64>();
+                    self.sum2[j] += row.iter().map(|u| (u + s) * (u + s)).sum::<f64>();
+                    continue;
+                }
                 self.sum[j] += row.iter().sum::<f64>();
                 self.sum2[j] += row.iter().map(|u| u * u).sum::<f64>();
             }

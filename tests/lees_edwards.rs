@@ -1,0 +1,341 @@
+//! The solved fluid under Lees-Edwards boundaries (`fluid.flow = "ns_lees_edwards"`): the pure
+//! shear kept exactly at any strain; a sheared (Kelvin) mode against its analytic decay, its
+//! error falling at second order under refinement; the peculiar momentum of the fluid and the
+//! disks changing only by the mean shear's terms, to rounding, and the y momentum conserved;
+//! the pure shear across the sheared boundary as the disks see it.
+
+use lanes::boundary::Vec2;
+use lanes::fluid::{FluidBoundary, FluidParams, NavierStokes, ViscousScheme};
+use std::f64::consts::PI;
+
+fn sheared(
+    nx: usize,
+    ny: usize,
+    h: f64,
+    rho: f64,
+    eta: f64,
+    rate: f64,
+    viscous: ViscousScheme,
+) -> NavierStokes {
+    NavierStokes::new(FluidParams {
+        nx,
+        ny,
+        h,
+        density: rho,
+        viscosity: eta,
+        body_force: [0.0, 0.0],
+        boundary: FluidBoundary::Sheared { rate },
+        viscous,
+    })
+}
+
+const SCHEMES: [ViscousScheme; 2] = [ViscousScheme::CrankNicolson, ViscousScheme::Explicit];
+
+/// The pure fluid at rest in the frame of the mean shear stays so to the bit, through several
+/// periods of the boundary's offset (odd and even widths), and the velocity at any point,
+/// beyond the box too, is gdot (y - L_y / 2) to rounding.
+#[test]
+fn the_pure_shear_is_kept_exactly_at_any_strain() {
+    for (nx, ny) in [(12, 10), (13, 10)] {
+        for viscous in SCHEMES {
+            let (h, rate) = (1.5, 0.02);
+            let mut ns = sheared(nx, ny, h, 0.25, 0.01, rate, viscous);
+            ns.set_shift(3.7);
+            let (lx, ly) = ns.size();
+            let dt = 0.4;
+            // Strain 3 * L_x / L_y: the offset goes round the box three times.
+            let steps = (3.0 * lx / (rate * ly) / dt).ceil() as u64;
+            for _ in 0..steps {
+                ns.step(dt);
+            }
+            assert!(
+                ns.u.iter().chain(&ns.v).chain(&ns.p).all(|&x| x == 0.0),
+                "{nx}x{ny} {viscous:?}"
+            );
+            for (x, y) in [
+                (0.3, 0.1),
+                (5.0, ly - 0.2),
+                (-3.0, ly + 0.4),
+                (17.0, -0.7),
+                (2.0, 0.5 * ly),
+            ] {
+                let u = ns.velocity_at(Vec2::new(x, y));
+                let want = rate * (y - 0.5 * ly);
+                assert!(
+                    (u.x - want).abs() < 1e-15 && u.y == 0.0,
+                    "at ({x}, {y}): {u:?} against {want}"
+                );
+            }
+        }
+    }
+}
+
+/// A sheared mode of the vorticity, omega = A(t) cos(k_x x + k_y(t) y + k_x gdot L_y t / 2) with
+/// k_y(t) = k_y0 - k_x gdot t (the mean shear tilts it; shear-periodic when k_y0 L_y = 2 pi n)
+/// and A(t) = A_0 exp(-nu (k_x^2 t + (k_y0^3 - k_y(t)^3) / (3 k_x gdot))), is an exact solution
+/// of the linear and (a single mode) the nonlinear equations; its velocity is
+/// (-k_y, k_x) A sin(...) / |k|^2. Run through the Orr peak (k_y = 0 at gdot t = 1) to gdot t =
+/// 2 on 16, 32, 64 cells a side with dt proportional to h: the largest velocity error against
+/// the exact field falls at second order with both viscous schemes; the divergence stays at
+/// rounding.
+#[test]
+fn a_sheared_mode_decays_as_the_analytic_kelvin_mode() {
+    let (l, rate, rho, eta) = (20.0, 0.05, 0.25, 0.025);
+    let nu = eta / rho;
+    let (kx, ky0) = (2.0 * PI / l, 2.0 * PI / l);
+    let a0 = 0.02;
+    let exact = |p: Vec2, t: f64| {
+        let ky = ky0 - kx * rate * t;
+        let decay = (-nu * (kx * kx * t + (ky0.powi(3) - ky.powi(3)) / (3.0 * kx * rate))).exp();
+        let a = a0 * decay / (kx * kx + ky * ky);
+        let s = (kx * p.x + ky * p.y + kx * rate * l * t / 2.0).sin();
+        Vec2::new(-ky * a * s, kx * a * s)
+    };
+    let t_end = 2.0 / rate;
+    for viscous in SCHEMES {
+        let mut errors = vec![];
+        for n in [16, 32, 64] {
+            let h = l / n as f64;
+            // (nu dt / h^2 = 0.08 at 64 cells: within the explicit limit)
+            let dt = 0.25 * h;
+            let mut ns = sheared(n, n, h, rho, eta, rate, viscous);
+            // The lab field: the mean shear plus the mode.
+            ns.set_field(|p| exact(p, 0.0) + Vec2::new(rate * (p.y - 0.5 * l), 0.0));
+            let steps = (t_end / dt).round() as u64;
+            let mut div = 0.0f64;
+            for _ in 0..steps {
+                ns.step(dt);
+                div = div.max(ns.divergence_max());
+            }
+            let t = ns.time;
+            let scale = a0 / (kx * kx + ky0 * ky0).sqrt();
+            let mut e = 0.0f64;
+            for j in 0..n {
+                for i in 0..n {
+                    let pu = Vec2::new(i as f64 * h, (j as f64 + 0.5) * h);
+                    let pv = Vec2::new((i as f64 + 0.5) * h, j as f64 * h);
+                    e = e.max((ns.u[j * n + i] - exact(pu, t).x).abs());
+                    e = e.max((ns.v[j * n + i] - exact(pv, t).y).abs());
+                }
+            }
+            let amplitude = (0..n * n)
+                .map(|k| ns.u[k].abs().max(ns.v[k].abs()))
+                .fold(0.0, f64::max);
+            eprintln!(
+                "{viscous:?} {n}x{n}: error {:.3e} of the initial amplitude, amplitude now {:.3e} (exact {:.3e}), divergence {div:.1e}",
+                e / scale,
+                amplitude,
+                (0..n)
+                    .map(|i| exact(Vec2::new(i as f64 * h, 0.37 * l), t).x.abs())
+                    .fold(0.0, f64::max)
+                    .max(
+                        (0..n)
+                            .map(|i| exact(Vec2::new(0.0, i as f64 * h), t).y.abs())
+                            .fold(0.0, f64::max)
+                    )
+            );
+            assert!(div < 1e-14 * scale, "divergence {div:e}");
+            errors.push(e / scale);
+        }
+        let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+        eprintln!("{viscous:?}: Kelvin mode errors {errors:?}, orders {orders:?}");
+        assert!(
+            errors[0] < 0.1,
+            "{viscous:?}: the coarsest grid's error {}",
+            errors[0]
+        );
+        for o in &orders {
+            assert!((o - 2.0).abs() < 0.3, "{viscous:?}: order {o}");
+        }
+    }
+}
+
+// ----------------------------------------------------------------------------- with disks
+
+use lanes::config::{Config, IntegratorKind};
+
+/// A Lees-Edwards box with a solved fluid and disks at area fraction `c`, Verlet.
+fn coupled(l: f64, c: f64) -> Config {
+    let mut cfg = Config::default();
+    cfg.system.box_size = [l, l];
+    cfg.system.boundary = lanes::config::BoundaryKind::LeesEdwards;
+    cfg.system.area_fraction = c;
+    cfg.fluid.flow = "ns_lees_edwards".into();
+    cfg.fluid.density = Some(0.25);
+    cfg.fluid.grid_spacing = Some(2.0);
+    cfg.fluid.viscosity = 0.01;
+    cfg.fluid.shear_rate = 0.01;
+    cfg.integrator.kind = IntegratorKind::Verlet;
+    cfg
+}
+
+/// The peculiar x momentum of the fluid and the disks (v_x - gdot (y - L_y / 2) of each
+/// disk) changes only by the mean shear's terms: the fluid's booked driving (-rho gdot h^2 sum v'
+/// as the step applies it) and, for the disks, -gdot m times their unwrapped displacement in y.
+/// With velocity Verlet the fluid takes the drag of each evaluation for the next step (the
+/// -dt/2 F_d of the periodic box's test). The budget closes to rounding over 2000 steps with
+/// contacts and boundary crossings; the y momentum, which the mean shear does not touch, is
+/// conserved to rounding. Started without y momentum, the two mean-shear terms cancel but for
+/// the half step by which the fluid's y momentum lags the disks': the peculiar x momentum
+/// itself then moves by O(dt) (measured: 4.7e-3 of the momenta over 300 time units at dt =
+/// 0.15, half that at half the step).
+#[test]
+fn the_peculiar_momentum_changes_only_by_the_mean_shear() {
+    let (budget, y, plain) = peculiar_run(1);
+    let (budget_2, y_2, plain_2) = peculiar_run(2);
+    assert!(
+        budget.max(budget_2) < 1e-12,
+        "the peculiar budget misses {budget:e}, {budget_2:e}"
+    );
+    assert!(y.max(y_2) < 1e-12, "y momentum drifts by {y:e}, {y_2:e}");
+    let order = (plain / plain_2).log2();
+    assert!(
+        plain < 1e-2 && (order - 1.0).abs() < 0.15,
+        "the peculiar x momentum moves by {plain:e}, {plain_2:e} at dt, dt/2"
+    );
+}
+
+/// [`the_peculiar_momentum_changes_only_by_the_mean_shear`] at dt / `k` for 2000 k steps: the
+/// largest residual of the peculiar budget, the y momentum's drift and the peculiar x
+/// momentum's, in units of the momenta.
+fn peculiar_run(k: u64) -> (f64, f64, f64) {
+    use rand::{RngExt, SeedableRng};
+    let mut cfg = coupled(40.0, 0.4);
+    cfg.integrator.dt /= k as f64;
+    let mut sys = lanes::recipe::random_state(&cfg);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let (ly, rate) = (40.0, 0.01);
+    for (v, x) in sys.vel.iter_mut().zip(&sys.pos) {
+        *v = Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.2
+            + Vec2::new(rate * (x.y - 0.5 * ly), 0.0);
+    }
+    let (m, py) = (
+        sys.mass.iter().sum::<f64>(),
+        sys.mass
+            .iter()
+            .zip(&sys.vel)
+            .map(|(m, v)| m * v.y)
+            .sum::<f64>(),
+    );
+    for v in &mut sys.vel {
+        v.y -= py / m;
+    }
+    let steps = 2000 * k;
+    let stage = lanes::recipe::Stage::production(&cfg, steps);
+    let mut sim = lanes::recipe::simulation(&cfg, sys, stage).unwrap();
+    let y_unwrapped = |s: &lanes::system::System| -> Vec<f64> {
+        s.pos
+            .iter()
+            .zip(&s.image)
+            .map(|(x, im)| x.y + f64::from(im[1]) * ly)
+            .collect()
+    };
+    let y0 = y_unwrapped(&sim.state);
+    let totals = |sim: &lanes::simulation::Simulation| {
+        let (s, d) = (&sim.state, &sim.dynamics);
+        let g = d.forces.flow.fluid().unwrap().grid();
+        let drag = -g.point_force_total();
+        let disks: Vec2 = (0..s.len())
+            .map(|i| s.mass[i] * (s.vel[i] - Vec2::new(rate * (s.pos[i].y - 0.5 * ly), 0.0)))
+            .sum();
+        let shear: f64 = (y_unwrapped(s).iter().zip(&y0).zip(&s.mass))
+            .map(|((y, y0), m)| rate * m * (y - y0))
+            .sum();
+        let p = g.momentum() + disks - drag * (0.5 * d.dt);
+        // (x: the peculiar total less the mean shear's impulses; y: the total; the plain x
+        // total; the scale)
+        (
+            p.x - g.budget.impulse_driving + shear,
+            p.y,
+            p.x,
+            disks.norm() + g.momentum().norm(),
+        )
+    };
+    let (x0, py0, plain0, scale) = totals(&sim);
+    let (mut worst_x, mut worst_y, mut plain) = (0.0f64, 0.0f64, 0.0f64);
+    let mut crossings = 0;
+    for _ in 0..steps {
+        let before: Vec<i32> = sim.state.image.iter().map(|im| im[1]).collect();
+        sim.integrator.step(&mut sim.state, &mut sim.dynamics);
+        crossings += (sim.state.image.iter().zip(&before))
+            .filter(|(im, b)| im[1] != **b)
+            .count();
+        let (x, py, p, _) = totals(&sim);
+        worst_x = worst_x.max((x - x0).abs() / scale);
+        worst_y = worst_y.max((py - py0).abs() / scale);
+        plain = plain.max((p - plain0).abs() / scale);
+    }
+    let g = sim.dynamics.forces.flow.fluid().unwrap().grid();
+    eprintln!(
+        "dt / {k}: {} disks, {crossings} crossings: budget residual {worst_x:.2e}, y momentum drift {worst_y:.2e}, the peculiar x momentum moved {plain:.2e} of {scale:.3e}; fluid momentum {:.3e}",
+        sim.state.len(),
+        g.momentum().norm()
+    );
+    assert!(
+        crossings > 0 && sim.dynamics.forces.stats.contacts > 0,
+        "the test must cross and collide"
+    );
+    assert!(
+        g.momentum().norm() > 1e-3 * scale,
+        "the test must exchange momentum"
+    );
+    (worst_x, worst_y, plain)
+}
+
+/// The pure fluid with disks absent as a run sees it: `lanes`' flow at points across the
+/// sheared boundary is the mean shear, and a lone disk moving with the mean shear feels no drag
+/// anywhere, its image across the boundary included.
+#[test]
+fn a_disk_moving_with_the_pure_shear_feels_no_drag() {
+    let cfg = coupled(30.0, 0.0);
+    let sys = lanes::recipe::random_state(&cfg);
+    let flow = lanes::recipe::flow(&cfg, &sys.cell).unwrap();
+    let ly = 30.0;
+    for (x, y) in [
+        (1.0, 0.2),
+        (29.5, 29.9),
+        (12.0, 30.4),
+        (3.0, -0.3),
+        (15.0, 15.0),
+    ] {
+        let p = Vec2::new(x, y);
+        let u = flow.velocity(p, 0.0);
+        let want = 0.01 * (y - 0.5 * ly);
+        assert!(
+            (u.x - want).abs() < 1e-16 && u.y == 0.0,
+            "({x}, {y}): {u:?}"
+        );
+    }
+}
+
+/// The fluid's offset across the sheared boundary follows the cell's tilt (to rounding, modulo
+/// the width) through a run with each integrator, from a cell already tilted.
+#[test]
+fn the_fluids_offset_follows_the_cells_tilt() {
+    for kind in [
+        IntegratorKind::Gear,
+        IntegratorKind::Verlet,
+        IntegratorKind::LammpsVerlet,
+    ] {
+        let mut cfg = coupled(30.0, 0.3);
+        cfg.integrator.kind = kind;
+        cfg.fluid.shear_rate = 0.05;
+        let mut sys = lanes::recipe::random_state(&cfg);
+        sys.cell.tilt = 4.25;
+        sys.cell.tilt_total = 4.25;
+        let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
+        let mut worst = 0.0f64;
+        for _ in 0..20 {
+            sim.advance(100);
+            let c = &sim.state.cell;
+            let g = sim.dynamics.forces.flow.fluid().unwrap().grid();
+            let d = (g.offset() - c.tilt).rem_euclid(c.lx);
+            worst = worst.max(d.min(c.lx - d));
+        }
+        eprintln!("{kind:?}: offset against the tilt {worst:.1e}");
+        assert!(
+            worst < 1e-10,
+            "{kind:?}: the fluid's offset is {worst:e} off the cell's tilt"
+        );
+    }
+}
