@@ -176,7 +176,9 @@ struct ReproduceArgs {
     /// 100 x 100 and 10.
     #[arg(long)]
     quick: bool,
-    /// Also delta_inf for c = 0.4, 0.5, 0.6, 0.7 against zeta and zeta / ell (Appendix B).
+    /// Also delta_inf for c = 0.4, 0.5, 0.6, 0.7 against zeta and zeta / ell (Appendix B), more
+    /// species, and the constant-gdot series in a solved Lees-Edwards fluid at three mass
+    /// loadings and one Reynolds number.
     #[arg(long)]
     extended: bool,
     /// Seeds per point instead of 10 (quick: 4).

@@ -73,6 +73,31 @@ pub const LARGE_ZETA_ETAS: [f64; 3] = [2.5e-4, 1e-4, 0.0];
 /// The viscosity of the scatter's box series (its box of the scale's size is the
 /// constant-gdot series' point at this viscosity).
 pub const SCATTER_ETA: f64 = 0.01;
+/// The fluid densities of the solved-fluid study (`--extended`): fluid-to-disk mass ratios
+/// rho L^2 / sum m of 0.30, 2.99 and 29.9 (the default config's disks carry 0.1906 of mass per
+/// unit area, [`disk_mass_per_area`]).
+pub const SOLVED_DENSITIES: [f64; 3] = [0.057, 0.57, 5.7];
+/// The study's series at one Reynolds number across zeta, Re = rho (gdot L / 2)(L / 2) / eta
+/// (rho follows eta; 625 is rho = 0.25 at eta = 0.01 in the 100 x 100 box).
+pub const SOLVED_RE: f64 = 625.0;
+/// The study's sweep folders: a mass ratio each, then the matched Reynolds number.
+const SOLVED_SWEEPS: [&str; 4] = [
+    "solved_ratio0.3",
+    "solved_ratio3",
+    "solved_ratio30",
+    "solved_re625",
+];
+
+/// The disks' mass per unit area of the default config (the same at every box size: the area
+/// fraction fixes it).
+pub fn disk_mass_per_area() -> f64 {
+    let c = crate::config::Config::default();
+    let m: f64 = (crate::recipe::species(&c).iter().zip(c.species_counts()))
+        .map(|(s, n)| s.mass * n as f64)
+        .sum();
+    m / (c.system.box_size[0] * c.system.box_size[1])
+}
+
 /// The shear rates of the constant-eta series (eta = 0.01).
 pub const GDOTS: [f64; 4] = [0.005, 0.01, 0.02, 0.04];
 /// The channel's area fractions (Fig. 7).
@@ -276,6 +301,27 @@ fn specs(s: &Scale) -> Vec<(&'static str, Spec)> {
                 ),
             ));
         }
+        // The solved fluid in the paper's simple shear (Lees-Edwards), the constant-gdot
+        // series' viscosities and starts (the same seeds: paired with its prescribed runs), at
+        // three mass loadings and at one Reynolds number.
+        let solved = |key: String| {
+            spec(
+                [
+                    common(false),
+                    vec!["fluid.flow=ns_lees_edwards".into(), key],
+                ]
+                .concat(),
+                vec![vary("fluid.viscosity", &ETAS)],
+                s.seeds,
+            )
+        };
+        for (name, rho) in SOLVED_SWEEPS.iter().zip(SOLVED_DENSITIES) {
+            v.push((name, solved(format!("fluid.density={rho:?}"))));
+        }
+        v.push((
+            SOLVED_SWEEPS[3],
+            solved(format!("fluid.reynolds={SOLVED_RE:?}")),
+        ));
         v.push((
             "area",
             spec(
@@ -699,6 +745,7 @@ impl Figures<'_> {
         if s.extended {
             self.appendix_b(by, &mut r, &mut claims)?;
             self.species(by, &mut r)?;
+            self.solved_shear(by, &mut r)?;
         }
 
         r.push_str("\n## The paper's claims\n\n| claim | the paper | lanes measured | agrees |\n| --- | --- | --- | --- |\n");
@@ -1389,6 +1436,100 @@ impl Figures<'_> {
     }
 
     /// Figs. 8 and 9: the Navier-Stokes channel against the fixed profile, over the seeds.
+    /// The solved fluid in the paper's simple shear (`--extended`): delta_inf against zeta of
+    /// each loading and of the matched Reynolds number beside the prescribed fluid's, the
+    /// difference paired by seed (the same starts), `solved_shear.csv` and `solved_shear.png`.
+    fn solved_shear(&self, by: &Done, r: &mut String) -> Result<()> {
+        let s = &self.scale;
+        let (prescribed, _) = by.get("shear_eta");
+        let half = 0.5 * s.box_size;
+        // Re = rho (gdot L / 2)(L / 2) / eta at gdot = 0.01.
+        let reynolds = |rho: f64, eta: f64| rho * 0.01 * half * half / eta;
+        let rho_disks = disk_mass_per_area();
+        let mut csv = String::from(
+            "series,eta,zeta_paper,rho,reynolds,seeds,delta_inf_mean,delta_inf_se,prescribed_mean,prescribed_se,paired_difference,paired_difference_se\n",
+        );
+        let mut curves = vec![(
+            "prescribed".to_string(),
+            (prescribed.points.iter())
+                .map(|p| (p.zeta_paper.log10(), p.delta_inf.mean, p.delta_inf.se))
+                .collect::<Vec<_>>(),
+        )];
+        let _ = writeln!(
+            r,
+            "\n## The bands in a solved fluid (Lees-Edwards, gdot = 0.01)\n\n`fluid.flow = \"ns_lees_edwards\"`: the fluid solved on its default grid (cells about a big disk's radius), coupled `uncorrected` (the disk feels a grid-dependent fraction of its Stokes drag, docs/navier-stokes.md), from the same starts as the prescribed series (paired by seed). delta_inf mean ± standard error; the difference solved - prescribed seed by seed. Mass ratio: the fluid's mass over the disks' (rho L^2 / sum m, the disks {rho_disks:.4} per unit area).\n"
+        );
+        for (k, name) in SOLVED_SWEEPS.iter().enumerate() {
+            let (sw, _) = by.get(name);
+            let density = SOLVED_DENSITIES.get(k).copied();
+            let title = match density {
+                Some(rho) => format!(
+                    "rho = {rho}: fluid-to-disk mass ratio {:.3}",
+                    rho / rho_disks
+                ),
+                None => format!("Re = {SOLVED_RE} at every zeta (rho = Re eta / (gdot L^2 / 4))"),
+            };
+            let _ = writeln!(
+                r,
+                "\n### {title}\n\n| eta | zeta | rho | Re | prescribed | solved | solved - prescribed | / its standard error |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
+            );
+            let mut curve = vec![];
+            for (k, p) in sw.points.iter().enumerate() {
+                let eta = value(p, 0);
+                let rho = density.unwrap_or(SOLVED_RE * eta / (0.01 * half * half));
+                let re = reynolds(rho, eta);
+                let pk = prescribed.points.iter().position(|q| value(q, 0) == eta);
+                let diffs: Vec<f64> = (sw.rows.iter())
+                    .filter(|row| row.point == k)
+                    .filter_map(|row| {
+                        let q = (prescribed.rows.iter())
+                            .find(|x| Some(x.point) == pk && x.seed == row.seed)?;
+                        Some(row.delta_inf - q.delta_inf)
+                    })
+                    .collect();
+                let d = Stats::of(&diffs);
+                let pres = pk.map(|k| prescribed.points[k].delta_inf);
+                let nan = Stats::of(&[]);
+                let pres = pres.unwrap_or(nan);
+                let _ = writeln!(
+                    csv,
+                    "{name},{eta},{},{rho},{re},{},{},{},{},{},{},{}",
+                    p.zeta_paper,
+                    p.delta_inf.n,
+                    p.delta_inf.mean,
+                    p.delta_inf.se,
+                    pres.mean,
+                    pres.se,
+                    d.mean,
+                    d.se
+                );
+                let _ = writeln!(
+                    r,
+                    "| {eta} | {:.3} | {rho:.4} | {re:.0} | {} | {} | {} | {:.1} |",
+                    p.zeta_paper,
+                    pm(&pres),
+                    pm(&p.delta_inf),
+                    pm(&d),
+                    d.mean / d.se
+                );
+                curve.push((p.zeta_paper.log10(), p.delta_inf.mean, p.delta_inf.se));
+            }
+            curves.push((title, curve));
+        }
+        write_atomic(&self.out("solved_shear.csv")?, csv.as_bytes())?;
+        plot::with_spread(
+            &self.out("solved_shear.png")?,
+            &format!(
+                "delta_inf against zeta, prescribed and solved fluid (Lees-Edwards), {} seeds",
+                s.seeds
+            ),
+            "log10 zeta (paper's convention)",
+            "delta_inf",
+            &spreads(&curves, true),
+        )?;
+        Ok(())
+    }
+
     fn navier_stokes(&self, by: &Done, r: &mut String, claims: &mut Vec<Claim>) -> Result<()> {
         let (ns, ns_dir) = by.get("fig8_ns");
         let (fixed, fixed_dir) = by.get("fig8_fixed");
@@ -1559,4 +1700,46 @@ fn spearman(v: &[(f64, f64)]) -> f64 {
     let n = v.len() as f64;
     let d2: f64 = a.iter().zip(&b).map(|(x, y)| (x - y).powi(2)).sum();
     1.0 - 6.0 * d2 / (n * (n * n - 1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every run of the full and the extended reproduction is a config lanes accepts (the
+    /// solved-fluid study's densities within the fluid's limits at every viscosity), and the
+    /// study's densities are the mass ratios asked for.
+    #[test]
+    fn every_run_of_the_extended_reproduction_is_a_valid_config() {
+        let scale = Scale {
+            box_size: 100.0,
+            strain: 220.0,
+            channel_strain: 100.0,
+            seeds: 10,
+            extended: true,
+        };
+        let list = specs(&scale);
+        for name in SOLVED_SWEEPS {
+            assert!(list.iter().any(|(n, _)| *n == name), "{name}");
+        }
+        for (name, spec) in &list {
+            let mut combos: Vec<Vec<String>> = vec![vec![]];
+            for v in &spec.vary {
+                combos = (combos.iter())
+                    .flat_map(|c| {
+                        (v.values.iter())
+                            .map(move |x| [c.clone(), vec![format!("{}={x}", v.key)]].concat())
+                    })
+                    .collect();
+            }
+            for c in combos {
+                let set = [spec.set.clone(), c].concat();
+                if let Err(e) = crate::config::Config::from_toml_str(&spec.config, name, &set) {
+                    panic!("{name} {set:?}: {e}");
+                }
+            }
+        }
+        let mass = disk_mass_per_area() * 100.0 * 100.0;
+        assert!((mass - 1906.4).abs() < 0.1, "{mass}");
+    }
 }
