@@ -181,8 +181,14 @@ fn coupled(l: f64, c: f64) -> Config {
 /// 0.15, half that at half the step).
 #[test]
 fn the_peculiar_momentum_changes_only_by_the_mean_shear() {
-    let (budget, y, plain) = peculiar_run(1);
-    let (budget_2, y_2, plain_2) = peculiar_run(2);
+    let (budget, y, plain) = peculiar_run(1, false);
+    let (budget_2, y_2, plain_2) = peculiar_run(2, false);
+    // The filtered coupling (W = 7 on cells of 2: 5 rows beyond the box each side).
+    let (budget_f, y_f, _) = peculiar_run(1, true);
+    assert!(
+        budget_f < 1e-12 && y_f < 1e-12,
+        "filtered: budget {budget_f:e}, y {y_f:e}"
+    );
     assert!(
         budget.max(budget_2) < 1e-12,
         "the peculiar budget misses {budget:e}, {budget_2:e}"
@@ -198,10 +204,13 @@ fn the_peculiar_momentum_changes_only_by_the_mean_shear() {
 /// [`the_peculiar_momentum_changes_only_by_the_mean_shear`] at dt / `k` for 2000 k steps: the
 /// largest residual of the peculiar budget, the y momentum's drift and the peculiar x
 /// momentum's, in units of the momenta.
-fn peculiar_run(k: u64) -> (f64, f64, f64) {
+fn peculiar_run(k: u64, filtered: bool) -> (f64, f64, f64) {
     use rand::{RngExt, SeedableRng};
     let mut cfg = coupled(40.0, 0.4);
     cfg.integrator.dt /= k as f64;
+    if filtered {
+        cfg.fluid.coupling = Some(lanes::fluid::selfinduced::Coupling::Filtered);
+    }
     let mut sys = lanes::recipe::random_state(&cfg);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
     let (ly, rate) = (40.0, 0.01);
@@ -267,7 +276,8 @@ fn peculiar_run(k: u64) -> (f64, f64, f64) {
     }
     let g = sim.dynamics.forces.flow.fluid().unwrap().grid();
     eprintln!(
-        "dt / {k}: {} disks, {crossings} crossings: budget residual {worst_x:.2e}, y momentum drift {worst_y:.2e}, the peculiar x momentum moved {plain:.2e} of {scale:.3e}; fluid momentum {:.3e}",
+        "dt / {k}{}: {} disks, {crossings} crossings: budget residual {worst_x:.2e}, y momentum drift {worst_y:.2e}, the peculiar x momentum moved {plain:.2e} of {scale:.3e}; fluid momentum {:.3e}",
+        if filtered { ", filtered" } else { "" },
         sim.state.len(),
         g.momentum().norm()
     );
@@ -336,6 +346,122 @@ fn the_fluids_offset_follows_the_cells_tilt() {
         assert!(
             worst < 1e-10,
             "{kind:?}: the fluid's offset is {worst:e} off the cell's tilt"
+        );
+    }
+}
+
+/// The filtered coupling across the sheared boundary: the spread forces sum to the point forces
+/// (momentum) and spreading is the transpose of the filtered interpolation (sum over the nodes
+/// of f . u h^2 = sum over the points of F . u~), for points in the box, at its edges and
+/// beyond it, even and odd widths, at a fixed offset (no mean shear, so that u~ is the
+/// peculiar field's); with the mean shear a point and its image across the boundary differ by
+/// gdot L_y exactly as the lab field does, and the pure shear filtered is the point's own to the
+/// kernel's first-moment error.
+#[test]
+fn the_filtered_kernel_is_exact_across_the_sheared_boundary() {
+    use lanes::fluid::filter::Filter;
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    for (nx, ny) in [(16, 12), (15, 12)] {
+        let h = 1.25;
+        let (lx, ly) = (nx as f64 * h, ny as f64 * h);
+        let filter = Filter {
+            half_width: 2.6 * h,
+        };
+        let mut ns = sheared(nx, ny, h, 0.25, 0.01, 0.0, ViscousScheme::Explicit);
+        ns.set_band((filter.half_width / h).ceil() as usize + 1);
+        ns.set_shift(0.37 * lx);
+        let (kx, ky) = (2.0 * PI / lx, 2.0 * PI / ly);
+        ns.set_field(|p| {
+            Vec2::new(
+                0.3 + (kx * p.x + 0.4).sin() * (2.0 * ky * p.y).cos()
+                    + 0.1 * (3.0 * kx * p.x).cos(),
+                -0.2 * (kx * p.x).cos() * (ky * p.y + 0.2).sin(),
+            )
+        });
+        let mut pos: Vec<Vec2> = (0..200)
+            .map(|_| {
+                Vec2::new(
+                    (3.0 * rng.random::<f64>() - 1.0) * lx,
+                    (3.0 * rng.random::<f64>() - 1.0) * ly,
+                )
+            })
+            .collect();
+        pos.extend([
+            Vec2::new(1.0, 0.0),
+            Vec2::new(3.3, ly - 1e-12),
+            Vec2::new(-2.0, 0.01),
+            Vec2::new(7.0, ly + 0.3),
+        ]);
+        let forces: Vec<Vec2> = (0..pos.len())
+            .map(|_| Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5))
+            .collect();
+        ns.clear_point_forces();
+        ns.add_filtered_forces(filter, &pos, forces.iter().copied());
+        let total = ns.point_force_total();
+        let want: Vec2 = forces.iter().sum();
+        assert!(
+            (total - want).norm() < 1e-13,
+            "{nx}: forces sum to {total:?}, not {want:?}"
+        );
+        let mut pf = lanes::fluid::PointForces::default();
+        pf.zeroed_like(&ns);
+        ns.swap_point_forces(&mut pf);
+        // The node forces against the peculiar field (u's field rows a row on).
+        let nodes: f64 = (0..nx * ny)
+            .map(|k| pf.u[nx + k] * ns.u[k] + pf.v[k] * ns.v[k])
+            .sum::<f64>()
+            * h
+            * h;
+        let points: f64 = (pos.iter().zip(&forces))
+            .map(|(x, f)| f.dot(&ns.filtered_velocity(filter, *x)))
+            .sum();
+        eprintln!(
+            "{nx} x {ny}: forces {:.1e} off, transpose {:.1e} off",
+            (total - want).norm(),
+            (nodes - points).abs()
+        );
+        assert!(
+            (nodes - points).abs() < 1e-12 * points.abs().max(1.0),
+            "{nx}: {nodes} against {points}"
+        );
+    }
+    // With the mean shear: a point and its image across the boundary.
+    let (nx, ny, h, rate) = (16, 12, 1.25, 0.05);
+    let (lx, ly) = (nx as f64 * h, ny as f64 * h);
+    let filter = Filter {
+        half_width: 2.6 * h,
+    };
+    let mut ns = sheared(nx, ny, h, 0.25, 0.01, rate, ViscousScheme::Explicit);
+    ns.set_band((filter.half_width / h).ceil() as usize + 1);
+    ns.set_field(|p| {
+        Vec2::new(
+            rate * (p.y - 0.5 * ly) + 0.01 * (2.0 * PI * p.x / lx).sin(),
+            0.0,
+        )
+    });
+    for _ in 0..7 {
+        ns.step(0.3);
+    }
+    let s = ns.offset();
+    for (x, y) in [(3.0, 0.4), (10.0, ly - 0.3), (1.0, 5.0)] {
+        let a = ns.filtered_velocity(filter, Vec2::new(x, y));
+        let b = ns.filtered_velocity(filter, Vec2::new(x + s, y + ly));
+        assert!(
+            (b.x - a.x - rate * ly).abs() < 1e-14 && (b.y - a.y).abs() < 1e-14,
+            "({x}, {y}): {a:?}, {b:?}"
+        );
+    }
+    // The pure shear filtered: the point's shear to the kernel's first-moment error (at most
+    // 1.05% of W).
+    let mut pure = sheared(nx, ny, h, 0.25, 0.01, rate, ViscousScheme::Explicit);
+    pure.set_band((filter.half_width / h).ceil() as usize + 1);
+    for (x, y) in [(3.0, 0.4), (10.0, ly - 0.3), (-4.0, ly + 2.0), (1.0, -3.0)] {
+        let u = pure.filtered_velocity(filter, Vec2::new(x, y));
+        let want = rate * (y - 0.5 * ly);
+        assert!(
+            (u.x - want).abs() <= rate * 0.0105 * filter.half_width && u.y == 0.0,
+            "({x}, {y}): {u:?} against {want}"
         );
     }
 }

@@ -72,6 +72,16 @@ fn cases() -> Vec<(&'static str, Vec<&'static str>)> {
                 "fluid.shear_rate=0.05",
             ]),
         ),
+        (
+            "ns_lees_edwards_filtered",
+            with(&[
+                "fluid.flow=\"ns_lees_edwards\"",
+                "fluid.density=0.25",
+                "fluid.shear_rate=0.05",
+                "fluid.coupling=\"filtered\"",
+                "fluid.grid_spacing=2.5",
+            ]),
+        ),
     ]
 }
 

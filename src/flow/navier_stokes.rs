@@ -204,12 +204,13 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
     let density = density(p, u_centre)?;
     let (h, nx, ny) = grid(p)?;
     let coupling = p.coupling.unwrap_or_default();
-    if kind == Kind::LeesEdwards && coupling != Coupling::Uncorrected {
+    if kind == Kind::LeesEdwards && coupling == Coupling::Undisturbed {
         return Err(Error::config(
             "fluid.coupling",
             format!("\"{}\"", coupling.name()),
-            "fluid.flow = \"ns_lees_edwards\" is coupled \"uncorrected\" only (the other \
-             couplings' kernels and responses are built for walls and periodic boxes)",
+            "fluid.flow = \"ns_lees_edwards\" is coupled \"uncorrected\" or \"filtered\" \
+             (the undisturbed coupling's measured responses are built for walls and periodic \
+             boxes)",
         ));
     }
     let filter = filter(p, coupling, h)?;
@@ -244,6 +245,10 @@ pub fn build(p: &FlowParams, kind: Kind) -> Result<Box<dyn Flow>> {
         boundary,
         viscous,
     });
+    if let (Some(f), Kind::LeesEdwards) = (filter, kind) {
+        // The kernel's rows beyond the box: it reaches W / h rows past a point's.
+        ns.set_band((f.half_width / h).ceil() as usize + 1);
+    }
     match kind {
         // At rest in the frame of the mean shear: the pure shear, exactly.
         Kind::LeesEdwards => ns.set_shift(p.tilt),

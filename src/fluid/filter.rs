@@ -14,7 +14,12 @@
 //! coupling does: momentum is exchanged exactly, and the drag's work on the fluid is the
 //! fluid's velocity at the disk times the force.
 //!
-//! Periodic axes wrap (W <= half the period, so a node is reached once). Between walls the
+//! Periodic axes wrap (W <= half the period, so a node is reached once). Under Lees-Edwards a
+//! point is taken to its image in the box and its y nodes read from rows kept beyond the box
+//! (the field's rows shifted by -+s, `NavierStokes::set_band`), its forces on them folded back
+//! by the opposite shifts; the mean shear enters as sum_k w_k gdot (y_k - L_y / 2) over the u
+//! lattice's y weights (the peculiar field's filtered velocity plus the filtered mean shear: the
+//! lab field filtered). Between walls the
 //! share of a node beyond a wall goes to its mirror image inside (the even reflection: the
 //! kernel folded at the wall), and the share of a node on a wall (v's rows on the walls, which
 //! the fluid does not move) to the first row inside, as the bilinear coupling's folding does:
@@ -280,6 +285,8 @@ pub struct Weights {
     /// The rows of uy's and vy's nodes.
     u_rows: [u32; MAX_NODES],
     v_rows: [u32; MAX_NODES],
+    /// Lees-Edwards: the filtered mean shear at the point (0 otherwise).
+    mean: f64,
 }
 
 impl Default for Weights {
@@ -296,6 +303,7 @@ impl Default for Weights {
             vy: span,
             u_rows: [0; MAX_NODES],
             v_rows: [0; MAX_NODES],
+            mean: 0.0,
         }
     }
 }
@@ -346,6 +354,9 @@ impl NavierStokes {
         // Positions as the bilinear coupling takes them: x wrapped into the period, y into the
         // box (between the walls: clamped to them).
         let (lx, ly) = self.size();
+        if let Some(rate) = self.shear_rate() {
+            return self.sheared_filter_weights(filter, x, rate, w);
+        }
         let px = x.x.rem_euclid(lx).min(lx);
         let py = match self.walls() {
             Some(_) => x.y.clamp(0.0, ly),
@@ -361,6 +372,35 @@ impl NavierStokes {
         for (i, r) in w.v_rows[..w.vy.n].iter_mut().enumerate() {
             *r = vy.node(w.vy.k0 + i as i64) as u32;
         }
+    }
+
+    /// [`filter_weights`](Self::filter_weights) under Lees-Edwards: the point's image in the
+    /// box, (x - n s, y - n L_y) with n = floor(y / L_y), its y nodes on the banded rows (row k
+    /// at k + band, clamped into them: a point not finite gets valid nodes, NaN weights), and
+    /// the filtered mean shear rate (sum_k w_k y_k + n L_y - L_y / 2) over u's y weights.
+    fn sheared_filter_weights(&self, filter: Filter, x: Vec2, rate: f64, w: &mut Weights) {
+        let [ux, uy, vx, vy] = self.filter_axes();
+        let (lx, ly) = self.size();
+        let n = (x.y / ly).floor();
+        let n = if n.is_finite() { n } else { 0.0 };
+        let (ix, iy) = (x.x - n * self.offset(), x.y - n * ly);
+        let px = ix.rem_euclid(lx).min(lx);
+        let h = self.params.h;
+        let (rot, half) = (rotation(filter, h), rotation(filter, 0.5 * h));
+        ux.span_pair(vx, filter, rot, half, px, &mut w.ux, &mut w.vx);
+        vy.span_pair(uy, filter, rot, half, iy, &mut w.vy, &mut w.uy);
+        let (b, rows) = (self.band as i64, (self.params.ny + 2 * self.band) as i64);
+        let row = |k: i64| (k + b).clamp(0, rows - 1) as u32;
+        for (i, r) in w.u_rows[..w.uy.n].iter_mut().enumerate() {
+            *r = row(w.uy.k0 + i as i64);
+        }
+        for (i, r) in w.v_rows[..w.vy.n].iter_mut().enumerate() {
+            *r = row(w.vy.k0 + i as i64);
+        }
+        let y_mean: f64 = (0..w.uy.n)
+            .map(|i| w.uy.w[i] * ((w.uy.k0 + i as i64) as f64 + 0.5) * h)
+            .sum();
+        w.mean = rate * (y_mean + n * ly - 0.5 * ly);
     }
 
     /// The filtered velocity of the weights' point: sum w_a u_a over each lattice.
@@ -387,10 +427,16 @@ impl NavierStokes {
             }
             dot(&wx.w[..n], &acc[..n])
         };
-        Vec2::new(
-            sum(&self.u, &w.ux, &w.uy, &w.u_rows),
-            sum(&self.v, &w.vx, &w.vy, &w.v_rows),
-        )
+        match self.shear_rate() {
+            Some(_) => Vec2::new(
+                sum(&self.u_band, &w.ux, &w.uy, &w.u_rows) + w.mean,
+                sum(&self.v_band, &w.vx, &w.vy, &w.v_rows),
+            ),
+            None => Vec2::new(
+                sum(&self.u, &w.ux, &w.uy, &w.u_rows),
+                sum(&self.v, &w.vx, &w.vy, &w.v_rows),
+            ),
+        }
     }
 
     /// Spread the force `f` of the weights' point onto `f_u` and `f_v` (the fluid's layout:
@@ -437,11 +483,34 @@ impl NavierStokes {
     ) {
         let mut w = Weights::default();
         let (mut f_u, mut f_v) = (std::mem::take(&mut self.f_u), std::mem::take(&mut self.f_v));
+        let mut banded = self.banded_forces();
         for (x, f) in x.iter().zip(f) {
             self.filter_weights(filter, *x, &mut w);
-            self.filtered_spread(&w, f, &mut f_u, &mut f_v);
+            match &mut banded {
+                Some((bu, bv)) => self.filtered_spread(&w, f, bu, bv),
+                None => self.filtered_spread(&w, f, &mut f_u, &mut f_v),
+            }
+        }
+        if let Some((bu, bv)) = banded {
+            self.fold_banded_forces(&bu, &bv, &mut f_u, &mut f_v);
         }
         (self.f_u, self.f_v) = (f_u, f_v);
+    }
+
+    /// Lees-Edwards: zero forces on the banded rows (None otherwise).
+    fn banded_forces(&self) -> Option<(Vec<f64>, Vec<f64>)> {
+        self.shear_rate().map(|_| {
+            let len = self.params.nx * (self.params.ny + 2 * self.band);
+            (vec![0.0; len], vec![0.0; len])
+        })
+    }
+
+    /// Lees-Edwards: the banded rows' forces onto the fluid's point-force layout (u's field
+    /// rows a row on, v's from row 0).
+    fn fold_banded_forces(&self, bu: &[f64], bv: &[f64], f_u: &mut [f64], f_v: &mut [f64]) {
+        let (nx, ny) = (self.params.nx, self.params.ny);
+        self.fold_band(bu, &mut f_u[nx..(ny + 1) * nx]);
+        self.fold_band(bv, &mut f_v[..ny * nx]);
     }
 
     /// The drag gamma_i (u~_i - v_i) on each point into `out`, u~_i the fluid velocity filtered
@@ -458,12 +527,19 @@ impl NavierStokes {
     ) {
         forces.zeroed_like(self);
         let mut w = Weights::default();
+        let mut banded = self.banded_forces();
         for (i, (x, v)) in pos.iter().zip(vel).enumerate() {
             self.filter_weights(filter, *x, &mut w);
             let u = self.filtered_of(&w);
             let drag = (u - v) * gamma(i);
             out[i] = drag;
-            self.filtered_spread(&w, -drag, &mut forces.u, &mut forces.v);
+            match &mut banded {
+                Some((bu, bv)) => self.filtered_spread(&w, -drag, bu, bv),
+                None => self.filtered_spread(&w, -drag, &mut forces.u, &mut forces.v),
+            }
+        }
+        if let Some((bu, bv)) = banded {
+            self.fold_banded_forces(&bu, &bv, &mut forces.u, &mut forces.v);
         }
     }
 }

@@ -763,6 +763,15 @@ pub struct NavierStokes {
     pub shift_origin: f64,
     #[serde(skip)]
     row_shift: Option<RowShift>,
+    /// Lees-Edwards with a filtered kernel: the rows kept beyond the box on each side, and u
+    /// and v with them (ny + 2 band rows each, row k of the field at k + band; empty
+    /// otherwise), refreshed with the nodes.
+    #[serde(skip)]
+    band: usize,
+    #[serde(skip)]
+    u_band: Vec<f64>,
+    #[serde(skip)]
+    v_band: Vec<f64>,
     /// 1 / h.
     #[serde(skip)]
     inv_h: f64,
@@ -793,6 +802,9 @@ impl Clone for NavierStokes {
             v_nodes: self.v_nodes.clone(),
             shift_origin: self.shift_origin,
             row_shift: self.row_shift.clone(),
+            band: self.band,
+            u_band: self.u_band.clone(),
+            v_band: self.v_band.clone(),
             inv_h: self.inv_h,
             time: self.time,
             steps: self.steps,
@@ -836,6 +848,9 @@ impl NavierStokes {
             v_nodes: vec![],
             shift_origin: 0.0,
             row_shift: sheared.then(|| RowShift::new(nx)),
+            band: 0,
+            u_band: vec![],
+            v_band: vec![],
             inv_h: 1.0 / params.h,
             time: 0.0,
             steps: 0,
@@ -1034,6 +1049,7 @@ impl NavierStokes {
         *self = NavierStokes {
             solvers,
             work,
+            band: self.band,
             ..saved
         };
         self.refresh_nodes();
@@ -1068,6 +1084,75 @@ impl NavierStokes {
             v_nodes.extend_from_slice(&g.v_above);
             self.v_nodes = v_nodes;
             self.work.ghost = g;
+            if self.band > 0 {
+                let f = self.shift_at(self.time);
+                self.u_band = self.banded(&self.u, f);
+                self.v_band = self.banded(&self.v, f);
+            }
+        }
+    }
+
+    /// Lees-Edwards: keep `rows` rows beyond the box on each side for a kernel that reaches
+    /// that far (`filter`; no effect without the boundary).
+    pub fn set_band(&mut self, rows: usize) {
+        if self.shear_rate().is_some() {
+            self.band = rows.min(self.params.ny);
+            self.refresh_nodes();
+        }
+    }
+
+    /// A field of `ny` rows with [`band`](Self::band) rows beyond the box on each side at offset
+    /// `f`: row k < 0 is row k + ny shifted by +s (x + s), row k >= ny row k - ny by -s.
+    fn banded(&self, field: &[f64], f: f64) -> Vec<f64> {
+        let (nx, ny, b) = (self.params.nx, self.params.ny, self.band);
+        let mut out = vec![0.0; nx * (ny + 2 * b)];
+        out[b * nx..(b + ny) * nx].copy_from_slice(&field[..ny * nx]);
+        let s = self.row_shift.as_ref().expect("a Lees-Edwards fluid");
+        for m in 0..b {
+            // Row -1 - m (below) from row ny - 1 - m; row ny + m (above) from row m.
+            let (below, above) = (b - 1 - m, b + ny + m);
+            let (lo, rest) = out.split_at_mut((b + ny) * nx);
+            s.shift_pair(
+                &field[(ny - 1 - m) * nx..][..nx],
+                -f,
+                &field[m * nx..][..nx],
+                f,
+                &mut lo[below * nx..][..nx],
+                &mut rest[(above - b - ny) * nx..][..nx],
+            );
+        }
+        out
+    }
+
+    /// The transpose of [`banded`](Self::banded): the forces on a banded grid's rows added to
+    /// the field rows they are images of (`field` of `ny` rows).
+    fn fold_band(&self, banded: &[f64], field: &mut [f64]) {
+        let (nx, ny, b) = (self.params.nx, self.params.ny, self.band);
+        let f = self.shift_at(self.time);
+        for (o, x) in field[..ny * nx]
+            .iter_mut()
+            .zip(&banded[b * nx..(b + ny) * nx])
+        {
+            *o += x;
+        }
+        let s = self.row_shift.as_ref().expect("a Lees-Edwards fluid");
+        let (mut lo, mut hi) = (vec![0.0; nx], vec![0.0; nx]);
+        for m in 0..b {
+            let (below, above) = (b - 1 - m, b + ny + m);
+            s.shift_pair(
+                &banded[below * nx..][..nx],
+                f,
+                &banded[above * nx..][..nx],
+                -f,
+                &mut lo,
+                &mut hi,
+            );
+            for (o, x) in field[(ny - 1 - m) * nx..][..nx].iter_mut().zip(&lo) {
+                *o += x;
+            }
+            for (o, x) in field[m * nx..][..nx].iter_mut().zip(&hi) {
+                *o += x;
+            }
         }
     }
 
