@@ -349,58 +349,48 @@ impl NavierStokes {
 
     /// A point's weights with `filter` into `w`.
     #[inline]
+    ///
+    /// Under Lees-Edwards the point is first taken to its image in the box (x - n s, y - n L_y,
+    /// [`super::lees_edwards_image`]), its y nodes lie on the banded rows (row k at k + band,
+    /// clamped into them: a point not finite gets valid nodes, NaN weights), and the filtered
+    /// mean shear is rate (sum_k w_k y_k + n L_y - L_y / 2) over u's y weights.
     fn filter_weights(&self, filter: Filter, x: Vec2, w: &mut Weights) {
         let [ux, uy, vx, vy] = self.filter_axes();
         // Positions as the bilinear coupling takes them: x wrapped into the period, y into the
-        // box (between the walls: clamped to them).
+        // box (between the walls: clamped to them; Lees-Edwards: the image's).
         let (lx, ly) = self.size();
-        if let Some(rate) = self.shear_rate() {
-            return self.sheared_filter_weights(filter, x, rate, w);
-        }
+        let sheared = self.shear_rate();
+        let (x, n) = match sheared {
+            Some(_) => super::lees_edwards_image(x, self.offset(), ly),
+            None => (x, 0.0),
+        };
         let px = x.x.rem_euclid(lx).min(lx);
-        let py = match self.walls() {
-            Some(_) => x.y.clamp(0.0, ly),
-            None => x.y.rem_euclid(ly).min(ly),
+        let py = match (self.walls(), sheared) {
+            (Some(_), _) => x.y.clamp(0.0, ly),
+            (None, Some(_)) => x.y,
+            (None, None) => x.y.rem_euclid(ly).min(ly),
         };
         let h = self.params.h;
         let (rot, half) = (rotation(filter, h), rotation(filter, 0.5 * h));
         ux.span_pair(vx, filter, rot, half, px, &mut w.ux, &mut w.vx);
         vy.span_pair(uy, filter, rot, half, py, &mut w.vy, &mut w.uy);
+        let (b, banded) = (self.band as i64, (self.params.ny + 2 * self.band) as i64);
+        let node = |axis: Axis, k: i64| match sheared {
+            Some(_) => (k + b).clamp(0, banded - 1) as u32,
+            None => axis.node(k) as u32,
+        };
         for (i, r) in w.u_rows[..w.uy.n].iter_mut().enumerate() {
-            *r = uy.node(w.uy.k0 + i as i64) as u32;
+            *r = node(uy, w.uy.k0 + i as i64);
         }
         for (i, r) in w.v_rows[..w.vy.n].iter_mut().enumerate() {
-            *r = vy.node(w.vy.k0 + i as i64) as u32;
+            *r = node(vy, w.vy.k0 + i as i64);
         }
-    }
-
-    /// [`filter_weights`](Self::filter_weights) under Lees-Edwards: the point's image in the
-    /// box, (x - n s, y - n L_y) with n = floor(y / L_y), its y nodes on the banded rows (row k
-    /// at k + band, clamped into them: a point not finite gets valid nodes, NaN weights), and
-    /// the filtered mean shear rate (sum_k w_k y_k + n L_y - L_y / 2) over u's y weights.
-    fn sheared_filter_weights(&self, filter: Filter, x: Vec2, rate: f64, w: &mut Weights) {
-        let [ux, uy, vx, vy] = self.filter_axes();
-        let (lx, ly) = self.size();
-        let n = (x.y / ly).floor();
-        let n = if n.is_finite() { n } else { 0.0 };
-        let (ix, iy) = (x.x - n * self.offset(), x.y - n * ly);
-        let px = ix.rem_euclid(lx).min(lx);
-        let h = self.params.h;
-        let (rot, half) = (rotation(filter, h), rotation(filter, 0.5 * h));
-        ux.span_pair(vx, filter, rot, half, px, &mut w.ux, &mut w.vx);
-        vy.span_pair(uy, filter, rot, half, iy, &mut w.vy, &mut w.uy);
-        let (b, rows) = (self.band as i64, (self.params.ny + 2 * self.band) as i64);
-        let row = |k: i64| (k + b).clamp(0, rows - 1) as u32;
-        for (i, r) in w.u_rows[..w.uy.n].iter_mut().enumerate() {
-            *r = row(w.uy.k0 + i as i64);
+        if let Some(rate) = sheared {
+            let y_mean: f64 = (0..w.uy.n)
+                .map(|i| w.uy.w[i] * ((w.uy.k0 + i as i64) as f64 + 0.5) * h)
+                .sum();
+            w.mean = rate * (y_mean + n * ly - 0.5 * ly);
         }
-        for (i, r) in w.v_rows[..w.vy.n].iter_mut().enumerate() {
-            *r = row(w.vy.k0 + i as i64);
-        }
-        let y_mean: f64 = (0..w.uy.n)
-            .map(|i| w.uy.w[i] * ((w.uy.k0 + i as i64) as f64 + 0.5) * h)
-            .sum();
-        w.mean = rate * (y_mean + n * ly - 0.5 * ly);
     }
 
     /// The filtered velocity of the weights' point: sum w_a u_a over each lattice.

@@ -385,11 +385,9 @@ impl Locator {
     /// check stops on it): every node lies in the arrays.
     fn place_sheared(self, x: Vec2, shift: f64, ly: f64) -> Stencil {
         let Locator { inv_h, nx, ny, .. } = self;
-        let x = if x.x.is_finite() && x.y.is_finite() {
-            let n = (x.y / ly).floor();
-            Vec2::new(x.x - n * shift, x.y - n * ly)
-        } else {
-            Vec2::zeros()
+        let x = match x.x.is_finite() && x.y.is_finite() {
+            true => lees_edwards_image(x, shift, ly).0,
+            false => Vec2::zeros(),
         };
         let (mut s, _) = self.place::<false, { reach::WRAP }>(Vec2::new(x.x, 0.5 / inv_h));
         let gy = x.y * inv_h;
@@ -562,6 +560,15 @@ fn periodic_row(n: usize, mut f: impl FnMut(usize, usize, usize)) {
         f(i - 1, i, i + 1);
     }
     f(n - 2, n - 1, 0);
+}
+
+/// A point's image in a Lees-Edwards box of height `ly` whose image above is offset by
+/// `shift`: (x - n shift, y - n ly) with n = floor(y / ly) (0 when that is not finite), and n.
+#[inline]
+fn lees_edwards_image(x: Vec2, shift: f64, ly: f64) -> (Vec2, f64) {
+    let n = (x.y / ly).floor();
+    let n = if n.is_finite() { n } else { 0.0 };
+    (Vec2::new(x.x - n * shift, x.y - n * ly), n)
 }
 
 /// The rows below and above row `j` of a field of `rows` rows: rows `below` and `above`, or
@@ -1427,7 +1434,8 @@ impl NavierStokes {
             let f = self.shift_at(self.time);
             let mut row = vec![0.0; nx];
             // (ghost row, the row it folds into, the shift): u's below into the last field
-            // row, u's above into the first, v's above into the first.
+            // row, u's above into the first, v's above into the first. (One row at a time:
+            // `RowShift::shift_pair` would round differently and change the committed runs.)
             let mut fold = |a: &mut [f64], ghost: usize, inner: usize, by: f64| {
                 let g = a[ghost * nx..][..nx].to_vec();
                 a[ghost * nx..][..nx].fill(0.0);
@@ -1662,17 +1670,8 @@ impl NavierStokes {
         // beyond the top for the first (the same sum, to rounding): (S_0 + S_ny) / 2 + S_1 +
         // ... + S_(ny-1) with S_j the row sums (in lanes: a sum of the terms in their order
         // is a chain of dependent additions).
-        let ones = [1.0; 4];
-        let row_sum = |r: &[f64]| {
-            let (c, rest) = (r.chunks_exact(4), r.chunks_exact(4).remainder());
-            let mut lanes = [0.0; 4];
-            for c in c {
-                for l in 0..4 {
-                    lanes[l] += c[l] * ones[l];
-                }
-            }
-            (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest.iter().sum::<f64>()
-        };
+        let ones = vec![1.0; nx];
+        let row_sum = |r: &[f64]| dot(r, &ones);
         let inner: f64 = (1..ny).map(|j| row_sum(&v[j * nx..][..nx])).sum();
         production += rate * (inner + 0.5 * (row_sum(&v[..nx]) + row_sum(&w.ghost.v_above)));
         for j in 0..ny {
@@ -1865,10 +1864,10 @@ impl NavierStokes {
         if sheared {
             // The pressure's row below the box, at the middle of the step.
             let (nx, ny) = (p.nx, p.ny);
-            let mut below = std::mem::take(&mut w.ghost.a);
+            let mut below = std::mem::take(&mut w.ghost.p_below);
             below.resize(nx, 0.0);
             self.shift_row(&self.p[(ny - 1) * nx..][..nx], -f_mid, &mut below);
-            w.ghost.a = below;
+            w.ghost.p_below = below;
         }
         // The predictor's right-hand sides: u^n + dt (-AB2 N - grad p / rho + nu/2 lap u^n +
         // f / rho), and the implicit half's wall terms (Crank-Nicolson; explicit: neither, the
@@ -1977,9 +1976,9 @@ impl NavierStokes {
             let (jc, jm) = (j % ny, if j == 0 { ny - 1 } else { j - 1 });
             let r = j * nx..(j + 1) * nx;
             let (pc, pm) = (&self.p[jc * nx..][..nx], &self.p[jm * nx..][..nx]);
-            // Lees-Edwards: the row below the box, shifted (`w.ghost.a`, set by the step).
+            // Lees-Edwards: the row below the box, shifted (`w.ghost.p_below`, set by the step).
             let pm = if sheared && j == 0 {
-                &w.ghost.a[..]
+                &w.ghost.p_below[..]
             } else {
                 pm
             };
@@ -2086,10 +2085,10 @@ impl NavierStokes {
             }
         } else {
             let (nx, ny) = (p.nx, p.ny);
-            let edges = self.shear_rate().map(|_| {
+            let edges = self.row_shift.as_ref().map(|s| {
                 let (mut b, mut a) = (vec![0.0; nx], vec![0.0; nx]);
-                self.shift_row(&w.phi[(ny - 1) * nx..][..nx], -f_end, &mut b);
-                self.shift_row(&w.phi[..nx], f_end, &mut a);
+                let (last, first) = (&w.phi[(ny - 1) * nx..][..nx], &w.phi[..nx]);
+                s.shift_pair(last, -f_end, first, f_end, &mut b, &mut a);
                 (b, a)
             });
             let edges = edges.as_ref().map(|(b, a)| (&b[..], &a[..]));

@@ -176,9 +176,8 @@ pub struct Ghosts {
     pub u_above: Vec<f64>,
     pub v_below: Vec<f64>,
     pub v_above: Vec<f64>,
-    /// Scratch rows.
-    pub a: Vec<f64>,
-    pub b: Vec<f64>,
+    /// The pressure's last row shifted below the box (at the step's middle).
+    pub p_below: Vec<f64>,
     /// What the four rows beyond were made from: the offset and the rows shifted (the last
     /// and first of u, then of v). The end of a step and the next step's start ask for the
     /// same rows: made once.
@@ -192,8 +191,7 @@ impl Ghosts {
             &mut self.u_above,
             &mut self.v_below,
             &mut self.v_above,
-            &mut self.a,
-            &mut self.b,
+            &mut self.p_below,
         ] {
             r.resize(nx, 0.0);
         }

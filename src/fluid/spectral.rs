@@ -196,7 +196,7 @@ impl Spectral {
                 b: vec![Complex::new(0.0, 0.0); nk],
                 apart: vec![Complex::new(0.0, 0.0); rows],
                 nyquist: vec![0.0; rows],
-                work: vec![0.0; 3 * rows],
+                work: vec![0.0; 2 * rows],
             });
         } else if bc == Rows::Periodic {
             let mut cp = FftPlanner::<f64>::new();
@@ -470,11 +470,10 @@ fn sheared_solve(
 
 /// Solve the symmetric cyclic tridiagonal system of `n` rows with off-diagonal `a`, diagonal
 /// `b` (the last row's `last`) and corners `corner` in place (`x` the right-hand side, `work`
-/// 3 n scratch): Sherman-Morrison on the tridiagonal part, two Thomas sweeps.
+/// 2 n scratch): Sherman-Morrison on the tridiagonal part, two Thomas sweeps.
 fn cyclic(n: usize, a: f64, b: f64, last: f64, corner: f64, x: &mut [f64], work: &mut [f64]) {
     let gamma = -b;
-    let (z, rest) = work.split_at_mut(n);
-    let (cp, _) = rest.split_at_mut(n);
+    let (z, cp) = work.split_at_mut(n);
     let diag = |m: usize| match m {
         0 => b - gamma,
         m if m + 1 == n => last - corner * corner / gamma,
