@@ -22,7 +22,7 @@ fn engine(c: &mut Criterion) {
         &state.species,
     );
     let tuning = lanes::params::Tuning::default();
-    let mut spills = [vec![], vec![]];
+    let mut scratch = lanes::model::pairs::Scratch::default();
 
     let mut g = c.benchmark_group("standard_case");
     g.throughput(Throughput::Elements(n));
@@ -30,7 +30,7 @@ fn engine(c: &mut Criterion) {
         let mut sys = state.clone();
         b.iter(|| {
             sys.clear_forces(&tuning);
-            contacts.add_forces(true, &list, &mut spills, false, &tuning, &mut sys)
+            contacts.add_forces(true, &list, &mut scratch, false, &tuning, &mut sys)
         })
     });
     g.bench_function("neighbor_build", |b| {

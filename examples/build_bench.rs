@@ -30,13 +30,13 @@ fn main() {
         &sys.species,
     );
     let tuning = lanes::params::Tuning::default();
-    let mut spills = [vec![], vec![]];
+    let mut scratch = lanes::model::pairs::Scratch::default();
     let reps = (3_000_000 / state.len()).clamp(3, 2000);
     let t = std::time::Instant::now();
     for _ in 0..reps {
         sys.clear_forces(&tuning);
         use lanes::model::ContactModel;
-        contacts.add_forces(true, &l, &mut spills, false, &tuning, &mut sys);
+        contacts.add_forces(true, &l, &mut scratch, false, &tuning, &mut sys);
     }
     let per = t.elapsed().as_secs_f64() / reps as f64;
     println!(

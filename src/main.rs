@@ -305,7 +305,12 @@ fn main() -> ExitCode {
 
 fn dispatch(cmd: Command) -> Result<()> {
     match cmd {
-        Command::Run(a) => run_command(a),
+        // On a pool of the machine's cores, so that a small system's run is stepped by a team
+        // of two (`parallel::team`; a large one's parallel phases use the pool as before).
+        Command::Run(a) => {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            lanes::parallel::with_threads(cores, || run_command(a))
+        }
         Command::Config(a) => config_command(a),
         Command::Lammps(a) => lammps_command(a),
         Command::Reproduce(a) => reproduce_command(a),
@@ -588,8 +593,12 @@ fn bench_command(a: BenchArgs) -> Result<()> {
         r.engine_gear, r.gear_cost
     );
     println!(
-        "  engine verlet  {:>12.3e} particle-steps/s on {} threads ({:.2}x; multi-threaded from {} disks)",
-        r.engine_verlet_parallel, r.threads, r.parallel_speedup, r.parallel_min_disks
+        "  engine verlet  {:>12.3e} particle-steps/s on {} threads ({:.2}x; a team of two from {} disks, all threads from {})",
+        r.engine_verlet_parallel,
+        r.threads,
+        r.parallel_speedup,
+        r.team_min_disks,
+        r.parallel_min_disks
     );
     match (r.lammps, r.lammps_skin) {
         (Some(l), Some(s)) => println!(

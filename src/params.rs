@@ -17,6 +17,16 @@ pub struct Tuning {
     /// pool is kept awake while it steps. Default 20 000: below it one step is too short
     /// (about 25 us at 1 455 disks) for the threads' hand-offs to pay.
     pub parallel_min_disks: usize,
+    /// Smallest system that, below `parallel_min_disks` and on a pool of two or more threads,
+    /// is stepped by a team of two (`parallel::team`: one helper spinning for the halves of
+    /// the per-disk passes, the force loop and the neighbour search, handed over in about
+    /// 0.1 us). Default 1000. (Checkpoints hold it only when it is not the default, so that
+    /// they read back in versions without it and are the same bytes as before it.)
+    #[serde(
+        default = "default_team_min",
+        skip_serializing_if = "is_default_team_min"
+    )]
+    pub team_min_disks: usize,
     /// Disks per block of a per-disk pass on several threads: each thread runs plain loops
     /// over whole blocks. Default 4096.
     pub disk_block: usize,
@@ -39,6 +49,14 @@ pub struct Tuning {
     pub order_square: f64,
 }
 
+fn default_team_min() -> usize {
+    Tuning::DEFAULT.team_min_disks
+}
+
+fn is_default_team_min(n: &usize) -> bool {
+    *n == Tuning::DEFAULT.team_min_disks
+}
+
 impl Default for Tuning {
     fn default() -> Self {
         Tuning::DEFAULT
@@ -51,12 +69,14 @@ impl Tuning {
     /// the tests' reference forces), which no thread count should reach.
     pub const SERIAL: Tuning = Tuning {
         parallel_min_disks: usize::MAX,
+        team_min_disks: usize::MAX,
         ..Tuning::DEFAULT
     };
 
     /// The defaults (see each field).
     pub const DEFAULT: Tuning = Tuning {
         parallel_min_disks: 20_000,
+        team_min_disks: 1000,
         disk_block: 4096,
         pair_chunk: 4096,
         search_chunk: 4096,
@@ -68,6 +88,12 @@ impl Tuning {
     /// True when per-disk loops over `n` disks run on several threads (results are the same).
     pub fn parallel(&self, n: usize) -> bool {
         n >= self.parallel_min_disks && rayon::current_num_threads() > 1
+    }
+
+    /// True when a system of `n` disks is stepped by a team of two when it has one: from
+    /// `team_min_disks` to below `parallel_min_disks`.
+    pub fn team_sized(&self, n: usize) -> bool {
+        n >= self.team_min_disks && n < self.parallel_min_disks
     }
 
     /// True when a system of `n` disks takes the large-system paths (the force loop in two

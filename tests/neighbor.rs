@@ -240,11 +240,11 @@ fn far_images_fall_back_to_the_minimum_image() {
     let mut listed = sys.clone();
     listed.clear_forces(&lanes::params::Tuning::default());
     let tuning = d.forces.tuning;
-    let mut spills = [vec![], vec![]];
+    let mut scratch = lanes::model::pairs::Scratch::default();
     let l = (d.forces.contacts).add_forces(
         true,
         &d.forces.list,
-        &mut spills,
+        &mut scratch,
         false,
         &tuning,
         &mut listed,

@@ -7,7 +7,16 @@ use lanes::recipe::{self, Stage};
 
 /// The state after 60 steps on `threads` threads, with the list's builds and kept steps.
 fn run(threads: usize, kind: IntegratorKind) -> (lanes::system::System, u64, u64) {
-    let cfg = common::standard(common::large());
+    run_with(common::large(), threads, kind)
+}
+
+/// [`run`] for `disks` disks.
+fn run_with(
+    disks: usize,
+    threads: usize,
+    kind: IntegratorKind,
+) -> (lanes::system::System, u64, u64) {
+    let cfg = common::standard(disks);
     let mut c = cfg.clone();
     c.integrator.kind = kind;
     c.preparation.damped_until = 1.0;
@@ -19,9 +28,25 @@ fn run(threads: usize, kind: IntegratorKind) -> (lanes::system::System, u64, u64
         let mut d = recipe::dynamics(&c, &mut sys, Stage::new(0.8, true, 60)).unwrap();
         let mut integ = lanes::recipe::integrator(kind);
         integ.setup(&mut sys, &mut d);
-        for _ in 0..60 {
-            integ.advance(&mut sys, &mut d);
-        }
+        // In one stretch, as the runs step: a small system on two threads is stepped by a team.
+        let tuning = d.forces.tuning;
+        lanes::parallel::keep_awake(sys.len(), &tuning, || {
+            let t0 = std::time::Instant::now();
+            while threads > 1
+                && tuning.team_sized(sys.len())
+                && !lanes::parallel::team::active()
+                && t0.elapsed().as_secs() < 10
+            {
+                std::hint::spin_loop();
+            }
+            assert_eq!(
+                lanes::parallel::teamed(&tuning, sys.len()),
+                threads > 1 && tuning.team_sized(sys.len())
+            );
+            for _ in 0..60 {
+                integ.advance(&mut sys, &mut d);
+            }
+        });
         assert!(d.forces.list.builds >= 2);
         assert!(!sys.in_id_order());
         (sys, d.forces.list.builds, d.forces.list.kept)
@@ -40,6 +65,25 @@ fn one_and_two_threads_give_identical_trajectories() {
         assert!(
             a.pos == b.pos && a.vel == b.vel && a.image == b.image,
             "{kind:?}: thread count changed the result"
+        );
+    }
+}
+
+/// The paper's 1 455 disks on two threads (a team: the helper takes half of every pass, the
+/// force loop's segments and the neighbour search) end bit for bit where one thread ends.
+#[test]
+fn a_team_of_two_gives_the_trajectory_of_one_thread() {
+    for kind in [IntegratorKind::Verlet, IntegratorKind::Gear] {
+        let (a, builds_a, kept_a) = run_with(1455, 1, kind);
+        let (b, builds_b, kept_b) = run_with(1455, 2, kind);
+        assert!(
+            builds_a >= 2 && kept_a > 0,
+            "{kind:?}: {builds_a} builds, {kept_a} kept"
+        );
+        assert_eq!((builds_a, kept_a), (builds_b, kept_b), "{kind:?}");
+        assert!(
+            a.pos == b.pos && a.vel == b.vel && a.image == b.image,
+            "{kind:?}: the team changed the result"
         );
     }
 }

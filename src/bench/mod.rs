@@ -44,8 +44,10 @@ pub struct BenchResult {
     pub engine_verlet_parallel: f64,
     /// Verlet on `threads` threads over one thread, median over the rounds.
     pub parallel_speedup: f64,
-    /// The smallest system the engine runs on several threads (its tuning).
+    /// The smallest system the engine runs on all threads (its tuning).
     pub parallel_min_disks: usize,
+    /// The smallest system a team of two steps (its tuning; up to `parallel_min_disks`).
+    pub team_min_disks: usize,
     /// Peak resident memory of this process so far, bytes (VmHWM).
     pub peak_rss_bytes: Option<u64>,
     /// LAMMPS on `threads` MPI ranks (`mpirun -np threads lmp`) at the round's best skin, best
@@ -385,6 +387,7 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         engine_verlet_parallel: best(|r| r.verlet_parallel),
         parallel_speedup: ratio(|r| r.verlet_parallel / r.verlet),
         parallel_min_disks: cfg.tuning.parallel_min_disks,
+        team_min_disks: cfg.tuning.team_min_disks,
         peak_rss_bytes: peak_rss(),
         lammps_parallel: (rounds.iter().filter_map(|r| r.lammps_parallel))
             .fold(None, |b: Option<f64>, r| Some(b.map_or(r, |b| b.max(r)))),
@@ -412,7 +415,7 @@ pub struct ScalingOptions {
     pub min_steps: u64,
     /// Untimed steps of the flow first (see [`warm_up`]).
     pub warmup_steps: u64,
-    /// Threads of the parallel runs (sizes from PARALLEL_MIN_PARTICLES on).
+    /// Threads of the parallel runs (sizes from the tuning's team_min_disks on).
     pub threads: usize,
     /// Rounds; each round runs every size once, one after the other.
     pub repeat: usize,
@@ -435,7 +438,7 @@ pub struct ScalingRow {
     pub steps: u64,
     /// Verlet on one thread, per round.
     pub verlet: Vec<f64>,
-    /// Verlet on `threads` threads, per round (empty below PARALLEL_MIN_PARTICLES disks).
+    /// Verlet on `threads` threads, per round (empty below the tuning's team_min_disks).
     pub verlet_parallel: Vec<f64>,
     /// Best of the rounds, one thread.
     pub verlet_best: f64,
@@ -479,7 +482,7 @@ impl ScalingRow {
             .then(|| median((self.verlet_parallel.iter().zip(&self.verlet)).map(|(p, s)| p / s)));
         self.vs_lammps = (!self.lammps.is_empty())
             .then(|| median((self.verlet.iter().zip(&self.lammps)).map(|(e, l)| e / l)));
-        // The engine runs threaded from its tuning's parallel_min_disks; below, its one-thread
+        // The engine runs threaded from its tuning's team_min_disks; below, its one-thread
         // rate is its rate on any number of threads.
         let engine_parallel = match self.verlet_parallel.is_empty() {
             true => &self.verlet,
@@ -492,7 +495,8 @@ impl ScalingRow {
 }
 
 /// The standard case at every size, from each size's warmed-up state: `repeat` rounds, each
-/// timing every size on one thread (and on `threads` threads from PARALLEL_MIN_PARTICLES disks)
+/// timing every size on one thread (and on `threads` threads where the engine uses them: a
+/// team of two from `Tuning::team_min_disks`, all threads from `Tuning::parallel_min_disks`)
 /// back to back, so that the sizes of one round see the machine at about the same speed.
 pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
     let repeat = o.repeat.max(1);
@@ -531,7 +535,8 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
                 row.builds_per_step = builds;
             }
             row.verlet.push(rate);
-            if cfg.tuning.large(state.len()) && o.threads > 1 {
+            let n = state.len();
+            if (cfg.tuning.large(n) || cfg.tuning.team_sized(n)) && o.threads > 1 {
                 release_free_memory();
                 let (p, _) = with_threads(o.threads, || {
                     time_engine(cfg, state, IntegratorKind::Verlet, *steps)

@@ -168,6 +168,7 @@ pub trait Integrator: Send {
         crate::parallel::keep_awake(sys.len(), &tuning, || {
             for k in 1..=steps {
                 self.step_then(sys, d, k == steps);
+                crate::parallel::team::step_done();
                 if d.sort_every > 0 && sys.step.is_multiple_of(d.sort_every) {
                     let order = sys.spatial_order(&tuning);
                     sys.reorder(&order, &tuning);

@@ -22,7 +22,7 @@ pub trait ContactModel: Send + Sync + std::fmt::Debug {
         &mut self,
         full: bool,
         list: &VerletList,
-        spills: &mut [Vec<(u32, Vec2)>; 2],
+        scratch: &mut crate::model::pairs::Scratch,
         per_atom_mass: bool,
         tuning: &Tuning,
         sys: &mut System,
@@ -89,7 +89,7 @@ impl<L: ContactLaw> ContactModel for Contacts<L> {
         &mut self,
         full: bool,
         list: &VerletList,
-        spills: &mut [Vec<(u32, Vec2)>; 2],
+        scratch: &mut crate::model::pairs::Scratch,
         per_atom_mass: bool,
         tuning: &Tuning,
         sys: &mut System,
@@ -99,7 +99,7 @@ impl<L: ContactLaw> ContactModel for Contacts<L> {
             full,
             &self.table,
             list,
-            spills,
+            scratch,
             per_atom_mass,
             history,
             tuning,
@@ -195,7 +195,7 @@ pub struct ForceField {
     /// for the steps whose statistics nobody reads.
     pub full_stats: bool,
     /// Forces each half of a large list gives to disks of the other half's range.
-    spills: [Vec<(u32, Vec2)>; 2],
+    scratch: crate::model::pairs::Scratch,
     /// Whether some disk's mass differs from its species' (masses do not change within a
     /// stage, so this is found once, on the first evaluation).
     per_atom_mass: Option<bool>,
@@ -294,7 +294,7 @@ impl ForceField {
             tuning,
             stats: ContactStats::default(),
             full_stats: true,
-            spills: [vec![], vec![]],
+            scratch: Default::default(),
             per_atom_mass: None,
         }
     }
@@ -399,7 +399,7 @@ impl ForceField {
         self.stats = self.contacts.add_forces(
             self.full_stats,
             &self.list,
-            &mut self.spills,
+            &mut self.scratch,
             per_atom_mass,
             &self.tuning,
             sys,

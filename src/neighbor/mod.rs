@@ -37,6 +37,7 @@ use crate::flow::Flow;
 use crate::params::Tuning;
 use crate::system::System;
 use rayon::prelude::*;
+use std::ops::Range;
 
 /// Largest |nx|, |ny| of a pair's image code.
 const IMAGE_RANGE: i32 = 2;
@@ -752,6 +753,28 @@ impl VerletList {
                 }
             });
             for (p, c) in &parts {
+                self.pairs.extend_from_slice(p);
+                codes.extend_from_slice(c);
+            }
+            self.parts = parts;
+        } else if crate::parallel::teamed(&self.tuning, n) {
+            // Two halves of the disks on the team, joined in order: the same list.
+            let mut parts = std::mem::take(&mut self.parts);
+            parts.resize_with(2, || (Vec::new(), Vec::new()));
+            let (low, high) = parts.split_at_mut(1);
+            let half = |(out, codes): &mut (Vec<[u32; 2]>, Vec<u8>), disks: Range<usize>| {
+                out.clear();
+                codes.clear();
+                for i in disks {
+                    search(i, out, codes);
+                }
+            };
+            let mid = crate::parallel::team::mid(n);
+            crate::parallel::team::join2(
+                || half(&mut low[0], 0..mid),
+                || half(&mut high[0], mid..n),
+            );
+            for (p, c) in &parts[..2] {
                 self.pairs.extend_from_slice(p);
                 codes.extend_from_slice(c);
             }

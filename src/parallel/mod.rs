@@ -1,10 +1,13 @@
-//! The thread policy: per-disk passes split into blocks on all threads for large systems (one
-//! plain loop otherwise), and the pool kept awake while a large system steps. Results do not
-//! depend on the thread count: every pass here works on each disk on its own, and every
-//! reduction is taken over fixed blocks in order.
+//! The thread policy: per-disk passes split into blocks on all threads for large systems, into
+//! two halves on a [`team`] of two for small ones on two or more threads (one plain loop
+//! otherwise), and the pool kept awake while a large system steps. Results do not depend on the
+//! thread count: every pass here works on each disk on its own, and every reduction is a
+//! maximum or a concatenation, or is taken over fixed blocks in order.
 
 use crate::params::Tuning;
 use rayon::prelude::*;
+
+pub mod team;
 
 /// A set of equally long slices that can be cut at an index (tuples of `&[T]` and `&mut [T]`).
 pub trait Blocks: Sized + Send {
@@ -59,10 +62,19 @@ blocks_for_tuple!(A 0, B 1, C 2, D 3, E 4);
 blocks_for_tuple!(A 0, B 1, C 2, D 3, E 4, F 5);
 blocks_for_tuple!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
 
+/// True when this thread steps `n` disks with a team's helper at hand
+/// ([`Tuning::team_sized`] and the team active): its passes go in two halves.
+pub fn teamed(tuning: &Tuning, n: usize) -> bool {
+    tuning.team_sized(n) && team::active()
+}
+
 /// Run `body(offset, part)` over `data`: on all threads in blocks of `tuning.disk_block` disks
-/// (block boundaries at multiples of it) when `tuning.parallel(len)`, else once over the whole
-/// (a plain loop, which the compiler keeps tight). `offset` is the index of the part's first
-/// disk. Returns the parts' results in order.
+/// (block boundaries at multiples of it) when `tuning.parallel(len)`; in two halves, one on
+/// this thread and one on its team's helper, when [`teamed`] (a small system stepped
+/// on two threads, [`team`]); else once over the whole (a plain loop, which the compiler keeps
+/// tight). `offset` is the index of the part's first disk. Returns the parts' results in
+/// order. Every caller's body works on each disk on its own and reduces its parts with a
+/// maximum or a concatenation, so the parts change no result.
 #[inline]
 pub fn blocks<D: Blocks, R: Send>(
     tuning: &Tuning,
@@ -71,6 +83,12 @@ pub fn blocks<D: Blocks, R: Send>(
 ) -> Vec<R> {
     let n = data.len();
     if !tuning.parallel(n) {
+        if teamed(tuning, n) {
+            let mid = team::mid(n);
+            let (a, b) = data.split_at(mid);
+            let (ra, rb) = team::join2(|| body(0, a), || body(mid, b));
+            return vec![ra, rb];
+        }
         return vec![body(0, data)];
     }
     let block = tuning.disk_block.max(1);
@@ -142,12 +160,29 @@ thread_local! {
 /// this project's 2-CPU machine, 10^5 disks on two threads ran at 1.2-1.5e7 particle-steps/s
 /// (once 2.1e7) with 5-9 s of CPU time stolen by the host per run of about 10 s, against
 /// 1.8-2.5e7 and 0.2-2.5 s stolen with the threads awake (one thread: 1.1-1.3e7). Below
-/// [`Tuning::parallel`]'s size, or nested, just `work()`.
-/// The results do not change (the parallel phases split their work as before).
+/// [`Tuning::parallel`]'s size, from [`Tuning::team_min_disks`] on, `work` runs with a
+/// [`team`] (one helper spinning for the halves of its passes); smaller, or nested, just
+/// `work()`. The results do not change (the parallel phases split their work as before).
 pub fn keep_awake<T: Send>(n: usize, tuning: &Tuning, work: impl FnOnce() -> T + Send) -> T {
     use std::sync::atomic::{AtomicBool, Ordering};
-    if !tuning.parallel(n) || AWAKE.with(|a| a.get()) {
+    if AWAKE.with(|a| a.get()) {
         return work();
+    }
+    if !tuning.parallel(n) {
+        if !tuning.team_sized(n) {
+            return work();
+        }
+        struct Nested;
+        impl Drop for Nested {
+            fn drop(&mut self) {
+                AWAKE.with(|a| a.set(false));
+            }
+        }
+        return team::with_team(|| {
+            AWAKE.with(|a| a.set(true));
+            let _nested = Nested;
+            work()
+        });
     }
     let done = &AtomicBool::new(false);
     rayon::scope(|s| {

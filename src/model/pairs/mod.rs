@@ -6,7 +6,8 @@
 //! Deterministic at any thread count: statistics are reduced over fixed chunks of pairs in
 //! order, and every disk's force is the sum of its pair forces in a fixed order; large systems
 //! split the list into two fixed halves (each owning one range of disks' forces, its forces on
-//! the other range set aside and added after), whatever the thread count.
+//! the other range set aside and added after), whatever the thread count; a small system on a
+//! team of two cuts the list into segments that give the bits of one scatter ([`team`]).
 
 use super::contact::{ContactLaw, LANES, Overlap, PairEntry, PairTable, Real, lanes};
 use crate::boundary::{MinImage, Vec2};
@@ -15,6 +16,16 @@ use crate::params::Tuning;
 use crate::system::System;
 use std::borrow::Cow;
 use wide::f64x4 as F64s;
+
+mod team;
+
+/// What the force loop keeps between evaluations: the two halves' forces set aside (large
+/// systems) and the team's parts of the current list (small systems on two threads).
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    spills: [Vec<(u32, Vec2)>; 2],
+    team: team::TeamScatter,
+}
 
 /// Statistics of the last force evaluation.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -341,8 +352,9 @@ pub fn has_per_atom_mass(sys: &System) -> bool {
     (0..sys.len()).any(|i| sys.mass[i] != sys.species[sys.kind[i] as usize].mass)
 }
 
-/// The pairs and, per chunk, how many of its first pairs touched at the build.
-type Listed<'a> = (&'a [[u32; 2]], &'a [u32]);
+/// The pairs, per chunk how many of its first pairs touched at the build, and which build of
+/// its list they are (the key of [`Split`]; 0 for pairs not from a list).
+type Listed<'a> = (&'a [[u32; 2]], &'a [u32], u64);
 
 /// Where a scatter adds its pair forces.
 trait Sink {
@@ -352,6 +364,19 @@ trait Sink {
     fn add(&mut self, k: usize, f: Vec2);
     /// Ask the cache for force[k] ahead of its use (with PREFETCH).
     fn prefetch(&self, _k: usize) {}
+    /// Add the summed forces `acc` of the tail's run of pairs of first disk `current` (none:
+    /// `usize::MAX`) when the run ends and one of first disk `next` begins.
+    #[inline(always)]
+    fn flush(&mut self, current: usize, acc: Vec2, last: usize, _next: usize) {
+        if current != usize::MAX {
+            self.add(current.min(last), acc);
+        }
+    }
+    /// Add a pair's force on its first disk to the run's sum.
+    #[inline(always)]
+    fn accumulate(&mut self, acc: &mut Vec2, f: Vec2) {
+        *acc += f;
+    }
     /// Whether the loop prefetches the second disks of its pairs: for large systems only (the
     /// two halves' sinks), whose disks do not stay in cache from one step to the next.
     const PREFETCH: bool;
@@ -437,12 +462,17 @@ impl<L: ContactLaw, S: Separation> Scatter<'_, L, S> {
         force: &mut impl Sink,
         history: &mut [L::History],
     ) -> ContactStats {
-        match (full, per_atom_mass) {
-            (true, true) => scatter_forces::<true, true, L, S, _>(self, force, history),
-            (true, false) => scatter_forces::<true, false, L, S, _>(self, force, history),
-            (false, true) => scatter_forces::<false, true, L, S, _>(self, force, history),
-            (false, false) => scatter_forces::<false, false, L, S, _>(self, force, history),
+        let whole = Part::whole(self.pairs.len());
+        let (stats, (current, acc)) = match (full, per_atom_mass) {
+            (true, true) => scatter_forces::<true, true, L, S, _>(self, force, history, whole),
+            (true, false) => scatter_forces::<true, false, L, S, _>(self, force, history, whole),
+            (false, true) => scatter_forces::<false, true, L, S, _>(self, force, history, whole),
+            (false, false) => scatter_forces::<false, false, L, S, _>(self, force, history, whole),
+        };
+        if current != usize::MAX {
+            force.add(current, acc);
         }
+        stats
     }
 }
 
@@ -463,7 +493,8 @@ fn scatter_forces<
     job: &Scatter<L, S>,
     force: &mut K,
     history: &mut [L::History],
-) -> ContactStats {
+    part: Part,
+) -> (ContactStats, Pending) {
     let Scatter {
         table,
         pairs,
@@ -480,18 +511,26 @@ fn scatter_forces<
     let n = disks.pos.len().min(force.disks());
     let mut total = ContactStats::default();
     if n == 0 {
-        return total;
+        return (total, part.pending);
     }
+    let Part {
+        window,
+        history_base,
+        pending: (mut current, mut acc),
+    } = part;
     let disks = Local::new(disks, n);
     let codes = sep.codes(offset, pairs.len());
     let history_of = keeps_history::<L>();
     let mut no_history = L::History::default();
     // The pairs of one first disk are consecutive in the list: in each chunk's tail their
-    // forces on it are summed in a register and added once.
-    let (mut current, mut acc) = (usize::MAX, Vec2::zeros());
+    // forces on it are summed in a register and added once (`current`, `acc`: the run so far,
+    // carried from one chunk's tail to the next).
     for (c, (pairs, codes)) in pairs.chunks(chunk).zip(codes.chunks(chunk)).enumerate() {
-        let mut st = ContactStats::default();
         let first = c * chunk;
+        if first + pairs.len() <= window.start || first >= window.end {
+            continue;
+        }
+        let mut st = ContactStats::default();
         // The head (the pairs touching at the build, most still touching) LANES at a time in
         // vector lanes; the rest of the head and the tail one at a time (all of them for a law
         // with history).
@@ -500,8 +539,20 @@ fn scatter_forces<
         } else {
             contacts.get(c).map_or(0, |&h| h as usize).min(pairs.len()) / LANES * LANES
         };
-        let (head_pairs, tail_pairs) = pairs.split_at(head);
-        let (head_codes, tail_codes) = codes.split_at(head);
+        // The window's part of the head (a window starts and ends at a whole number of lane
+        // groups into a head, in a tail, or at the list's ends) and of the tail.
+        let local = |r: std::ops::Range<usize>| {
+            r.start.clamp(window.start, window.end) - first
+                ..r.end.clamp(window.start, window.end) - first
+        };
+        let (in_head, in_tail) = (
+            local(first..first + head),
+            local(first + head..first + pairs.len()),
+        );
+        debug_assert!(in_head.start % LANES == 0 && in_head.end % LANES == 0);
+        let (head_pairs, head_codes) = (&pairs[in_head.clone()], &codes[in_head]);
+        let (tail_pairs, tail_codes) = (&pairs[in_tail.clone()], &codes[in_tail.clone()]);
+        let tail = in_tail.start + first..in_tail.end + first;
         for (q, (pl, cl)) in head_pairs
             .chunks_exact(LANES)
             .zip(head_codes.chunks_exact(LANES))
@@ -537,12 +588,10 @@ fn scatter_forces<
             match found {
                 Some((p, e)) => {
                     if i != current {
-                        if current != usize::MAX {
-                            force.add(current.min(disks.last), acc);
-                        }
+                        force.flush(current, acc, disks.last, i);
                         (current, acc) = (i, Vec2::zeros());
                     }
-                    acc += p.f;
+                    force.accumulate(&mut acc, p.f);
                     force.add(j, -p.f);
                     record::<FULL, L>(&mut st, &p, e, i, j);
                 }
@@ -551,7 +600,7 @@ fn scatter_forces<
             }
         };
         if history_of {
-            let history = &mut history[first + head..first + pairs.len()];
+            let history = &mut history[tail.start - history_base..tail.end - history_base];
             for ((&pair, &code), h) in tail_pairs.iter().zip(tail_codes).zip(history) {
                 one(pair, code, h);
             }
@@ -586,10 +635,35 @@ fn scatter_forces<
         }
         total.merge(&st);
     }
-    if current != usize::MAX {
-        force.add(current, acc);
+    (total, (current, acc))
+}
+
+/// The tail's run of pairs of one first disk still being summed when a part of the list ends:
+/// the disk (`usize::MAX`: none; [`PENDING`]: the run the part before left, not known yet) and
+/// the sum so far.
+type Pending = (usize, Vec2);
+
+/// A part's run of pairs "left by the part before": see [`scatter_team`].
+const PENDING: usize = usize::MAX - 1;
+
+/// Which pairs a scatter takes: the list indices `window` (starting and ending in chunks'
+/// tails, or at the list's ends), its history from list index `history_base`, and the run it
+/// starts with.
+struct Part {
+    window: std::ops::Range<usize>,
+    history_base: usize,
+    pending: Pending,
+}
+
+impl Part {
+    /// All of `len` pairs, from no run.
+    fn whole(len: usize) -> Part {
+        Part {
+            window: 0..len,
+            history_base: 0,
+            pending: (usize::MAX, Vec2::zeros()),
+        }
     }
-    total
 }
 
 /// The pairs' forces on `sys`: one scatter without `spills` or below the large-system size.
@@ -604,9 +678,9 @@ fn scatter_forces<
 fn scatter<L: ContactLaw>(
     full: bool,
     table: &PairTable<L>,
-    (pairs, contacts): Listed,
+    (pairs, contacts, key): Listed,
     sep: &impl Separation,
-    spills: Option<&mut [Vec<(u32, Vec2)>; 2]>,
+    scratch: Option<&mut Scratch>,
     per_atom_mass: bool,
     history: &mut [L::History],
     tuning: &Tuning,
@@ -627,10 +701,24 @@ fn scatter<L: ContactLaw>(
         chunk,
         ahead: tuning.prefetch_ahead,
     };
-    let Some(spills) = spills.filter(|_| tuning.large(n)) else {
+    let Some(scratch) = scratch else {
         let all = &mut AllForces(force);
         return job(pairs, contacts, 0).run(full, per_atom_mass, all, history);
     };
+    if !tuning.large(n) {
+        if !full && crate::parallel::teamed(tuning, n) {
+            let job = job(pairs, contacts, 0);
+            if let Some(stats) = scratch
+                .team
+                .scatter(&job, key, per_atom_mass, history, force)
+            {
+                return stats;
+            }
+        }
+        let all = &mut AllForces(force);
+        return job(pairs, contacts, 0).run(full, per_atom_mass, all, history);
+    }
+    let spills = &mut scratch.spills;
     let half = ((pairs.len() / 2).div_ceil(chunk) * chunk).min(pairs.len());
     // The smallest first disk of the second half (its first chunk: a chunk's head and tail
     // are each in order). Any m is correct; this one keeps the spills small.
@@ -691,7 +779,7 @@ pub fn contact_forces<L: ContactLaw>(
     scatter(
         true,
         table,
-        (pairs, &[]),
+        (pairs, &[], 0),
         &sep,
         None,
         per_atom_mass,
@@ -708,13 +796,13 @@ pub fn list_forces<L: ContactLaw>(
     full: bool,
     table: &PairTable<L>,
     list: &VerletList,
-    spills: &mut [Vec<(u32, Vec2)>; 2],
+    scratch: &mut Scratch,
     per_atom_mass: bool,
     history: &mut [L::History],
     tuning: &Tuning,
     sys: &mut System,
 ) -> ContactStats {
-    let listed = (&list.pairs[..], &list.contacts[..]);
+    let listed = (&list.pairs[..], &list.contacts[..], list.builds);
     let h = if keeps_history::<L>() {
         history
     } else {
@@ -730,7 +818,7 @@ pub fn list_forces<L: ContactLaw>(
             table,
             listed,
             &sep,
-            Some(spills),
+            Some(&mut *scratch),
             per_atom_mass,
             h,
             tuning,
@@ -743,7 +831,7 @@ pub fn list_forces<L: ContactLaw>(
             table,
             listed,
             &sep,
-            Some(spills),
+            Some(&mut *scratch),
             per_atom_mass,
             h,
             tuning,
@@ -760,10 +848,9 @@ mod tests {
     use crate::system::Species;
     use rand::{RngExt, SeedableRng};
 
-    /// A small sheared box crowded with disks of two sizes (most pairs touch), random velocities,
-    /// and masses of their species or (`per_atom`) their own.
-    fn crowd(per_atom: bool) -> System {
-        let species = vec![
+    /// The paper's two species (radii 0.875 and 3.5, masses as the area).
+    pub(super) fn paper_species() -> Vec<Species> {
+        vec![
             Species {
                 name: "small".into(),
                 radius: 0.875,
@@ -774,7 +861,13 @@ mod tests {
                 radius: 3.5,
                 mass: 12.25,
             },
-        ];
+        ]
+    }
+
+    /// A small sheared box crowded with disks of two sizes (most pairs touch), random velocities,
+    /// and masses of their species or (`per_atom`) their own.
+    fn crowd(per_atom: bool) -> System {
+        let species = paper_species();
         let mut cell = Cell::lees_edwards(9.0, 9.0, 0.3);
         cell.tilt = 1.7;
         let mut sys = System::new(cell, species);
