@@ -305,10 +305,15 @@ fn main() -> ExitCode {
 
 fn dispatch(cmd: Command) -> Result<()> {
     match cmd {
-        // On a pool of the machine's cores, so that a small system's run is stepped by a team
-        // of two (`parallel::team`; a large one's parallel phases use the pool as before).
+        // On a pool of the machine's cores (or RAYON_NUM_THREADS), so that a small system's run
+        // is stepped by a team of two (`parallel::team`; a large one's parallel phases use the
+        // pool as before).
         Command::Run(a) => {
-            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let cores = std::env::var("RAYON_NUM_THREADS")
+                .ok()
+                .and_then(|t| t.parse::<usize>().ok())
+                .filter(|&t| t > 0)
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             lanes::parallel::with_threads(cores, || run_command(a))
         }
         Command::Config(a) => config_command(a),
