@@ -62,6 +62,11 @@ struct Side {
     late: Vec<bool>,
     late_list: Vec<u32>,
     ends: Vec<SegmentEnd>,
+    /// The disks of the other thread's half that this thread's pairs name, one per cache line
+    /// of positions, asked for all at once before the segments (one by one, in the loop, each
+    /// stalls it for a transfer between the cores: with the prefetch the team stepped 1 455
+    /// disks 1.055x faster, the median of 5 pairs with the vCPUs close).
+    foreign: Vec<u32>,
 }
 
 /// What a segment left: where its set-aside forces and first-run forces end, its first run's
@@ -252,6 +257,17 @@ impl TeamScatter {
                 }
             }
         }
+        // Per thread, the other half's disks its pairs name (one per line of four positions).
+        for (me, side) in self.sides.iter_mut().enumerate() {
+            side.foreign.clear();
+            let theirs = |k: usize| (k >= m as usize) == (me == 0);
+            let mut lines: Vec<u32> = (0..n)
+                .filter(|&k| theirs(k) && self.first[k][me] != u32::MAX)
+                .map(|k| (k / 4) as u32)
+                .collect();
+            lines.dedup();
+            side.foreign.extend(lines.iter().map(|l| l * 4));
+        }
     }
 }
 
@@ -352,6 +368,13 @@ fn run_side<const PER_ATOM_MASS: bool, L: ContactLaw, S: Separation>(
     side.prefix.clear();
     side.ends.clear();
     debug_assert_eq!(side.late.len(), n);
+    for &k in &side.foreign {
+        let k = k as usize;
+        if k < job.disks.pos.len() && k < job.disks.vel.len() {
+            super::prefetch(&job.disks.pos[k]);
+            super::prefetch(&job.disks.vel[k]);
+        }
+    }
     let mut sink = PartForces {
         force,
         first,
