@@ -194,7 +194,8 @@ pub struct ForceField {
     /// contact count and the deepest overlap (false: virial and elastic energy stay zero),
     /// for the steps whose statistics nobody reads.
     pub full_stats: bool,
-    /// Forces each half of a large list gives to disks of the other half's range.
+    /// The force loop's scratch: the set-aside forces of a large list's halves, the team's
+    /// segments of a small one.
     scratch: crate::model::pairs::Scratch,
     /// Whether some disk's mass differs from its species' (masses do not change within a
     /// stage, so this is found once, on the first evaluation).

@@ -39,6 +39,9 @@ use crate::system::System;
 use rayon::prelude::*;
 use std::ops::Range;
 
+/// The pairs and image codes one run of disks' search found (joined in order into the list).
+type SearchPart = (Vec<[u32; 2]>, Vec<u8>);
+
 /// Largest |nx|, |ny| of a pair's image code.
 const IMAGE_RANGE: i32 = 2;
 /// Number of image codes, (2 IMAGE_RANGE + 1)^2.
@@ -164,7 +167,7 @@ pub struct VerletList {
     /// The pairs and codes of each chunk of disks searched in parallel, kept from build to
     /// build (fresh ones cost a page fault per 4 KiB at every build of a large list).
     #[serde(skip)]
-    parts: Vec<(Vec<[u32; 2]>, Vec<u8>)>,
+    parts: Vec<SearchPart>,
 }
 
 /// The cell grid of a build: the disks binned row by row by their positions then, and the
@@ -740,41 +743,37 @@ impl VerletList {
         let chunks = n.div_ceil(chunk);
         let mut codes = std::mem::take(&mut self.codes);
         codes.clear();
-        if parallel {
+        let teamed = !parallel && crate::parallel::teamed(&self.tuning, n);
+        if parallel || teamed {
+            // Runs of disks searched apart and joined in order (the same list): fixed chunks on
+            // all threads, or two halves on a small system's team.
+            let runs: Vec<Range<usize>> = if parallel {
+                (0..chunks)
+                    .map(|c| c * chunk..((c + 1) * chunk).min(n))
+                    .collect()
+            } else {
+                let mid = crate::parallel::team::mid(n);
+                vec![0..mid, mid..n]
+            };
             let mut parts = std::mem::take(&mut self.parts);
-            parts.resize_with(chunks, || {
+            parts.resize_with(runs.len(), || {
                 (Vec::with_capacity(4 * chunk), Vec::with_capacity(4 * chunk))
             });
-            (parts.par_iter_mut().enumerate()).for_each(|(c, (out, codes))| {
-                out.clear();
-                codes.clear();
-                for i in c * chunk..((c + 1) * chunk).min(n) {
-                    search(i, out, codes);
-                }
-            });
-            for (p, c) in &parts {
-                self.pairs.extend_from_slice(p);
-                codes.extend_from_slice(c);
-            }
-            self.parts = parts;
-        } else if crate::parallel::teamed(&self.tuning, n) {
-            // Two halves of the disks on the team, joined in order: the same list.
-            let mut parts = std::mem::take(&mut self.parts);
-            parts.resize_with(2, || (Vec::new(), Vec::new()));
-            let (low, high) = parts.split_at_mut(1);
-            let half = |(out, codes): &mut (Vec<[u32; 2]>, Vec<u8>), disks: Range<usize>| {
+            let fill = |((out, codes), disks): (&mut SearchPart, Range<usize>)| {
                 out.clear();
                 codes.clear();
                 for i in disks {
                     search(i, out, codes);
                 }
             };
-            let mid = crate::parallel::team::mid(n);
-            crate::parallel::team::join2(
-                || half(&mut low[0], 0..mid),
-                || half(&mut high[0], mid..n),
-            );
-            for (p, c) in &parts[..2] {
+            if parallel {
+                (parts.par_iter_mut().zip(runs.clone())).for_each(fill);
+            } else {
+                let (low, high) = parts.split_at_mut(1);
+                let (a, b) = (runs[0].clone(), runs[1].clone());
+                crate::parallel::team::join2(|| fill((&mut low[0], a)), || fill((&mut high[0], b)));
+            }
+            for (p, c) in &parts[..runs.len()] {
                 self.pairs.extend_from_slice(p);
                 codes.extend_from_slice(c);
             }

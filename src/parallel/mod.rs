@@ -165,6 +165,24 @@ thread_local! {
 /// `work()`. The results do not change (the parallel phases split their work as before).
 pub fn keep_awake<T: Send>(n: usize, tuning: &Tuning, work: impl FnOnce() -> T + Send) -> T {
     use std::sync::atomic::{AtomicBool, Ordering};
+    /// Marks this thread as inside `keep_awake` until dropped (when `work` returns or
+    /// panics), then ends the polling if there is any (a panic then reaches the caller
+    /// instead of the scope waiting for pollers that never stop).
+    struct Awake<'a>(Option<&'a AtomicBool>);
+    impl Awake<'_> {
+        fn enter(done: Option<&AtomicBool>) -> Awake<'_> {
+            AWAKE.with(|a| a.set(true));
+            Awake(done)
+        }
+    }
+    impl Drop for Awake<'_> {
+        fn drop(&mut self) {
+            AWAKE.with(|a| a.set(false));
+            if let Some(done) = self.0 {
+                done.store(true, Ordering::Release);
+            }
+        }
+    }
     if AWAKE.with(|a| a.get()) {
         return work();
     }
@@ -172,15 +190,8 @@ pub fn keep_awake<T: Send>(n: usize, tuning: &Tuning, work: impl FnOnce() -> T +
         if !tuning.team_sized(n) {
             return work();
         }
-        struct Nested;
-        impl Drop for Nested {
-            fn drop(&mut self) {
-                AWAKE.with(|a| a.set(false));
-            }
-        }
         return team::with_team(|| {
-            AWAKE.with(|a| a.set(true));
-            let _nested = Nested;
+            let _awake = Awake::enter(None);
             work()
         });
     }
@@ -201,17 +212,7 @@ pub fn keep_awake<T: Send>(n: usize, tuning: &Tuning, work: impl FnOnce() -> T +
                 }
             });
         }
-        // Ends the polling when `work` returns or panics (a panic then reaches the caller
-        // instead of the scope waiting for pollers that never stop).
-        struct Awake<'a>(&'a AtomicBool);
-        impl Drop for Awake<'_> {
-            fn drop(&mut self) {
-                AWAKE.with(|a| a.set(false));
-                self.0.store(true, Ordering::Release);
-            }
-        }
-        AWAKE.with(|a| a.set(true));
-        let _awake = Awake(done);
+        let _awake = Awake::enter(Some(done));
         work()
     })
 }

@@ -1,7 +1,8 @@
 //! A team of two threads for a small system: the thread that steps it (the owner) and one
 //! helper from its rayon pool that waits for the owner's jobs spinning, so that a step's
 //! halves change hands in about 0.1 us (a ping-pong of two atomics between the 2 vCPUs of the
-//! project's machine: 89-92 ns the round trip). A rayon join hands work to a thread that may
+//! project's machine: 60-120 ns the round trip when the host places them close, see [`mid`]).
+//! A rayon join hands work to a thread that may
 //! be asleep, and wakes it in microseconds, which is as long as the parallel part of a whole
 //! step at 1 455 disks.
 //!
@@ -40,6 +41,19 @@ const SPINS_BEFORE_YIELD: u32 = 1 << 14;
 const YIELDS_BEFORE_SLEEP: u32 = 1 << 10;
 const SLEEP: std::time::Duration = std::time::Duration::from_micros(50);
 
+/// One pause of a thread waiting for an atomic to change, the `spins`-th: a spin, then yields
+/// of its CPU, then (when it may `sleep`) sleeps of `SLEEP`.
+fn pause(spins: &mut u32, sleep: bool) {
+    *spins = spins.saturating_add(1);
+    if *spins < SPINS_BEFORE_YIELD {
+        std::hint::spin_loop();
+    } else if !sleep || *spins < SPINS_BEFORE_YIELD + YIELDS_BEFORE_SLEEP {
+        std::thread::yield_now();
+    } else {
+        std::thread::sleep(SLEEP);
+    }
+}
+
 /// A value on cache lines of its own (what one thread writes is not on the line the other
 /// one writes).
 #[repr(align(128))]
@@ -63,8 +77,8 @@ struct Slot {
     /// Jobs posted by the owner so far; the helper runs a job whenever this passes its count
     /// (written by the owner only).
     posted: Own<AtomicU64>,
-    /// Jobs the helper has finished, and whether one of them panicked (written by the helper
-    /// only).
+    /// Jobs the helper has finished, and whether one of them panicked (written by the helper;
+    /// the owner clears the flag when it resumes the panic).
     finished: Own<Finished>,
     /// The helper is in its loop (set once it started; jobs are handed over only then).
     attached: AtomicBool,
@@ -291,16 +305,11 @@ fn serve(slot: &Slot) {
                 slot.attached.store(false, Ordering::Release);
                 return;
             }
-            spins = spins.saturating_add(1);
             if !slot.wanted.load(Ordering::Acquire) {
                 // Unparked by the owner when it wants the team again, or at the end.
                 std::thread::park_timeout(std::time::Duration::from_millis(100));
-            } else if spins < SPINS_BEFORE_YIELD {
-                std::hint::spin_loop();
-            } else if spins < SPINS_BEFORE_YIELD + YIELDS_BEFORE_SLEEP {
-                std::thread::yield_now();
             } else {
-                std::thread::sleep(SLEEP);
+                pause(&mut spins, true);
             }
         };
         seen = posted;
@@ -352,12 +361,7 @@ where
         fn drop(&mut self) {
             let mut spins = 0u32;
             while self.0.finished.count.load(Ordering::Acquire) != self.1 {
-                if spins < SPINS_BEFORE_YIELD {
-                    spins += 1;
-                    std::hint::spin_loop();
-                } else {
-                    std::thread::yield_now();
-                }
+                pause(&mut spins, false);
             }
             TEAM.with(|t| t.set(self.0));
         }

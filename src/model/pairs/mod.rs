@@ -353,7 +353,8 @@ pub fn has_per_atom_mass(sys: &System) -> bool {
 }
 
 /// The pairs, per chunk how many of its first pairs touched at the build, and which build of
-/// its list they are (the key of [`Split`]; 0 for pairs not from a list).
+/// its list they are (the key of the team's segments, [`team::TeamScatter`]; 0 for pairs not
+/// from a list).
 type Listed<'a> = (&'a [[u32; 2]], &'a [u32], u64);
 
 /// Where a scatter adds its pair forces.
@@ -643,12 +644,12 @@ fn scatter_forces<
 /// the sum so far.
 type Pending = (usize, Vec2);
 
-/// A part's run of pairs "left by the part before": see [`scatter_team`].
+/// A part's run of pairs "left by the part before": see [`team`].
 const PENDING: usize = usize::MAX - 1;
 
 /// Which pairs a scatter takes: the list indices `window` (starting and ending in chunks'
-/// tails, or at the list's ends), its history from list index `history_base`, and the run it
-/// starts with.
+/// tails, a whole number of lane groups into a head, or at the list's ends), its history from
+/// list index `history_base`, and the run it starts with.
 struct Part {
     window: std::ops::Range<usize>,
     history_base: usize,
@@ -666,7 +667,8 @@ impl Part {
     }
 }
 
-/// The pairs' forces on `sys`: one scatter without `spills` or below the large-system size.
+/// The pairs' forces on `sys`: one scatter without `scratch` or below the large-system size
+/// (on a small system's team, its segments in the bits of that scatter: [`team`]).
 /// Otherwise the pairs in two fixed halves (split at a chunk boundary), scattered side by side:
 /// the pairs are in order of their first disk, so the first half owns the forces of the disks
 /// below the second half's first disk m and the second half those from m on; a force on a disk
@@ -701,24 +703,22 @@ fn scatter<L: ContactLaw>(
         chunk,
         ahead: tuning.prefetch_ahead,
     };
-    let Some(scratch) = scratch else {
+    let large = tuning.large(n);
+    let mut scratch = scratch;
+    if let Some(s) = scratch.as_mut()
+        && !large
+        && !full
+        && crate::parallel::teamed(tuning, n)
+    {
+        let job = job(pairs, contacts, 0);
+        if let Some(stats) = s.team.scatter(&job, key, per_atom_mass, history, force) {
+            return stats;
+        }
+    }
+    let Some(spills) = scratch.map(|s| &mut s.spills).filter(|_| large) else {
         let all = &mut AllForces(force);
         return job(pairs, contacts, 0).run(full, per_atom_mass, all, history);
     };
-    if !tuning.large(n) {
-        if !full && crate::parallel::teamed(tuning, n) {
-            let job = job(pairs, contacts, 0);
-            if let Some(stats) = scratch
-                .team
-                .scatter(&job, key, per_atom_mass, history, force)
-            {
-                return stats;
-            }
-        }
-        let all = &mut AllForces(force);
-        return job(pairs, contacts, 0).run(full, per_atom_mass, all, history);
-    }
-    let spills = &mut scratch.spills;
     let half = ((pairs.len() / 2).div_ceil(chunk) * chunk).min(pairs.len());
     // The smallest first disk of the second half (its first chunk: a chunk's head and tail
     // are each in order). Any m is correct; this one keeps the spills small.

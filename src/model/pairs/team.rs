@@ -6,8 +6,9 @@
 //! (`parallel::team::mid`; the pairs are in order of their first disks in each head and each
 //! tail, so the first segment of each holds the pairs of disks below M, up to a few touching
 //! pairs that the head's lanes leave to the tail). The segments alternate between the owner
-//! (even) and the helper (odd), so each thread reads and writes mostly the disks it moves. A thread adds a force to a disk directly while no earlier segment of the other thread
-//! names the disk (then the earlier contributions to it are all its own and already added);
+//! (even) and the helper (odd), so each thread reads and writes mostly the disks it moves. A
+//! thread adds a force to a disk directly while no earlier segment of the other thread names
+//! the disk (then the earlier contributions to it are all its own and already added);
 //! any other force it sets aside, in order. After both, the owner adds the set-aside forces
 //! segment by segment: each disk's contributions end up in list order.
 //!
@@ -106,18 +107,15 @@ impl TeamScatter {
         if self.segments.is_empty() || job.disks.pos.len() < n {
             return None;
         }
+        // Each segment's history (the segments tile the list in order), handed to the thread
+        // that takes the segment.
         let has_history = !history.is_empty();
-        // Each segment's history, handed to the thread that takes the segment.
         let mut parts: [Segments<L::History>; 2] = [vec![], vec![]];
         let mut rest = history;
-        let mut at = 0;
         for (s, seg) in self.segments.iter().enumerate() {
             let h = if has_history {
-                let (skip, tail) = std::mem::take(&mut rest).split_at_mut(seg.start - at);
-                let (mine, tail) = tail.split_at_mut(seg.len());
-                let _ = skip;
+                let (mine, tail) = std::mem::take(&mut rest).split_at_mut(seg.len());
                 rest = tail;
-                at = seg.end;
                 mine
             } else {
                 &mut []
@@ -148,6 +146,13 @@ impl TeamScatter {
                 force[k] += acc;
             }
         };
+        // A run's sum: from where it started, then its first forces in order.
+        let sum = |mut acc: Vec2, forces: &[Vec2]| {
+            for &f in forces {
+                acc += f;
+            }
+            acc
+        };
         let mut from = [(0usize, 0usize); 2];
         for s in 0..self.segments.len() {
             let side = &self.sides[s % 2];
@@ -168,22 +173,12 @@ impl TeamScatter {
                         }
                         carried = (usize::MAX, Vec2::zeros());
                     }
-                    RUN_ENDS => {
-                        let mut acc = run_acc;
-                        for &f in prefix {
-                            acc += f;
-                        }
-                        force[p] += acc;
-                    }
+                    RUN_ENDS => force[p] += sum(run_acc, prefix),
                     k => force[k as usize] += f,
                 }
             }
             if end.in_prefix {
-                let mut acc = run_acc;
-                for &f in prefix {
-                    acc += f;
-                }
-                carried = (p, acc);
+                carried = (p, sum(run_acc, prefix));
             } else if began {
                 carried = end.pending;
             }
@@ -259,14 +254,14 @@ impl TeamScatter {
         }
         // Per thread, the other half's disks its pairs name (one per line of four positions).
         for (me, side) in self.sides.iter_mut().enumerate() {
-            side.foreign.clear();
             let theirs = |k: usize| (k >= m as usize) == (me == 0);
-            let mut lines: Vec<u32> = (0..n)
-                .filter(|&k| theirs(k) && self.first[k][me] != u32::MAX)
-                .map(|k| (k / 4) as u32)
-                .collect();
-            lines.dedup();
-            side.foreign.extend(lines.iter().map(|l| l * 4));
+            side.foreign.clear();
+            side.foreign.extend(
+                (0..n)
+                    .filter(|&k| theirs(k) && self.first[k][me] != u32::MAX)
+                    .map(|k| (k / 4 * 4) as u32),
+            );
+            side.foreign.dedup();
         }
     }
 }
@@ -275,10 +270,8 @@ impl TeamScatter {
 #[derive(Clone, Copy)]
 struct SharedForces(*mut Vec2);
 
-// SAFETY: a thread adds directly to disk k in segment s only when no earlier segment of the
-// other thread names k; the other thread adds directly to k only in segments before its first
-// segment naming k... so at most one thread adds directly to any disk (see `PartForces::add`),
-// and the owner reads the array only after both finished.
+// SAFETY: at most one thread adds directly to any disk (see `PartForces::add`), and the owner
+// reads the array only after both finished.
 unsafe impl Send for SharedForces {}
 unsafe impl Sync for SharedForces {}
 
@@ -318,10 +311,10 @@ impl Sink for PartForces<'_> {
     fn add(&mut self, k: usize, f: Vec2) {
         // Bounds-checked: k < n before any write.
         if (self.first[k][self.other] > self.segment) & !self.side.late[k] {
-            // SAFETY: k is in bounds; the other thread adds directly to k only in segments
-            // before its first one naming k, and no segment of it before this one names k...
-            // so it never adds directly to k (its direct adds to k would need a segment of
-            // this thread naming k to come after them; this one does, and is after none).
+            // SAFETY: k is in bounds. This thread adds directly to k in its segment s only
+            // while the other's first segment naming k comes after s; the other adds directly
+            // to k only in a segment s' that names k (so s' comes after s) and before this
+            // thread's first segment naming k (so s' comes before s): never both.
             unsafe { *self.force.0.add(k) += f }
         } else {
             self.side.spill.push((k as u32, f));
