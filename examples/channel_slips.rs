@@ -29,7 +29,10 @@ fn main() {
         format!("fluid.grid_spacing={h}"),
         format!("fluid.coupling=\"{coupling}\""),
     ];
-    let cfg = Config::load(Some(std::path::Path::new("configs/ns_channel.toml")), &sets).unwrap();
+    // Parsed without validation: `lanes run` refuses the undisturbed coupling for these disks
+    // (their pair mobility is negative, lanes::recipe::check_coupling); this studies why.
+    let text = std::fs::read_to_string("configs/ns_channel.toml").unwrap();
+    let cfg = Config::parse_toml(&text, "configs/ns_channel.toml", &sets).unwrap();
     let sys = lanes::recipe::prepare(&cfg).unwrap();
     let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
     let eta = cfg.fluid.viscosity;

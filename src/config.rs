@@ -133,7 +133,8 @@ pub struct FluidConfig {
     pub viscous_scheme: Option<crate::fluid::ViscousScheme>,
     /// A solved fluid only: the drag's coupling, `uncorrected` (default: toward the
     /// interpolated velocity, the disk's own disturbance included), `undisturbed` (toward
-    /// the velocity without the disk's own disturbance, for disks near their wakes; see
+    /// the velocity without the disk's own disturbance; refused where two touching disks
+    /// would have a negative pair mobility, `recipe::check_coupling`; see
     /// fluid/selfinduced.rs) or `filtered` (toward the velocity filtered over a kernel of
     /// half-width `filter_width`, the reaction spread with it; fluid/filter.rs).
     #[serde(default, skip_serializing_if = "Option::is_none")]

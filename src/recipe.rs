@@ -22,11 +22,17 @@ impl Config {
     pub fn validate(&self) -> Result<()> {
         self.check_keys()?;
         // The flow: its own table, a solved fluid's grid, density and stability limits.
-        flow(self, &cell(self))?;
+        let flow = flow(self, &cell(self))?;
         // The contact law (its own table checked by it).
         contacts(self, self.contact.restitution, &species(self))?;
         if !self.is_pure_fluid() {
             check_config_time_steps(self)?;
+            let species = species(self);
+            let counts = self.species_counts();
+            let radii: Vec<(f64, usize, &str)> = (species.iter().zip(&counts))
+                .map(|(s, &n)| (s.radius, n, s.name.as_str()))
+                .collect();
+            check_coupling(flow.as_ref(), self.fluid.viscosity, &radii)?;
         }
         Ok(())
     }
@@ -348,6 +354,55 @@ pub fn check_speeds(key: &str, dt: f64, sys: &System) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Whether the solved fluid's coupling is dissipative for every pair of disks the state can
+/// hold (`radii`: per species its radius, count and name). Only the undisturbed coupling can
+/// fail: two touching disks of radii r_a and r_b feeling 6 pi eta r (u~ - v) toward the velocity
+/// without their own disturbances have a negative pair mobility when
+/// 6 pi eta sqrt(r_a r_b) G(r_a + r_b) > 1, G the fluid's steady response at their distance on
+/// this grid ([`crate::fluid::selfinduced::pair_response`]); such a pair pulled apart closes in.
+/// One disk alone is not refused.
+pub fn check_coupling(flow: &dyn Flow, eta: f64, radii: &[(f64, usize, &str)]) -> Result<()> {
+    use crate::fluid::selfinduced::{Coupling, pair_response};
+    let Some(fluid) = flow.fluid() else {
+        return Ok(());
+    };
+    if fluid.coupling() != Coupling::Undisturbed {
+        return Ok(());
+    }
+    let pairs: Vec<(usize, usize)> = (0..radii.len())
+        .flat_map(|a| (a..radii.len()).map(move |b| (a, b)))
+        .filter(|&(a, b)| match a == b {
+            true => radii[a].1 >= 2,
+            false => radii[a].1 >= 1 && radii[b].1 >= 1,
+        })
+        .collect();
+    let distances: Vec<f64> = pairs
+        .iter()
+        .map(|&(a, b)| radii[a].0 + radii[b].0)
+        .collect();
+    let g = pair_response(&fluid.grid().params, &distances);
+    let gamma = |r: f64| 6.0 * std::f64::consts::PI * eta * r;
+    let worst = (pairs.iter().zip(&g))
+        .map(|(&(a, b), g)| {
+            (
+                (a, b),
+                (gamma(radii[a].0) * gamma(radii[b].0)).sqrt() * g.abs(),
+            )
+        })
+        .max_by(|x, y| x.1.total_cmp(&y.1));
+    match worst {
+        Some(((a, b), x)) if x > 1.0 => Err(Error::config(
+            "fluid.coupling",
+            "\"undisturbed\"",
+            format!(
+                "two touching {} and {} disks (radii {:.4} and {:.4}) would have a negative pair mobility on this grid: 6 pi eta sqrt(r_a r_b) G(r_a + r_b) = {x:.3} > 1 (G the fluid's steady response at their distance), so pulled apart they would close in (docs/navier-stokes.md); allowed with more than one disk: \"uncorrected\" or \"filtered\"",
+                radii[a].2, radii[b].2, radii[a].0, radii[b].0
+            ),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// [`check_time_step`] for the production and the preparation stages of `config`, on one disk

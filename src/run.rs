@@ -382,6 +382,13 @@ fn fresh_production(
     let (eta, dt) = (config.fluid.viscosity, config.integrator.dt);
     recipe::check_time_step("integrator.dt", dt, &sim.state, &sim.dynamics, eta)?;
     let (sys, d) = (&sim.state, &sim.dynamics);
+    let radii: Vec<(f64, usize, &str)> = (sys.species.iter().enumerate())
+        .map(|(k, s)| {
+            let n = sys.kind.iter().filter(|&&kind| kind as usize == k).count();
+            (s.radius, n, s.name.as_str())
+        })
+        .collect();
+    recipe::check_coupling(d.forces.flow.as_ref(), eta, &radii)?;
     // A blow-up is an overlap deeper than the smaller diameter (a disk wholly inside a
     // bigger one, or two equal disks past each other's centre: the contact law no
     // longer describes them), or than the deepest overlap of the starting state if

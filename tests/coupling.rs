@@ -2,7 +2,9 @@
 //! velocity without the disk's own disturbance (`fluid.coupling = "undisturbed"`): the
 //! correction against a point force's own disturbance, a lone disk kicked into the fluid at
 //! rest, and the drag's reaction kept whole between walls. (A disk pulled steadily through the
-//! fluid is not yet followed: examples/pulled_disk.rs, examples/self_velocity.rs.) And the
+//! fluid is not yet followed: examples/pulled_disk.rs, examples/self_velocity.rs.) Two disks
+//! pulled apart close in with it (a negative pair mobility, why it is refused for more than one
+//! disk), and the grid's pair response against the periodic Stokeslet. And the
 //! filtered coupling (`fluid.coupling = "filtered"`, a kernel of physical half-width W): what a
 //! disk feels no longer changes with the grid, momentum kept exactly.
 
@@ -30,7 +32,24 @@ fn periodic_box(h: f64, coupling: &str) -> Config {
     if coupling == "filtered" {
         sets.push("fluid.filter_width=7.0".into());
     }
-    Config::load(None, &sets).expect("the test's config")
+    // Parsed without the config's validation: the disks are placed by hand (the undisturbed
+    // coupling is refused for the config's own many disks, lanes::recipe::check_coupling).
+    Config::parse_toml(lanes::config::DEFAULT_TOML, "default config", &sets)
+        .expect("the test's config")
+}
+
+/// The grid of [`periodic_box`] alone (no disks) at spacing `h`.
+fn periodic_grid(h: f64) -> lanes::fluid::FluidParams {
+    lanes::fluid::FluidParams {
+        nx: (L[0] / h) as usize,
+        ny: (L[1] / h) as usize,
+        h,
+        density: RHO,
+        viscosity: ETA,
+        body_force: [0.0, 0.0],
+        boundary: lanes::fluid::FluidBoundary::Periodic,
+        viscous: lanes::fluid::ViscousScheme::Explicit,
+    }
 }
 
 /// One disk of `species` at `x` with velocity `v`.
@@ -87,18 +106,9 @@ fn a_kicked_disk_travels_the_models_distance_at_any_grid() {
 /// module doc of fluid/selfinduced.rs, examples/self_velocity.rs).
 #[test]
 fn the_correction_removes_a_point_forces_own_disturbance() {
-    use lanes::fluid::{FluidBoundary, FluidParams, ViscousScheme, selfinduced::probe};
+    use lanes::fluid::selfinduced::probe;
     for h in [1.0, 4.0, 8.0] {
-        let params = FluidParams {
-            nx: (L[0] / h) as usize,
-            ny: (L[1] / h) as usize,
-            h,
-            density: RHO,
-            viscosity: ETA,
-            body_force: [0.0, 0.0],
-            boundary: FluidBoundary::Periodic,
-            viscous: ViscousScheme::Explicit,
-        };
+        let params = periodic_grid(h);
         let force = 6.0 * std::f64::consts::PI * ETA * 3.5 * 1e-4;
         let probes = probe(&params, 0.15, force, 0.0, 5000.0);
         assert!(probes.len() > 20);
@@ -118,6 +128,141 @@ fn without_the_correction_a_kicked_disk_travels_too_far() {
         let ratio = kicked(h, species, "uncorrected");
         assert!(ratio > 2.0, "uncorrected: ratio {ratio}");
     }
+}
+
+/// +F on the disk of id 0, -F on the other (an external term after the drag).
+#[derive(Debug, Clone)]
+struct PullApart(Vec2);
+
+impl lanes::model::ForceTerm for PullApart {
+    fn name(&self) -> &'static str {
+        "pull apart"
+    }
+    fn add(
+        &self,
+        sys: &System,
+        _: &dyn lanes::flow::Flow,
+        _: f64,
+        _: &lanes::params::Tuning,
+        force: &mut [Vec2],
+    ) {
+        // The engine reorders its disks in memory: found by id.
+        for (i, f) in force.iter_mut().enumerate() {
+            *f += if sys.id[i] == 0 { self.0 } else { -self.0 };
+        }
+    }
+    fn lammps(
+        &self,
+        _: &System,
+        _: &dyn lanes::flow::Flow,
+    ) -> Result<lanes::model::LammpsFix, String> {
+        Err("a test's force".into())
+    }
+    fn clone_box(&self) -> Box<dyn lanes::model::ForceTerm> {
+        Box::new(self.clone())
+    }
+}
+
+/// Two big disks `d` apart along x, pulled apart by +-F (F / (6 pi eta r) = `slip`) for the
+/// time `t`: their relative velocity (v_0 - v_1) / 2 over the slip, and their final distance.
+fn pulled_pair(h: f64, coupling: &str, d: f64, t: f64, slip: f64) -> (f64, f64) {
+    let cfg = periodic_box(h, coupling);
+    let mut sys = System::new(lanes::recipe::cell(&cfg), lanes::recipe::species(&cfg));
+    let c = Vec2::new(40.3, 20.7);
+    sys.push(1, c + Vec2::new(d / 2.0, 0.0), Vec2::zeros());
+    sys.push(1, c - Vec2::new(d / 2.0, 0.0), Vec2::zeros());
+    let gamma = 6.0 * std::f64::consts::PI * ETA * sys.radius[0];
+    let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
+    (sim.dynamics.forces.terms).push(Box::new(PullApart(Vec2::new(slip * gamma, 0.0))));
+    sim.advance((t / cfg.integrator.dt).round() as u64);
+    let (v, x) = (&sim.state.vel, &sim.state.pos);
+    let (a, b) = if sim.state.id[0] == 0 { (0, 1) } else { (1, 0) };
+    let ratio = (v[a].x - v[b].x) / 2.0 / slip;
+    let dist = x[a].x - x[b].x;
+    eprintln!(
+        "h {h}, {coupling}, d {d}, t {t}: (v_0 - v_1) / 2 over F / gamma {ratio:.4}, now {dist:.4} apart"
+    );
+    (ratio, dist)
+}
+
+/// Two big disks pulled apart (F / (6 pi eta r) = 1e-4, the linear response) move apart with
+/// the uncorrected and the filtered coupling, whose mobilities include each disk's own
+/// disturbance (positive: measured 5.27 and 2.55 at t = 1280, h = 4 and 8, uncorrected), and
+/// close in with the undisturbed one (measured -2.32 and -2.75): its pair mobility
+/// 1 / gamma - G(d) is negative where gamma G(d) > 1, as it is for these disks in 2D. Over a
+/// long run (F / gamma = 1e-5, to t = 41 000) the pair's ratio approaches the steady
+/// 1 - gamma G(d) of the grid's measured response (`pair_response`): measured -2.99 at 7.97
+/// apart against -2.82 for G(8) (within 10% checked).
+#[test]
+fn a_pair_pulled_apart_closes_in_when_each_disk_feels_the_undisturbed_drag() {
+    for h in [4.0, 8.0] {
+        let (uncorrected, _) = pulled_pair(h, "uncorrected", 8.0, 1280.0, 1e-4);
+        let (undisturbed, dist) = pulled_pair(h, "undisturbed", 8.0, 1280.0, 1e-4);
+        assert!(uncorrected > 1.0, "h {h}: uncorrected {uncorrected}");
+        assert!(undisturbed < -1.0, "h {h}: undisturbed {undisturbed}");
+        assert!(
+            dist < 8.0,
+            "h {h}: pulled apart, they must close in ({dist})"
+        );
+    }
+    let (filtered, _) = pulled_pair(2.0, "filtered", 8.0, 1280.0, 1e-4);
+    assert!(filtered > 1.0, "filtered {filtered}");
+    let (late, dist) = pulled_pair(4.0, "undisturbed", 10.0, 40960.0, 1e-5);
+    let g = lanes::fluid::selfinduced::pair_response(&periodic_grid(4.0), &[dist])[0];
+    let steady = 1.0 - 6.0 * std::f64::consts::PI * ETA * 3.5 * g;
+    eprintln!("steady 1 - gamma G({dist:.3}) = {steady:.4}");
+    assert!(
+        (late / steady - 1.0).abs() < 0.1,
+        "late {late} against the steady {steady}"
+    );
+}
+
+/// `lanes::fluid::selfinduced::pair_response` against the continuum: in the periodic 80 x 40
+/// box the steady 2D Stokeslet's longitudinal velocity, per unit force, is
+/// G(d) = (1 / (eta A)) sum_{k != 0} (k_y^2 / |k|^4) cos(k_x d) (the mean left out); the
+/// series summed with a Gaussian cutoff of width s = 0.1 (an error of order (s / d)^2), at
+/// d = 8 and 12. Measured on the grid at h = 1 and 0.5, the error falls with h.
+#[test]
+fn the_pair_response_is_the_periodic_stokeslet() {
+    use lanes::fluid::selfinduced::pair_response;
+    let tau = 2.0 * std::f64::consts::PI;
+    let series = |d: f64| {
+        let s: f64 = 0.1;
+        let (mut sum, kmax) = (0.0, 400i64);
+        for m in -kmax..=kmax {
+            for n in -kmax / 2..=kmax / 2 {
+                if m == 0 && n == 0 {
+                    continue;
+                }
+                let (kx, ky) = (tau * m as f64 / L[0], tau * n as f64 / L[1]);
+                let k2 = kx * kx + ky * ky;
+                sum += ky * ky / (k2 * k2) * (kx * d).cos() * (-k2 * s * s / 2.0).exp();
+            }
+        }
+        sum / (ETA * L[0] * L[1])
+    };
+    let mut errors = vec![];
+    for h in [1.0, 0.5] {
+        let params = periodic_grid(h);
+        let g = pair_response(&params, &[8.0, 12.0]);
+        let err = [8.0, 12.0]
+            .iter()
+            .zip(&g)
+            .map(|(&d, &g)| (g / series(d) - 1.0).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "h {h}: G(8) {:.5}, G(12) {:.5} against {:.5}, {:.5}: error {err:.2e}",
+            g[0],
+            g[1],
+            series(8.0),
+            series(12.0)
+        );
+        errors.push(err);
+    }
+    assert!(
+        errors[0] < 0.02 && errors[1] < errors[0],
+        "errors {errors:?}"
+    );
 }
 
 /// 40 disks along the 80 x 40 channel in the middle, next to both walls and on them, with

@@ -430,7 +430,9 @@ fn the_fluids_momentum_budget_closes_every_step() {
     for (name, set) in cases {
         let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
         let toml = base.to_toml();
-        let cfg = lanes::config::Config::from_toml_str(&toml, "ns_channel", &set).unwrap();
+        // Parsed without validation: the undisturbed coupling is refused for the channel's
+        // disks (lanes::recipe::check_coupling), but its bookkeeping is checked all the same.
+        let cfg = lanes::config::Config::parse_toml(&toml, "ns_channel", &set).unwrap();
         let sys = lanes::recipe::random_state(&cfg);
         let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
         let budget = |sim: &lanes::simulation::Simulation| {

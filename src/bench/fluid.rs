@@ -2,8 +2,8 @@
 //! Navier-Stokes channel (`configs/ns_channel.toml`, 80 x 40, c = 0.6) against a particle-only
 //! step of the same disks with the drag toward the fixed parabola (`fluid.flow = "poiseuille"`,
 //! the same eta and centre velocity), in rounds that time both back to back, and the same for
-//! the other couplings ([`COUPLINGS`]: the undisturbed one on the default grid, the filtered one
-//! at W = 80/11 on the default grid and on the grid of half its spacing); (2) the solver
+//! the filtered coupling ([`COUPLINGS`]: at W = 80/11 on the default grid and on the grid of
+//! half its spacing; the undisturbed one is refused for the channel's disks); (2) the solver
 //! alone (no disks) on grids from 80 x 40 to 1024 x 512 cells of the same box, with the time per
 //! cell and per cell and log2(cells), with the viscosity explicit (the default there: one
 //! Poisson solve a step) and by Crank-Nicolson (two Helmholtz solves more): an FFT solver's cost
@@ -40,8 +40,7 @@ pub struct ShearedRow {
 }
 
 /// The other couplings the benchmark times against the particle-only step: (name, its keys).
-pub const COUPLINGS: [(&str, &[&str]); 3] = [
-    ("undisturbed, 22 x 11", &["fluid.coupling=\"undisturbed\""]),
+pub const COUPLINGS: [(&str, &[&str]); 2] = [
     (
         "filtered W = 80/11, 22 x 11",
         &[

@@ -692,11 +692,12 @@ impl Fluid for SolvedFluid {
         &mut self.ns
     }
 
-    /// Undisturbed when a correction removes the disks' own disturbances, else uncorrected.
     fn filter_width(&self) -> Option<f64> {
         self.filter.map(|f| f.half_width)
     }
 
+    /// Undisturbed when a correction removes the disks' own disturbances, filtered with a
+    /// kernel, else uncorrected.
     fn coupling(&self) -> Coupling {
         match (&self.correction, self.filter) {
             (Some(_), _) => Coupling::Undisturbed,

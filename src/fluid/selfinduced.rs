@@ -58,6 +58,12 @@
 //! within 3.3% (big and small disk, h = 1, 4, 8; tests/coupling.rs), against 2.6 to 3.5 times
 //! it uncorrected. Hence not the default.
 //!
+//! And not for two disks or more: in 2D the response G(d) at another disk's distance is large
+//! enough that the pair's mobility [[1 / gamma_1, G], [G, 1 / gamma_2]] is not positive for
+//! lanes' radii ([`pair_response`]; measured: two disks pulled apart close in,
+//! examples/pulled_disk.rs), so `lanes::recipe::check_coupling` refuses the coupling for a
+//! system with such a pair.
+//!
 //! What it neglects besides: the off-diagonal response (an x force's v disturbance; zero where the
 //! point is symmetric in its cell, measured at most 3% of the diagonal), the motion of a disk
 //! across cells within the memory of its disturbance (the current weights stand for the past
@@ -175,18 +181,25 @@ impl std::ops::Deref for SelfInduced {
 /// An impulse's response: (tau, the six readings) after each step.
 type Response = Vec<(f64, [f64; 6])>;
 
-/// A unit impulse on one node, the linear fluid's response read at the node and its
-/// neighbours: (tau, [same, right, up, up-right, down, down-right]) after each step.
-fn impulse_response(params: &FluidParams, component: usize, row: usize, tau_end: f64) -> Response {
+/// The grid `params` without its driving: no body force, walls at rest (the responses do not
+/// depend on them).
+fn unforced(params: &FluidParams) -> FluidParams {
     let mut p = *params;
     p.body_force = [0.0, 0.0];
-    p.viscous = ViscousScheme::CrankNicolson;
     if let FluidBoundary::Walls { .. } = p.boundary {
         p.boundary = FluidBoundary::Walls {
             bottom: 0.0,
             top: 0.0,
         };
     }
+    p
+}
+
+/// A unit impulse on one node, the linear fluid's response read at the node and its
+/// neighbours: (tau, [same, right, up, up-right, down, down-right]) after each step.
+fn impulse_response(params: &FluidParams, component: usize, row: usize, tau_end: f64) -> Response {
+    let mut p = unforced(params);
+    p.viscous = ViscousScheme::CrankNicolson;
     let mut ns = NavierStokes::new(p);
     let (nx, ny, h) = (p.nx, p.ny, p.h);
     let nu = p.viscosity / p.density;
@@ -316,14 +329,7 @@ impl SelfInduced {
         type Cache = Vec<(FluidParams, f64, std::sync::Arc<Tables>)>;
         static CACHE: std::sync::Mutex<Cache> = std::sync::Mutex::new(vec![]);
         // The response does not depend on the driving or on the walls' speeds.
-        let mut key = *params;
-        key.body_force = [0.0, 0.0];
-        if let FluidBoundary::Walls { .. } = key.boundary {
-            key.boundary = FluidBoundary::Walls {
-                bottom: 0.0,
-                top: 0.0,
-            };
-        }
+        let key = unforced(params);
         let mut cache = CACHE.lock().unwrap_or_else(|p| p.into_inner());
         let tables = match cache.iter().find(|(p, d, _)| *p == key && *d == dt) {
             Some((_, _, t)) => t.clone(),
@@ -692,6 +698,58 @@ pub fn probe(params: &FluidParams, dt: f64, force: f64, slip: f64, t_end: f64) -
         x.x = x.x.rem_euclid(lx);
     }
     probes
+}
+
+/// The steady velocity a constant x point force gives the fluid at a distance `d` from it, per
+/// unit force: G(d), the largest of the longitudinal (offset along x) and the transverse (along
+/// y) response, measured on a copy of the grid `params` (the linear fluid, Crank-Nicolson, the
+/// steps growing from nu dt / h^2 = 0.002 to the box's diffusion time, the force spread and the
+/// velocity interpolated as a disk's; between walls on the centre line, where it is largest; a
+/// periodic box's uniform part, the common velocity, left out). One value per distance.
+///
+/// Why it matters: two disks feeling the drag gamma (u~ - v) toward the velocity without their
+/// own disturbances move, under forces F_1 and F_2 and in the steady state, by
+/// v_1 = F_1 / gamma_1 + G F_2 and v_2 = F_2 / gamma_2 + G F_1; the pair's mobility matrix
+/// [[1 / gamma_1, G], [G, 1 / gamma_2]] has a negative eigenvalue once gamma_1 gamma_2 G^2 > 1:
+/// pulled apart, they close in, and the coupling puts energy into their relative motion instead
+/// of taking it out. In 3D, G = 1 / (8 pi eta d) and 6 pi eta r G <= 3 / 8 for disks that do not
+/// overlap; in 2D G grows as the logarithm of the box over d, and for the paper's radii the
+/// product is several times 1 (docs/navier-stokes.md, examples/pulled_disk.rs).
+pub fn pair_response(params: &FluidParams, distances: &[f64]) -> Vec<f64> {
+    let mut p = unforced(params);
+    p.viscous = ViscousScheme::CrankNicolson;
+    let walls = matches!(p.boundary, FluidBoundary::Walls { .. });
+    let mut ns = NavierStokes::new(p);
+    let (lx, ly) = (p.nx as f64 * p.h, p.ny as f64 * p.h);
+    let nu = p.viscosity / p.density;
+    let eps = 1e-9;
+    let x = Vec2::new(0.503 * lx, 0.5 * ly);
+    let tau_end = Tables::tau_end(&p);
+    let mut dt = 0.002 * p.h * p.h / nu;
+    let mut t = 0.0;
+    while nu * t / (p.h * p.h) < tau_end {
+        ns.clear_point_forces();
+        ns.add_point_force(x, Vec2::new(eps, 0.0));
+        ns.step(dt);
+        t += dt;
+        dt *= STEP_GROWTH;
+    }
+    let mean = match walls {
+        true => 0.0,
+        false => ns.momentum().x / (p.density * lx * ly),
+    };
+    let at = |x: Vec2| (ns.velocity_at(x).x - mean) / eps;
+    (distances.iter())
+        .map(|&d| {
+            let along = at(Vec2::new((x.x + d).rem_euclid(lx), x.y));
+            let across = at(Vec2::new(x.x, (x.y + d).rem_euclid(ly)));
+            if along.abs() >= across.abs() {
+                along
+            } else {
+                across
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
