@@ -112,7 +112,7 @@ struct BenchArgs {
     repeat: u64,
     /// Scaling instead: the standard case scaled to each of these disk counts (e.g.
     /// 1000,10000,100000,1000000), Verlet on one thread and on --threads, and LAMMPS up to
-    /// 10^5 disks on one rank (best skin of 1-4) and on --threads ranks, the sizes back to
+    /// 10^6 disks on one rank (best skin of 1-4) and on --threads ranks, the sizes back to
     /// back in every round.
     #[arg(long, value_delimiter = ',', value_name = "N,N,...",
           value_parser = clap::value_parser!(u64).range(100..=100_000_000))]
@@ -573,7 +573,7 @@ fn bench_command(a: BenchArgs) -> Result<()> {
             repeat: repeat as usize,
             states,
             with_lammps: !no_lammps,
-            lammps_max: 100_000,
+            lammps_max: 1_000_000,
         };
         return bench_scaling(&o, json);
     }

@@ -1,8 +1,9 @@
 //! The solved fluid's coupling against the model's drag 6 pi eta r (u~ - v), u~ the fluid's
 //! velocity without the disk's own disturbance (`fluid.coupling = "undisturbed"`): the
 //! correction against a point force's own disturbance, a lone disk kicked into the fluid at
-//! rest, and the drag's reaction kept whole between walls. (A disk pulled steadily through the
-//! fluid is not yet followed: examples/pulled_disk.rs, examples/self_velocity.rs.) Two disks
+//! rest, and the drag's reaction kept whole between walls. A disk pulled gently (F / gamma = 1e-4)
+//! settles at the model's slip; at the model's slips of 1e-2 it does not
+//! (examples/pulled_disk.rs, examples/self_velocity.rs). Two disks
 //! pulled apart close in with it (a negative pair mobility, why it is refused for more than one
 //! disk), and the grid's pair response against the periodic Stokeslet. And the
 //! filtered coupling (`fluid.coupling = "filtered"`, a kernel of physical half-width W): what a
@@ -130,13 +131,13 @@ fn without_the_correction_a_kicked_disk_travels_too_far() {
     }
 }
 
-/// +F on the disk of id 0, -F on the other (an external term after the drag).
+/// +F on the disk of id 0, -F on any other (an external term after the drag).
 #[derive(Debug, Clone)]
-struct PullApart(Vec2);
+struct Pull(Vec2);
 
-impl lanes::model::ForceTerm for PullApart {
+impl lanes::model::ForceTerm for Pull {
     fn name(&self) -> &'static str {
-        "pull apart"
+        "pull"
     }
     fn add(
         &self,
@@ -163,6 +164,39 @@ impl lanes::model::ForceTerm for PullApart {
     }
 }
 
+/// A disk pulled by a constant force F with F / (6 pi eta r) = 1e-4 (its disturbance's Reynolds
+/// number about 1e-2, the linear response the correction assumes) settles at the model's slip
+/// F / (6 pi eta r) relative to the fluid's mean (less the share m / M_total of F that moves
+/// the whole box), after 40 of its drag times, with the undisturbed coupling: measured 1.029,
+/// 1.001, 0.996 (big disk) and 1.006, 0.999, 0.999 (small) at h = 1, 4, 8; checked within 5%.
+/// At the model's slips of 1e-2 it does not (examples/pulled_disk.rs, docs/navier-stokes.md).
+#[test]
+fn a_gently_pulled_disk_settles_at_the_models_slip_at_any_grid() {
+    let mut worst = 0.0f64;
+    for h in [1.0, 4.0, 8.0] {
+        for species in [0, 1] {
+            let cfg = periodic_box(h, "undisturbed");
+            let sys = one_disk(&cfg, species, Vec2::new(40.3, 20.7), Vec2::zeros());
+            let (m, r) = (sys.mass[0], sys.radius[0]);
+            let gamma = 6.0 * std::f64::consts::PI * ETA * r;
+            let f = 1e-4 * gamma;
+            let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
+            (sim.dynamics.forces.terms).push(Box::new(Pull(Vec2::new(f, 0.0))));
+            sim.advance((40.0 * m / gamma / cfg.integrator.dt) as u64);
+            let fluid_mass = RHO * L[0] * L[1];
+            let want = f / gamma * (1.0 - m / (m + fluid_mass));
+            let fluid = sim.dynamics.forces.flow.fluid().unwrap();
+            let slip = sim.state.vel[0].x - fluid.grid().momentum().x / fluid_mass;
+            eprintln!(
+                "h {h}, species {species}: slip over the model's {:.4}",
+                slip / want
+            );
+            worst = worst.max((slip / want - 1.0).abs());
+        }
+    }
+    assert!(worst < 0.05, "a pulled disk's slip off by {worst:.3}");
+}
+
 /// Two big disks `d` apart along x, pulled apart by +-F (F / (6 pi eta r) = `slip`) for the
 /// time `t`: their relative velocity (v_0 - v_1) / 2 over the slip, and their final distance.
 fn pulled_pair(h: f64, coupling: &str, d: f64, t: f64, slip: f64) -> (f64, f64) {
@@ -173,7 +207,7 @@ fn pulled_pair(h: f64, coupling: &str, d: f64, t: f64, slip: f64) -> (f64, f64) 
     sys.push(1, c - Vec2::new(d / 2.0, 0.0), Vec2::zeros());
     let gamma = 6.0 * std::f64::consts::PI * ETA * sys.radius[0];
     let mut sim = lanes::recipe::production(&cfg, sys).unwrap();
-    (sim.dynamics.forces.terms).push(Box::new(PullApart(Vec2::new(slip * gamma, 0.0))));
+    (sim.dynamics.forces.terms).push(Box::new(Pull(Vec2::new(slip * gamma, 0.0))));
     sim.advance((t / cfg.integrator.dt).round() as u64);
     let (v, x) = (&sim.state.vel, &sim.state.pos);
     let (a, b) = if sim.state.id[0] == 0 { (0, 1) } else { (1, 0) };
