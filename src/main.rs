@@ -863,7 +863,13 @@ fn print_json_line(result: &impl serde::Serialize) -> Result<()> {
 /// A start state from a file for `cfg`, its disks' speeds checked against the time step.
 fn read_start(path: &std::path::Path, cfg: &Config) -> Result<lanes::system::System> {
     let sys = lanes::initial::initial_state(path, &lanes::recipe::fit(cfg))?;
-    lanes::recipe::check_speeds("integrator.dt", cfg.integrator.dt, &sys)?;
+    let flow = lanes::recipe::flow(cfg, &sys.cell)?;
+    lanes::recipe::check_speeds(
+        "integrator.dt",
+        cfg.integrator.dt,
+        &sys,
+        Some(flow.as_ref()),
+    )?;
     Ok(sys)
 }
 

@@ -279,23 +279,54 @@ pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
 /// m / (6 pi r eta) of the lightest disk for its size (the explicit drag overshoots beyond it,
 /// and is unstable beyond twice it).
 pub fn check_time_step(key: &str, dt: f64, sys: &System, d: &Dynamics, eta: f64) -> Result<()> {
-    check_speeds(key, dt, sys)?;
     let flow = d.forces.flow.as_ref();
-    let u_max = (0..=16)
-        .map(|k| flow::max_velocity_x(flow, sys.cell.ly * k as f64 / 16.0, sys.time))
-        .fold(0.0, f64::max);
+    check_speeds(key, dt, sys, Some(flow))?;
     let r_min = sys.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-    if u_max * dt > r_min {
+    let r_max = sys.radius.iter().cloned().fold(0.0, f64::max);
+    // What the contacts must resolve is how fast the flow moves two touching disks against each
+    // other, not how fast it carries them: the engine's neighbour list follows the flow's own
+    // motion (neighbor/mod.rs), so a large box sheared at the paper's rate is no harder to step
+    // than a small one. Its largest shear rate across 2 r_max, for a flow with a profile (or a
+    // solved fluid's reference profile); else, conservatively, its largest speed.
+    let (du, what) = match flow.profile().or_else(|| flow.reference_profile()) {
+        Some(p) => (
+            p.amplitude.max_abs() * p.shape.max_slope() * 2.0 * r_max,
+            "two touching disks apart",
+        ),
+        None => (
+            (0..=16)
+                .map(|k| flow::max_velocity_x(flow, sys.cell.ly * k as f64 / 16.0, sys.time))
+                .fold(0.0, f64::max),
+            "a disk",
+        ),
+    };
+    if du * dt > r_min || !du.is_finite() {
         return Err(Error::config(
             key,
             dt,
             format!(
-                "moves a disk carried by the flow's largest speed {u_max:.4e} by {:.4e} per step, more than the smallest radius {r_min:.4}; lower the time step or the flow's speed",
-                u_max * dt
+                "the flow moves {what} by {:.4e} per step ({du:.4e} per unit time), more than the smallest radius {r_min:.4}; lower the time step or the flow's rate",
+                du * dt
             ),
         ));
     }
-    let speed = 2.0 * u_max.max(0.5);
+    // LAMMPS's fix deform changes the tilt after the forces, so that in its stepping (which
+    // `lammps_verlet` follows) the images across the sheared boundary lag the disks by the
+    // tilt's step gdot L_y dt: a pair across it meets at the wrong place by that much.
+    if let (TiltSchedule::LammpsDeform(_), Some(p)) = (&d.schedule, flow.profile()) {
+        let lag = p.amplitude.max_abs() * p.shape.max_slope() * sys.cell.ly * dt;
+        if lag > 2.0 * r_min || !lag.is_finite() {
+            return Err(Error::config(
+                key,
+                dt,
+                format!(
+                    "lets LAMMPS's images across the sheared boundary lag by the tilt's step {lag:.4e} (its fix deform moves the box after the forces, as integrator.kind = \"lammps_verlet\" does), more than the smallest diameter {:.4}; lower the time step or the shear rate, or use another integrator",
+                    2.0 * r_min
+                ),
+            ));
+        }
+    }
+    let speed = 2.0 * du.max(0.5);
     let (tc, [a, b]) = d.forces.contacts.shortest_contact(speed);
     if tc.is_finite() && dt > tc / MIN_STEPS_PER_CONTACT {
         let (sa, sb) = (&sys.species[a].name, &sys.species[b].name);
@@ -329,14 +360,22 @@ pub fn check_time_step(key: &str, dt: f64, sys: &System, d: &Dynamics, eta: f64)
     Ok(())
 }
 
-/// The disks' own speeds in a start state against the time step: no disk may move more than
-/// the smallest radius in one step (|v_i| dt <= r_min), else the contacts are not resolved
-/// (and a speed of 1e30 would carry a disk out of any neighbour search). The fastest disk is
-/// named.
-pub fn check_speeds(key: &str, dt: f64, sys: &System) -> Result<()> {
+/// The disks' own speeds in a start state against the time step, relative to `flow` when
+/// given (the neighbour list follows the flow's motion, neighbor/mod.rs): no disk may move
+/// more than the smallest radius in one step against it (|v_i - u(x_i)| dt <= r_min), else
+/// the contacts are not resolved (and a speed of 1e30 would carry a disk out of any neighbour
+/// search). The fastest disk is named.
+pub fn check_speeds(key: &str, dt: f64, sys: &System, flow: Option<&dyn Flow>) -> Result<()> {
     let r_min = sys.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+    let own = |i: usize| match flow {
+        Some(f) => {
+            let u = f.velocity(sys.pos[i], sys.time);
+            sys.vel[i] - Vec2::new(u.x, u.y)
+        }
+        None => sys.vel[i],
+    };
     // hypot: a speed of 1e300 is named as such (its square would overflow to infinity).
-    let speed = |i: usize| sys.vel[i].x.hypot(sys.vel[i].y);
+    let speed = |i: usize| own(i).x.hypot(own(i).y);
     let Some(i) = (0..sys.len()).max_by(|&i, &j| speed(i).total_cmp(&speed(j))) else {
         return Ok(());
     };
@@ -346,9 +385,14 @@ pub fn check_speeds(key: &str, dt: f64, sys: &System) -> Result<()> {
             key,
             dt,
             format!(
-                "moves the disk with id {} (speed {} in the start state) by {} per step, more than the smallest radius {r_min:.4}; lower the time step or check the start state's velocities",
+                "moves the disk with id {} (speed {}{} in the start state) by {} per step, more than the smallest radius {r_min:.4}; lower the time step or check the start state's velocities",
                 sys.id[i] + 1,
                 crate::error::num(v),
+                if flow.is_some() {
+                    " against the flow"
+                } else {
+                    ""
+                },
                 crate::error::num(v * dt)
             ),
         ));

@@ -320,7 +320,12 @@ fn produce(config: &Config, from: From, opts: &RunOptions, folder: &Folder) -> R
             let record: Record = crate::checkpoint::from_json(body.record.get())
                 .map_err(|e| crate::checkpoint::bad(&checkpoint_path, e))?;
             let sim = recipe::restored(config, body, &checkpoint_path)?;
-            recipe::check_speeds("integrator.dt", config.integrator.dt, &sim.state)?;
+            recipe::check_speeds(
+                "integrator.dt",
+                config.integrator.dt,
+                &sim.state,
+                Some(sim.dynamics.forces.flow.as_ref()),
+            )?;
             (sim, record, body.step)
         }
     };
