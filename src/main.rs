@@ -894,6 +894,10 @@ fn lammps_export(a: LammpsExportArgs) -> Result<()> {
     } = a;
 
     let cfg = Config::load(config.as_deref(), &set)?;
+    // The deck steps as LAMMPS does: its images across a sheared boundary lag by a tilt step.
+    let mut stepped_as_lammps = cfg.clone();
+    stepped_as_lammps.integrator.kind = lanes::config::IntegratorKind::LammpsVerlet;
+    lanes::recipe::check_config_time_steps(&stepped_as_lammps)?;
     let (sys, prep) = match initial {
         Some(p) => (read_start(&p, &cfg)?, false),
         None => (lanes::recipe::random_state(&cfg), true),

@@ -527,3 +527,47 @@ fn a_sheared_state_moved_up_by_half_the_box_follows_the_same_trajectory() {
         assert!(worst < 1e-9, "{kind:?}: the twins part by {worst:e}");
     }
 }
+
+/// A config whose tilt moves by more than the smallest diameter per step (a 262 x 262 box at
+/// gdot = 0.06: 2.36) runs with the engine's integrators, but its LAMMPS deck is refused in one
+/// line (LAMMPS's fix deform moves the box after the forces, so its images across the sheared
+/// boundary would lag by that step; measured: a pair 2.56 apart in LAMMPS's stepping where the
+/// consistent tilt puts it 4.65 apart, overlapping by 2.1 small radii), writing nothing; at
+/// gdot = 0.03 (1.18 per step) the deck is written.
+#[test]
+fn a_deck_whose_images_would_lag_by_more_than_a_diameter_is_refused() {
+    let dir = std::env::temp_dir().join(format!("lanes-lag-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (rate, ok) in [(0.06, false), (0.03, true)] {
+        let cfg = dir.join(format!("shear{rate}.toml"));
+        std::fs::write(
+            &cfg,
+            format!("[system]\nbox = [262.0, 262.0]\n[fluid]\nshear_rate = {rate}\n"),
+        )
+        .unwrap();
+        let out = dir.join(format!("deck{rate}"));
+        let r = std::process::Command::new(env!("CARGO_BIN_EXE_lanes"))
+            .args(["lammps", "export"])
+            .arg(&cfg)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.success(), ok, "gdot {rate}: {err}");
+        if !ok {
+            assert_eq!(err.trim().lines().count(), 1, "{err}");
+            assert!(
+                err.contains("integrator.dt") && err.contains("lag by the tilt's step 2.3580e0"),
+                "{err}"
+            );
+            assert!(
+                !out.exists(),
+                "gdot {rate}: a refused export wrote {}",
+                out.display()
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
