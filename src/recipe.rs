@@ -27,12 +27,8 @@ impl Config {
         contacts(self, self.contact.restitution, &species(self))?;
         if !self.is_pure_fluid() {
             check_config_time_steps(self)?;
-            let species = species(self);
-            let counts = self.species_counts();
-            let radii: Vec<(f64, usize, &str)> = (species.iter().zip(&counts))
-                .map(|(s, &n)| (s.radius, n, s.name.as_str()))
-                .collect();
-            check_coupling(flow.as_ref(), self.fluid.viscosity, &radii)?;
+            let (species, counts) = (species(self), self.species_counts());
+            check_coupling(flow.as_ref(), self.fluid.viscosity, &species, &counts)?;
         }
         Ok(())
     }
@@ -288,11 +284,13 @@ pub fn check_time_step(key: &str, dt: f64, sys: &System, d: &Dynamics, eta: f64)
     // motion (neighbor/mod.rs), so a large box sheared at the paper's rate is no harder to step
     // than a small one. Its largest shear rate across 2 r_max, for a flow with a profile (or a
     // solved fluid's reference profile); else, conservatively, its largest speed.
-    let (du, what) = match flow.profile().or_else(|| flow.reference_profile()) {
-        Some(p) => (
-            p.amplitude.max_abs() * p.shape.max_slope() * 2.0 * r_max,
-            "two touching disks apart",
-        ),
+    let max_rate = |p: flow::Profile| p.amplitude.max_abs() * p.shape.max_slope();
+    let (du, what) = match flow
+        .profile()
+        .or_else(|| flow.reference_profile())
+        .map(max_rate)
+    {
+        Some(rate) => (rate * 2.0 * r_max, "two touching disks apart"),
         None => (
             (0..=16)
                 .map(|k| flow::max_velocity_x(flow, sys.cell.ly * k as f64 / 16.0, sys.time))
@@ -313,8 +311,9 @@ pub fn check_time_step(key: &str, dt: f64, sys: &System, d: &Dynamics, eta: f64)
     // LAMMPS's fix deform changes the tilt after the forces, so that in its stepping (which
     // `lammps_verlet` follows) the images across the sheared boundary lag the disks by the
     // tilt's step gdot L_y dt: a pair across it meets at the wrong place by that much.
-    if let (TiltSchedule::LammpsDeform(_), Some(p)) = (&d.schedule, flow.profile()) {
-        let lag = p.amplitude.max_abs() * p.shape.max_slope() * sys.cell.ly * dt;
+    if let (TiltSchedule::LammpsDeform(_), Some(rate)) = (&d.schedule, flow.profile().map(max_rate))
+    {
+        let lag = rate * sys.cell.ly * dt;
         if lag > 2.0 * r_min || !lag.is_finite() {
             return Err(Error::config(
                 key,
@@ -401,13 +400,18 @@ pub fn check_speeds(key: &str, dt: f64, sys: &System, flow: Option<&dyn Flow>) -
 }
 
 /// Whether the solved fluid's coupling is dissipative for every pair of disks the state can
-/// hold (`radii`: per species its radius, count and name). Only the undisturbed coupling can
+/// hold (`counts` of each of `species`). Only the undisturbed coupling can
 /// fail: two touching disks of radii r_a and r_b feeling 6 pi eta r (u~ - v) toward the velocity
 /// without their own disturbances have a negative pair mobility when
 /// 6 pi eta sqrt(r_a r_b) G(r_a + r_b) > 1, G the fluid's steady response at their distance on
 /// this grid ([`crate::fluid::selfinduced::pair_response`]); such a pair pulled apart closes in.
 /// One disk alone is not refused.
-pub fn check_coupling(flow: &dyn Flow, eta: f64, radii: &[(f64, usize, &str)]) -> Result<()> {
+pub fn check_coupling(
+    flow: &dyn Flow,
+    eta: f64,
+    species: &[Species],
+    counts: &[usize],
+) -> Result<()> {
     use crate::fluid::selfinduced::{Coupling, pair_response};
     let Some(fluid) = flow.fluid() else {
         return Ok(());
@@ -415,26 +419,19 @@ pub fn check_coupling(flow: &dyn Flow, eta: f64, radii: &[(f64, usize, &str)]) -
     if fluid.coupling() != Coupling::Undisturbed {
         return Ok(());
     }
-    let pairs: Vec<(usize, usize)> = (0..radii.len())
-        .flat_map(|a| (a..radii.len()).map(move |b| (a, b)))
+    let pairs: Vec<(usize, usize)> = (0..species.len())
+        .flat_map(|a| (a..species.len()).map(move |b| (a, b)))
         .filter(|&(a, b)| match a == b {
-            true => radii[a].1 >= 2,
-            false => radii[a].1 >= 1 && radii[b].1 >= 1,
+            true => counts[a] >= 2,
+            false => counts[a] >= 1 && counts[b] >= 1,
         })
         .collect();
-    let distances: Vec<f64> = pairs
-        .iter()
-        .map(|&(a, b)| radii[a].0 + radii[b].0)
-        .collect();
+    let r = |k: usize| species[k].radius;
+    let distances: Vec<f64> = pairs.iter().map(|&(a, b)| r(a) + r(b)).collect();
     let g = pair_response(&fluid.grid().params, &distances);
-    let gamma = |r: f64| 6.0 * std::f64::consts::PI * eta * r;
+    let gamma = |k: usize| 6.0 * std::f64::consts::PI * eta * r(k);
     let worst = (pairs.iter().zip(&g))
-        .map(|(&(a, b), g)| {
-            (
-                (a, b),
-                (gamma(radii[a].0) * gamma(radii[b].0)).sqrt() * g.abs(),
-            )
-        })
+        .map(|(&(a, b), g)| ((a, b), (gamma(a) * gamma(b)).sqrt() * g.abs()))
         .max_by(|x, y| x.1.total_cmp(&y.1));
     match worst {
         Some(((a, b), x)) if x > 1.0 => Err(Error::config(
@@ -442,7 +439,10 @@ pub fn check_coupling(flow: &dyn Flow, eta: f64, radii: &[(f64, usize, &str)]) -
             "\"undisturbed\"",
             format!(
                 "two touching {} and {} disks (radii {:.4} and {:.4}) would have a negative pair mobility on this grid: 6 pi eta sqrt(r_a r_b) G(r_a + r_b) = {x:.3} > 1 (G the fluid's steady response at their distance), so pulled apart they would close in (docs/navier-stokes.md); allowed with more than one disk: \"uncorrected\" or \"filtered\"",
-                radii[a].2, radii[b].2, radii[a].0, radii[b].0
+                species[a].name,
+                species[b].name,
+                r(a),
+                r(b)
             ),
         )),
         _ => Ok(()),

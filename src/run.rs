@@ -387,13 +387,12 @@ fn fresh_production(
     let (eta, dt) = (config.fluid.viscosity, config.integrator.dt);
     recipe::check_time_step("integrator.dt", dt, &sim.state, &sim.dynamics, eta)?;
     let (sys, d) = (&sim.state, &sim.dynamics);
-    let radii: Vec<(f64, usize, &str)> = (sys.species.iter().enumerate())
-        .map(|(k, s)| {
-            let n = sys.kind.iter().filter(|&&kind| kind as usize == k).count();
-            (s.radius, n, s.name.as_str())
-        })
-        .collect();
-    recipe::check_coupling(d.forces.flow.as_ref(), eta, &radii)?;
+    recipe::check_coupling(
+        d.forces.flow.as_ref(),
+        eta,
+        &sys.species,
+        &sys.species_counts(),
+    )?;
     // A blow-up is an overlap deeper than the smaller diameter (a disk wholly inside a
     // bigger one, or two equal disks past each other's centre: the contact law no
     // longer describes them), or than the deepest overlap of the starting state if
@@ -474,11 +473,10 @@ fn summarize(config: &Config, sim: &Simulation, report: Report, steps_per_second
     let (sys, d) = (&sim.state, &sim.dynamics);
     let gdot = config.fluid.shear_rate;
     let (zeta, zeta_paper) = analysis::zeta_both(sys, gdot, config.fluid.viscosity);
-    let count = |k: usize| sys.kind.iter().filter(|&&x| x as usize == k).count();
     Summary {
         n_particles: sys.len(),
-        n_per_species: (sys.species.iter().enumerate())
-            .map(|(k, s)| (s.name.clone(), count(k)))
+        n_per_species: (sys.species.iter().zip(sys.species_counts()))
+            .map(|(s, n)| (s.name.clone(), n))
             .collect(),
         integrator: format!("{:?}", config.integrator.kind).to_lowercase(),
         dt: config.integrator.dt,

@@ -404,6 +404,15 @@ impl System {
         self.pos.len()
     }
 
+    /// Number of particles of each species, in the species' order.
+    pub fn species_counts(&self) -> Vec<usize> {
+        let mut n = vec![0; self.species.len()];
+        for &k in &self.kind {
+            n[k as usize] += 1;
+        }
+        n
+    }
+
     /// True when there are no particles.
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
