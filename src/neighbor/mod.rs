@@ -601,37 +601,17 @@ impl VerletList {
             let rc = sys.radius[i as usize] + sys.radius[j as usize];
             d.norm_squared() < rc * rc
         };
-        // One chunk: a stable partition of its pairs (and codes), returning the touching count.
-        let partition = |pairs: &mut [[u32; 2]], codes: Option<&mut [u8]>| {
-            let flags: Vec<bool> = match &codes {
-                Some(c) => pairs
-                    .iter()
-                    .zip(c.iter())
-                    .map(|(p, c)| touching(*p, Some(*c)))
-                    .collect(),
-                None => pairs.iter().map(|p| touching(*p, None)).collect(),
-            };
-            let order: Vec<usize> = (0..pairs.len())
-                .filter(|&k| flags[k])
-                .chain((0..pairs.len()).filter(|&k| !flags[k]))
-                .collect();
-            let moved: Vec<[u32; 2]> = order.iter().map(|&k| pairs[k]).collect();
-            pairs.copy_from_slice(&moved);
-            if let Some(codes) = codes {
-                let moved: Vec<u8> = order.iter().map(|&k| codes[k]).collect();
-                codes.copy_from_slice(&moved);
-            }
-            flags.iter().filter(|&&t| t).count() as u32
-        };
         let parallel = self.tuning.parallel(sys.len());
         let chunk = self.tuning.pair_chunk;
         let (pairs, codes) = (&mut self.pairs[..], &mut self.codes[..]);
         self.contacts = if codes.len() == pairs.len() {
             crate::parallel::chunks(parallel, chunk, (pairs, codes), |(p, c)| {
-                partition(p, Some(c))
+                partition(p, c, |pair, &code| touching(pair, Some(code)))
             })
         } else {
-            crate::parallel::chunks(parallel, chunk, pairs, |p| partition(p, None))
+            crate::parallel::chunks(parallel, chunk, pairs, |p| {
+                partition(p, &mut vec![(); p.len()], |pair, _| touching(pair, None))
+            })
         };
     }
 
@@ -709,32 +689,36 @@ impl VerletList {
             let ri = radius[i];
             // Only a disk larger than the smallest has partners in the rows below.
             let below = ri > r_min;
+            let from = Searcher {
+                i: i as u32,
+                x: Vec2::new(xi, pi.y),
+                r: ri,
+                skin,
+                period: fi,
+            };
             g.runs(
                 [xi, pi.y],
-                cell_of[i] as usize / nx,
+                (cell_of[i] / nx as u32) as usize,
                 2.0 * ri + skin,
                 below,
                 |run| {
-                    let (below, own_row) = (run.dy < 0, run.dy == 0);
-                    // Branch-free acceptance (non-short-circuit `&`, `|`): equal radii take the
-                    // half stencil, which also excludes the disk itself.
-                    let candidates = (binned[run.a..run.b].iter())
-                        .zip(&items[run.a..run.b])
-                        .zip(&periods[run.a..run.b]);
-                    for ((q, &j), &fj) in candidates {
-                        let rj = q[2];
-                        let d = Vec2::new(xi - (q[0] + run.sx), pi.y - (q[1] + run.sy));
-                        let ahead = (d.y < 0.0)
-                            | ((d.y == 0.0) & ((d.x < 0.0) | ((d.x == 0.0) & (j as usize > i))));
-                        let half = !below & (!own_row | ahead);
-                        let rc = ri + rj + skin;
-                        let near = d.x * d.x + d.y * d.y < rc * rc;
-                        if near & ((rj < ri) | ((rj == ri) & half)) {
-                            out.push([i as u32, j]);
-                            // j's image: x_j + (w + fi - fj) a + up b.
-                            let nx = run.w + fi - fj as i64;
-                            codes.push(image_code(nx, run.up).unwrap_or(NO_CODE));
-                        }
+                    // Above its row a disk takes the disks no larger than itself, below the
+                    // smaller ones, in its own row the smaller ones and, among equal radii,
+                    // the half stencil's disks "ahead" of it (the image of j higher, or level
+                    // and to the right, or at the same point with the larger index), which
+                    // also excludes the disk itself.
+                    let (a, b) = (run.a, run.b);
+                    let cands = (&binned[a..b], &items[a..b], &periods[a..b]);
+                    match run.dy.signum() {
+                        1 => take_run(cands, &from, &run, out, codes, |rj, _, _| rj <= ri),
+                        -1 => take_run(cands, &from, &run, out, codes, |rj, _, _| rj < ri),
+                        _ => take_run(cands, &from, &run, out, codes, |rj, d: Vec2, j| {
+                            // Branch-free (non-short-circuit `&`, `|`).
+                            let ahead = (d.y < 0.0)
+                                | ((d.y == 0.0)
+                                    & ((d.x < 0.0) | ((d.x == 0.0) & (j as usize > i))));
+                            (rj < ri) | ((rj == ri) & ahead)
+                        }),
                     }
                 },
             );
@@ -1017,6 +1001,71 @@ fn period(col: i64, nx: i64) -> i64 {
 fn floor_i64(x: f64) -> i64 {
     let t = x as i64;
     if (t as f64) > x { t - 1 } else { t }
+}
+
+/// The disk whose reach a build searches: its index, position (x wrapped into the cell), radius,
+/// the skin and its x period floor(x / lx).
+struct Searcher {
+    i: u32,
+    x: Vec2,
+    r: f64,
+    skin: f64,
+    period: i64,
+}
+
+/// A stable partition of one chunk of pairs and their codes: the pairs that `touching` accepts
+/// first, then the others, each in their order; returns how many touch. The touching pairs
+/// move forward in place, the others are set aside and appended; each pair is written to both
+/// places and the counts advanced by its verdict, so the loop has no branch on it (about half
+/// the pairs touch, in no predictable pattern).
+fn partition<C: Copy + Default>(
+    pairs: &mut [[u32; 2]],
+    codes: &mut [C],
+    touching: impl Fn([u32; 2], &C) -> bool,
+) -> u32 {
+    let len = pairs.len().min(codes.len());
+    let mut apart = vec![([0u32; 2], C::default()); len];
+    let (mut near, mut far) = (0, 0);
+    for k in 0..len {
+        let (p, c) = (pairs[k], codes[k]);
+        let t = touching(p, &c);
+        pairs[near] = p;
+        codes[near] = c;
+        apart[far] = (p, c);
+        near += t as usize;
+        far += !t as usize;
+    }
+    for (k, &(p, c)) in apart[..far].iter().enumerate() {
+        pairs[near + k] = p;
+        codes[near + k] = c;
+    }
+    near as u32
+}
+
+/// One run of a build's search: each binned disk j of the run (its [x, y, r], index and x
+/// period) that lies within r_i + r_j + skin of the searcher's image and that `take(r_j, d, j)`
+/// accepts is added as the pair (i, j) with its image code, in the run's order. Each kind of
+/// row gets its own loop (`take` inlined): the half stencil's test only in the own row.
+#[inline(always)]
+fn take_run(
+    (binned, items, periods): (&[[f64; 3]], &[u32], &[i8]),
+    from: &Searcher,
+    run: &Run,
+    out: &mut Vec<[u32; 2]>,
+    codes: &mut Vec<u8>,
+    take: impl Fn(f64, Vec2, u32) -> bool,
+) {
+    for ((q, &j), &fj) in binned.iter().zip(items).zip(periods) {
+        let rj = q[2];
+        let d = Vec2::new(from.x.x - (q[0] + run.sx), from.x.y - (q[1] + run.sy));
+        let rc = from.r + rj + from.skin;
+        if d.x * d.x + d.y * d.y < rc * rc && take(rj, d, j) {
+            // j's image: x_j + (w + fi - fj) a + up b.
+            let nx = run.w + from.period - fj as i64;
+            out.push([from.i, j]);
+            codes.push(image_code(nx, run.up).unwrap_or(NO_CODE));
+        }
+    }
 }
 
 #[cfg(test)]
