@@ -275,9 +275,15 @@ impl Filter {
 }
 
 /// A point's weights on both lattices: u along x and y, v along x and y, with the y nodes
-/// placed on their rows.
+/// placed on their rows; made once per pass over the points with the kernel's constants (the
+/// rotations from node to node and by half a node, two sin_cos a pass instead of a point) and
+/// a row of the interpolation's sums.
 #[derive(Debug, Clone)]
 pub struct Weights {
+    filter: Filter,
+    /// sin and cos of pi h / W and of pi h / (2 W).
+    rot: (f64, f64),
+    half: (f64, f64),
     ux: Span,
     uy: Span,
     vx: Span,
@@ -287,16 +293,23 @@ pub struct Weights {
     v_rows: [u32; MAX_NODES],
     /// Lees-Edwards: the filtered mean shear at the point (0 otherwise).
     mean: f64,
+    /// The interpolation's rows weighed into one (only the span's first nodes are used, each
+    /// cleared before).
+    acc: [f64; MAX_NODES],
 }
 
-impl Default for Weights {
-    fn default() -> Self {
+impl Weights {
+    /// The weights' scratch for `filter` on a grid of spacing `h`.
+    fn new(filter: Filter, h: f64) -> Weights {
         let span = Span {
             k0: 0,
             n: 0,
             w: [0.0; MAX_NODES],
         };
         Weights {
+            filter,
+            rot: rotation(filter, h),
+            half: rotation(filter, 0.5 * h),
             ux: span,
             uy: span,
             vx: span,
@@ -304,6 +317,7 @@ impl Default for Weights {
             u_rows: [0; MAX_NODES],
             v_rows: [0; MAX_NODES],
             mean: 0.0,
+            acc: [0.0; MAX_NODES],
         }
     }
 }
@@ -347,14 +361,14 @@ impl NavierStokes {
         ]
     }
 
-    /// A point's weights with `filter` into `w`.
+    /// A point's weights with `w`'s filter into `w`.
     #[inline]
     ///
     /// Under Lees-Edwards the point is first taken to its image in the box (x - n s, y - n L_y,
     /// [`super::lees_edwards_image`]), its y nodes lie on the banded rows (row k at k + band,
     /// clamped into them: a point not finite gets valid nodes, NaN weights), and the filtered
     /// mean shear is rate (sum_k w_k y_k + n L_y - L_y / 2) over u's y weights.
-    fn filter_weights(&self, filter: Filter, x: Vec2, w: &mut Weights) {
+    fn filter_weights(&self, x: Vec2, w: &mut Weights) {
         let [ux, uy, vx, vy] = self.filter_axes();
         // Positions as the bilinear coupling takes them: x wrapped into the period, y into the
         // box (between the walls: clamped to them; Lees-Edwards: the image's).
@@ -371,7 +385,7 @@ impl NavierStokes {
             (None, None) => x.y.rem_euclid(ly).min(ly),
         };
         let h = self.params.h;
-        let (rot, half) = (rotation(filter, h), rotation(filter, 0.5 * h));
+        let (filter, rot, half) = (w.filter, w.rot, w.half);
         ux.span_pair(vx, filter, rot, half, px, &mut w.ux, &mut w.vx);
         vy.span_pair(uy, filter, rot, half, py, &mut w.vy, &mut w.uy);
         let (b, banded) = (self.band as i64, (self.params.ny + 2 * self.band) as i64);
@@ -395,36 +409,39 @@ impl NavierStokes {
 
     /// The filtered velocity of the weights' point: sum w_a u_a over each lattice.
     #[inline]
-    fn filtered_of(&self, w: &Weights) -> Vec2 {
+    fn filtered_of(&self, w: &mut Weights) -> Vec2 {
         let nx = self.params.nx;
         // The rows weighed into one row of the span's columns first (a loop along the row
         // that vectorises), then its dot with the column weights: 0.6 of the instructions of a
         // dot per row (callgrind).
-        let sum = |field: &[f64], wx: &Span, wy: &Span, rows: &[u32]| {
-            let Columns { first, len1 } = Columns::of(wx, nx);
-            let n = wx.n;
-            let mut acc = [0.0; MAX_NODES];
-            let (a1, a2) = acc[..n].split_at_mut(len1);
-            for (&j, &b) in rows.iter().zip(&wy.w[..wy.n]) {
-                let row = &field[j as usize * nx..][..nx];
-                let (tail, head) = row.split_at(first);
-                for (a, u) in a1.iter_mut().zip(head) {
-                    *a += b * u;
+        let sum =
+            |acc: &mut [f64; MAX_NODES], field: &[f64], wx: &Span, wy: &Span, rows: &[u32]| {
+                let Columns { first, len1 } = Columns::of(wx, nx);
+                let n = wx.n;
+                let acc = &mut acc[..n];
+                acc.fill(0.0);
+                let (a1, a2) = acc.split_at_mut(len1);
+                for (&j, &b) in rows.iter().zip(&wy.w[..wy.n]) {
+                    let row = &field[j as usize * nx..][..nx];
+                    let (tail, head) = row.split_at(first);
+                    for (a, u) in a1.iter_mut().zip(head) {
+                        *a += b * u;
+                    }
+                    for (a, u) in a2.iter_mut().zip(tail) {
+                        *a += b * u;
+                    }
                 }
-                for (a, u) in a2.iter_mut().zip(tail) {
-                    *a += b * u;
-                }
-            }
-            dot(&wx.w[..n], &acc[..n])
-        };
+                dot(&wx.w[..n], acc)
+            };
+        let acc = &mut w.acc;
         match self.shear_rate() {
             Some(_) => Vec2::new(
-                sum(&self.u_band, &w.ux, &w.uy, &w.u_rows) + w.mean,
-                sum(&self.v_band, &w.vx, &w.vy, &w.v_rows),
+                sum(acc, &self.u_band, &w.ux, &w.uy, &w.u_rows) + w.mean,
+                sum(acc, &self.v_band, &w.vx, &w.vy, &w.v_rows),
             ),
             None => Vec2::new(
-                sum(&self.u, &w.ux, &w.uy, &w.u_rows),
-                sum(&self.v, &w.vx, &w.vy, &w.v_rows),
+                sum(acc, &self.u, &w.ux, &w.uy, &w.u_rows),
+                sum(acc, &self.v, &w.vx, &w.vy, &w.v_rows),
             ),
         }
     }
@@ -458,9 +475,9 @@ impl NavierStokes {
 
     /// The fluid velocity at `x` filtered with `filter`.
     pub fn filtered_velocity(&self, filter: Filter, x: Vec2) -> Vec2 {
-        let mut w = Weights::default();
-        self.filter_weights(filter, x, &mut w);
-        self.filtered_of(&w)
+        let mut w = Weights::new(filter, self.params.h);
+        self.filter_weights(x, &mut w);
+        self.filtered_of(&mut w)
     }
 
     /// Add the point forces `f[i]` at `x[i]` to the fluid's own point forces, spread with
@@ -471,11 +488,11 @@ impl NavierStokes {
         x: &[Vec2],
         f: impl Iterator<Item = Vec2>,
     ) {
-        let mut w = Weights::default();
+        let mut w = Weights::new(filter, self.params.h);
         let (mut f_u, mut f_v) = (std::mem::take(&mut self.f_u), std::mem::take(&mut self.f_v));
         let mut banded = self.banded_forces();
         for (x, f) in x.iter().zip(f) {
-            self.filter_weights(filter, *x, &mut w);
+            self.filter_weights(*x, &mut w);
             match &mut banded {
                 Some((bu, bv)) => self.filtered_spread(&w, f, bu, bv),
                 None => self.filtered_spread(&w, f, &mut f_u, &mut f_v),
@@ -516,11 +533,11 @@ impl NavierStokes {
         forces: &mut PointForces,
     ) {
         forces.zeroed_like(self);
-        let mut w = Weights::default();
+        let mut w = Weights::new(filter, self.params.h);
         let mut banded = self.banded_forces();
         for (i, (x, v)) in pos.iter().zip(vel).enumerate() {
-            self.filter_weights(filter, *x, &mut w);
-            let u = self.filtered_of(&w);
+            self.filter_weights(*x, &mut w);
+            let u = self.filtered_of(&mut w);
             let drag = (u - v) * gamma(i);
             out[i] = drag;
             match &mut banded {
