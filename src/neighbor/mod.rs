@@ -1072,6 +1072,27 @@ fn take_run(
 mod tests {
     use super::*;
 
+    /// The contacts-first partition is stable on both sides, moves each pair's code with it and
+    /// counts the touching ones, for any pattern of verdicts (here every pair whose first disk
+    /// is a multiple of 3 or 7 "touches").
+    #[test]
+    fn the_partition_keeps_order_on_both_sides() {
+        let pairs: Vec<[u32; 2]> = (0..50).map(|k| [k, 100 + k]).collect();
+        let codes: Vec<u8> = (0..50).map(|k| k as u8).collect();
+        let touches = |p: [u32; 2]| p[0] % 3 == 0 || p[0] % 7 == 0;
+        let (mut p, mut c) = (pairs.clone(), codes.clone());
+        let near = partition(&mut p, &mut c, |pair, _| touches(pair));
+        let expect: Vec<[u32; 2]> = (pairs.iter().filter(|&&q| touches(q)))
+            .chain(pairs.iter().filter(|&&q| !touches(q)))
+            .copied()
+            .collect();
+        assert_eq!(near as usize, pairs.iter().filter(|&&q| touches(q)).count());
+        assert_eq!(p, expect);
+        for (q, code) in p.iter().zip(&c) {
+            assert_eq!(*code as u32, q[0], "a code left its pair");
+        }
+    }
+
     /// 1 - shrink(s) is the smallest singular value of the shear: no vector is shortened more,
     /// and some vector is shortened exactly that much.
     #[test]
