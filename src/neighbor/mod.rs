@@ -1079,7 +1079,7 @@ mod tests {
     fn the_partition_keeps_order_on_both_sides() {
         let pairs: Vec<[u32; 2]> = (0..50).map(|k| [k, 100 + k]).collect();
         let codes: Vec<u8> = (0..50).map(|k| k as u8).collect();
-        let touches = |p: [u32; 2]| p[0] % 3 == 0 || p[0] % 7 == 0;
+        let touches = |p: [u32; 2]| p[0].is_multiple_of(3) || p[0].is_multiple_of(7);
         let (mut p, mut c) = (pairs.clone(), codes.clone());
         let near = partition(&mut p, &mut c, |pair, _| touches(pair));
         let expect: Vec<[u32; 2]> = (pairs.iter().filter(|&&q| touches(q)))
