@@ -586,8 +586,12 @@ fn bench_command(a: BenchArgs) -> Result<()> {
         repeat: repeat as usize,
     })?;
     println!(
-        "{} disks, {} steps after {} untimed, single thread; rates the best of {} rounds, ratios their rounds' median",
-        r.particles, r.steps, r.warmup_steps, r.repeat
+        "{} disks, {} steps after {} untimed, single thread; rates the best of {} rounds (an engine rate over runs spanning {} s), ratios their rounds' median",
+        r.particles,
+        r.steps,
+        r.warmup_steps,
+        r.repeat,
+        lanes::bench::ENGINE_SPAN_SECONDS
     );
     println!(
         "  engine verlet  {:>12.3e} particle-steps/s  ({:.3} neighbour builds per step)",

@@ -162,6 +162,12 @@ pub fn warmed_state(cfg: &Config, warmup: u64, keep: Option<&std::path::Path>) -
 
 /// Time `steps` production steps of `kind` from `state`; returns (particle-steps/s, builds/step).
 pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u64) -> (f64, f64) {
+    let (secs, builds) = timed_run(cfg, state, kind, steps);
+    (state.len() as f64 * steps as f64 / secs, builds)
+}
+
+/// `steps` production steps of `kind` from `state`: (seconds, builds per step).
+fn timed_run(cfg: &Config, state: &System, kind: IntegratorKind, steps: u64) -> (f64, f64) {
     let mut c = cfg.clone();
     c.integrator.kind = kind;
     let sys = state.clone();
@@ -177,10 +183,46 @@ pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u6
     let t = Instant::now();
     sim.advance(steps);
     let secs = t.elapsed().as_secs_f64();
-    (
-        sim.state.len() as f64 * steps as f64 / secs,
-        (sim.dynamics.forces.list.builds - b0) as f64 / steps as f64,
-    )
+    let builds = (sim.dynamics.forces.list.builds - b0) as f64 / steps as f64;
+    (secs, builds)
+}
+
+/// The least wall time each engine rate of a [`run`] round is measured over. A run of the
+/// standard case's 5 000 steps takes about 0.08 s, and such runs of one binary on this
+/// project's VM spread by 25% (83, 71 and 90 M/s in one bench's three rounds, LAMMPS's 1.2 s
+/// runs between them by 5%): the runs are repeated from the same state until they span this,
+/// about as long as one LAMMPS run of the same steps.
+pub const ENGINE_SPAN_SECONDS: f64 = 1.0;
+
+/// The most runs an engine rate of a round spans (a run of very few steps costs more to set up
+/// than to time).
+const SPAN_MAX_RUNS: u32 = 200;
+
+/// One round's engine rates, particle-steps/s: Verlet and Gear on one thread and Verlet on
+/// `threads` threads, each a run of `steps` steps from `state`, the three taken in turn (so
+/// that each sees the machine as the others do) until each kind's runs span
+/// [`ENGINE_SPAN_SECONDS`] (at most [`SPAN_MAX_RUNS`] runs); each rate is the kind's
+/// particle-steps over its runs' total time. With the Verlet runs' builds per step.
+fn engine_round(cfg: &Config, state: &System, steps: u64, threads: usize) -> ([f64; 3], f64) {
+    let kinds = [
+        (IntegratorKind::Verlet, 1),
+        (IntegratorKind::Gear, 1),
+        (IntegratorKind::Verlet, threads),
+    ];
+    let (mut secs, mut runs, mut builds) = ([0.0f64; 3], 0u32, 0.0);
+    while runs < SPAN_MAX_RUNS && secs.iter().any(|&s| s < ENGINE_SPAN_SECONDS) {
+        for (k, &(kind, t)) in kinds.iter().enumerate() {
+            release_free_memory();
+            let (run_secs, b) = with_threads(t, || timed_run(cfg, state, kind, steps));
+            secs[k] += run_secs;
+            if k == 0 {
+                builds += b;
+            }
+        }
+        runs += 1;
+    }
+    let total = state.len() as f64 * steps as f64 * runs as f64;
+    (secs.map(|s| total / s), builds / runs as f64)
 }
 
 /// LAMMPS's particle-steps/s on the exported deck of the same state (`neigh_modify check yes`)
@@ -335,19 +377,10 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
     let mut lammps_best = 0.0f64;
     let stolen_at_start = stolen_cpu_seconds();
     for _ in 0..repeat {
-        release_free_memory();
-        let (verlet, b) = with_threads(1, || {
-            time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
-        });
+        let ([verlet, gear, verlet_parallel], b) = engine_round(&cfg, &state, steps, threads);
         if rounds.iter().all(|r: &Round| verlet > r.verlet) {
             builds = b;
         }
-        release_free_memory();
-        let (gear, _) = with_threads(1, || time_engine(&cfg, &state, IntegratorKind::Gear, steps));
-        release_free_memory();
-        let (verlet_parallel, _) = with_threads(threads, || {
-            time_engine(&cfg, &state, IntegratorKind::Verlet, steps)
-        });
         let (mut lammps, mut lammps_parallel) = (None, None);
         if lmp {
             let (rate, skin, parallel) = lammps_round(&cfg, &state, steps, threads)?;
