@@ -502,13 +502,22 @@ fn bench_command(a: BenchArgs) -> Result<()> {
     } = a;
 
     if fluid {
-        let r = lanes::bench::fluid::run(steps.unwrap_or(2000), repeat as usize)?;
+        let r = lanes::bench::fluid::run(
+            steps.unwrap_or(2000),
+            repeat as usize,
+            lanes::bench::ENGINE_SPAN_SECONDS,
+        )?;
         if json {
             return print_json_line(&r);
         }
         println!(
-            "{} disks on a {} x {} grid, {} steps a run; times the best of {} rounds, the ratio their median",
-            r.disks, r.grid[0], r.grid[1], r.steps, r.repeat
+            "{} disks on a {} x {} grid, {} steps a run; times the best of {} rounds (each over runs spanning {} s), the ratio their median",
+            r.disks,
+            r.grid[0],
+            r.grid[1],
+            r.steps,
+            r.repeat,
+            lanes::bench::ENGINE_SPAN_SECONDS
         );
         let row = |name: &str, us: f64, cost: Option<f64>| {
             let cost = cost.map_or(String::new(), |c| format!("  ({c:.2}x)"));

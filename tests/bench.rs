@@ -169,7 +169,7 @@ fn bad_bench_flags_are_refused_by_name() {
 /// the benchmark reports).
 #[test]
 fn fluid_bench_times_the_coupled_step_and_every_grid() {
-    let r = lanes::bench::fluid::run(20, 1).unwrap();
+    let r = lanes::bench::fluid::run(20, 1, 0.0).unwrap();
     assert_eq!(r.grid, [22, 11]);
     assert!(r.disks > 400, "{} disks", r.disks);
     assert!(r.coupled_step_seconds > 0.0 && r.particle_step_seconds > 0.0);

@@ -115,22 +115,31 @@ fn channel(overrides: &[&str]) -> Result<Config> {
     Config::from_toml_str(NS_CHANNEL, "configs/ns_channel.toml", &o)
 }
 
-/// Seconds per step of `steps` production steps of `cfg` from `state`.
-fn time_steps(cfg: &Config, state: &System, steps: u64) -> f64 {
+/// Seconds per step of `steps` production steps of `cfg` from `state`: runs from the same state
+/// repeated back to back until they span `span` seconds (at most [`super::SPAN_MAX_RUNS`]; one
+/// run for `span` 0), their total time over their steps (a run of the channel's 2 000 steps
+/// takes 15-30 ms, as exposed to the host's moments as the standard bench's single runs were).
+fn time_steps(cfg: &Config, state: &System, steps: u64, span: f64) -> f64 {
     let stage = Stage {
         restitution: cfg.contact.restitution,
         fluid: true,
         steps,
     };
-    let mut sim =
-        recipe::simulation(cfg, state.clone(), stage).expect("the benchmark's config builds");
-    let t = Instant::now();
-    sim.advance(steps);
-    t.elapsed().as_secs_f64() / steps as f64
+    let (mut secs, mut runs) = (0.0, 0u32);
+    while runs == 0 || (secs < span && runs < super::SPAN_MAX_RUNS) {
+        let mut sim =
+            recipe::simulation(cfg, state.clone(), stage).expect("the benchmark's config builds");
+        let t = Instant::now();
+        sim.advance(steps);
+        secs += t.elapsed().as_secs_f64();
+        runs += 1;
+    }
+    secs / (steps as f64 * runs as f64)
 }
 
-/// The whole fluid benchmark: `steps` steps a run, `repeat` rounds.
-pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
+/// The whole fluid benchmark: `steps` steps a run, `repeat` rounds, each time over runs spanning
+/// `span` seconds ([`super::ENGINE_SPAN_SECONDS`] for `lanes bench --fluid`; 0: one run).
+pub fn run(steps: u64, repeat: usize, span: f64) -> Result<FluidBench> {
     let repeat = repeat.max(1);
     let coupled = channel(&[])?;
     let state = recipe::prepare(&coupled)?;
@@ -147,11 +156,11 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
     let mut rounds = vec![];
     let mut other_rounds = vec![vec![]; others.len()];
     for _ in 0..repeat {
-        let c = time_steps(&coupled, &state, steps);
-        let p = time_steps(&fixed, &state, steps);
+        let c = time_steps(&coupled, &state, steps, span);
+        let p = time_steps(&fixed, &state, steps, span);
         rounds.push((c, p));
         for (k, cfg) in others.iter().enumerate() {
-            other_rounds[k].push((time_steps(cfg, &state, steps), p));
+            other_rounds[k].push((time_steps(cfg, &state, steps, span), p));
         }
     }
     let couplings = (COUPLINGS.iter().zip(&other_rounds))
@@ -180,10 +189,10 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
             ];
             let cfg = channel(&keys)?;
             let empty = recipe::prepare(&cfg)?;
-            times[k].push(time_steps(&cfg, &empty, fluid_steps(nx)));
+            times[k].push(time_steps(&cfg, &empty, fluid_steps(nx), span));
             let mut cn = cfg.clone();
             cn.fluid.viscous_scheme = Some(crate::fluid::ViscousScheme::CrankNicolson);
-            times_cn[k].push(time_steps(&cn, &empty, fluid_steps(nx)));
+            times_cn[k].push(time_steps(&cn, &empty, fluid_steps(nx), span));
         }
     }
     for (k, &[nx, ny]) in GRIDS.iter().enumerate() {
@@ -208,7 +217,7 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
             crank_nicolson_ns_per_cell_log: cn_per_cell_log,
         });
     }
-    let sheared = sheared_rows(steps, repeat)?;
+    let sheared = sheared_rows(steps, repeat, span)?;
     let flow = recipe::flow(&coupled, &state.cell)?;
     let grid = (flow.fluid()).map_or([0, 0], |f| [f.grid().params.nx, f.grid().params.ny]);
     Ok(FluidBench {
@@ -229,7 +238,7 @@ pub fn run(steps: u64, repeat: usize) -> Result<FluidBench> {
 /// The rows of [`SHEARED_GRIDS`]: the pure fluid (no disks, fluid density 2.5, which the drag
 /// limit of the default species allows on the finest grid; the default's
 /// eta = 0.01 and gdot = 0.01) under Lees-Edwards and in the periodic box.
-fn sheared_rows(steps: u64, repeat: usize) -> Result<Vec<ShearedRow>> {
+fn sheared_rows(steps: u64, repeat: usize, span: f64) -> Result<Vec<ShearedRow>> {
     let config = |flow: &str, boundary: &str, h: f64| {
         let keys = [
             format!("fluid.flow=\"{flow}\""),
@@ -252,8 +261,8 @@ fn sheared_rows(steps: u64, repeat: usize) -> Result<Vec<ShearedRow>> {
         let mut rounds = vec![];
         for _ in 0..repeat {
             rounds.push((
-                time_steps(&le, &s_le, fluid_steps),
-                time_steps(&periodic, &s_p, fluid_steps),
+                time_steps(&le, &s_le, fluid_steps, span),
+                time_steps(&periodic, &s_p, fluid_steps, span),
             ));
         }
         rows.push(ShearedRow {

@@ -196,7 +196,7 @@ pub const ENGINE_SPAN_SECONDS: f64 = 1.0;
 
 /// The most runs an engine rate of a round spans (a run of very few steps costs more to set up
 /// than to time).
-const SPAN_MAX_RUNS: u32 = 200;
+pub(crate) const SPAN_MAX_RUNS: u32 = 200;
 
 /// One round's engine rates, particle-steps/s: Verlet and Gear on one thread and Verlet on
 /// `threads` threads, each a run of `steps` steps from `state`, the three taken in turn (so
