@@ -14,10 +14,9 @@
 use super::{median, stolen_cpu_seconds, stolen_since};
 use crate::config::{Config, NS_CHANNEL};
 use crate::error::Result;
-use crate::recipe::{self, Stage};
+use crate::recipe;
 use crate::system::System;
 use serde::Serialize;
-use std::time::Instant;
 
 /// The grids of the solver's scaling (columns x rows of the 80 x 40 box).
 pub const GRIDS: [[usize; 2]; 5] = [[80, 40], [160, 80], [320, 160], [640, 320], [1024, 512]];
@@ -120,18 +119,9 @@ fn channel(overrides: &[&str]) -> Result<Config> {
 /// run for `span` 0), their total time over their steps (a run of the channel's 2 000 steps
 /// takes 15-30 ms, as exposed to the host's moments as the standard bench's single runs were).
 fn time_steps(cfg: &Config, state: &System, steps: u64, span: f64) -> f64 {
-    let stage = Stage {
-        restitution: cfg.contact.restitution,
-        fluid: true,
-        steps,
-    };
     let (mut secs, mut runs) = (0.0, 0u32);
     while runs == 0 || (secs < span && runs < super::SPAN_MAX_RUNS) {
-        let mut sim =
-            recipe::simulation(cfg, state.clone(), stage).expect("the benchmark's config builds");
-        let t = Instant::now();
-        sim.advance(steps);
-        secs += t.elapsed().as_secs_f64();
+        secs += super::timed_run(cfg, state, cfg.integrator.kind, steps).0;
         runs += 1;
     }
     secs / (steps as f64 * runs as f64)

@@ -167,7 +167,12 @@ pub fn time_engine(cfg: &Config, state: &System, kind: IntegratorKind, steps: u6
 }
 
 /// `steps` production steps of `kind` from `state`: (seconds, builds per step).
-fn timed_run(cfg: &Config, state: &System, kind: IntegratorKind, steps: u64) -> (f64, f64) {
+pub(crate) fn timed_run(
+    cfg: &Config,
+    state: &System,
+    kind: IntegratorKind,
+    steps: u64,
+) -> (f64, f64) {
     let mut c = cfg.clone();
     c.integrator.kind = kind;
     let sys = state.clone();
@@ -187,8 +192,9 @@ fn timed_run(cfg: &Config, state: &System, kind: IntegratorKind, steps: u64) -> 
     (secs, builds)
 }
 
-/// The least wall time each engine rate of a [`run`] round is measured over. A run of the
-/// standard case's 5 000 steps takes about 0.08 s, and such runs of one binary on this
+/// The least wall time each engine rate of a [`run`] round (and each time of `lanes bench
+/// --fluid`, [`fluid::run`]) is measured over. A run of the standard case's 5 000 steps takes
+/// about 0.08 s, and such runs of one binary on this
 /// project's VM spread by 25% (83, 71 and 90 M/s in one bench's three rounds, LAMMPS's 1.2 s
 /// runs between them by 5%): the runs are repeated from the same state until they span this,
 /// about as long as one LAMMPS run of the same steps.
