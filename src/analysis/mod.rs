@@ -48,7 +48,18 @@ impl Strips {
             let (y, r, k) = (x.y, sys.radius[i], sys.kind[i] as usize);
             let first = ((y - r) / h).floor() as i64;
             let last = ((y + r) / h).floor() as i64;
+            // A strip's top is the next one's bottom: its area below is reused when the two
+            // heights round to the same number, (m h - y) + h and (m + 1) h - y (most
+            // boundaries; the others are evaluated apart, so every strip's area has the bits
+            // of A(lo + h) - A(lo)).
+            let mut top = (f64::NAN, 0.0);
             for m in first..=last {
+                let lo = m as f64 * h - y;
+                let below_lo = match top {
+                    (d, area) if d == lo => area,
+                    _ => disk_area_below(r, lo),
+                };
+                top = (lo + h, disk_area_below(r, lo + h));
                 let s = if periodic {
                     m.rem_euclid(n as i64) as usize
                 } else if m < 0 || m >= n as i64 {
@@ -56,9 +67,7 @@ impl Strips {
                 } else {
                     m as usize
                 };
-                let lo = m as f64 * h - y;
-                let a = disk_area_below(r, lo + h) - disk_area_below(r, lo);
-                area_fraction[k][s] += a / strip_area;
+                area_fraction[k][s] += (top.1 - below_lo) / strip_area;
             }
             let c = ((y / h).floor() as i64).clamp(0, n as i64 - 1) as usize;
             vx_sum[c] += v.x;
@@ -217,6 +226,62 @@ mod tests {
                 (zeta - z).abs() < 0.005 + 0.01 * z,
                 "eta {eta}: {zeta} vs {z}"
             );
+        }
+    }
+
+    /// The strips' areas with each boundary's area shared between its two strips have the
+    /// bits of A(lo + h) - A(lo) per strip evaluated apart: random states periodic and between
+    /// walls, strip heights 1 and ly/round(ly) != 1, both species orders of size.
+    #[test]
+    fn shared_boundaries_keep_the_bits_of_each_strip_apart() {
+        let direct = |sys: &System, height: f64| {
+            let n = ((sys.cell.ly / height).round() as usize).max(1);
+            let h = sys.cell.ly / n as f64;
+            let mut af = vec![vec![0.0; n]; sys.species.len()];
+            for (i, (x, _, _)) in sys.wrapped_states().enumerate() {
+                let (y, r, k) = (x.y, sys.radius[i], sys.kind[i] as usize);
+                for m in ((y - r) / h).floor() as i64..=((y + r) / h).floor() as i64 {
+                    let s = match sys.cell.y_periodic {
+                        true => m.rem_euclid(n as i64) as usize,
+                        false if m < 0 || m >= n as i64 => continue,
+                        false => m as usize,
+                    };
+                    let lo = m as f64 * h - y;
+                    let a = disk_area_below(r, lo + h) - disk_area_below(r, lo);
+                    af[k][s] += a / (sys.cell.lx * h);
+                }
+            }
+            af
+        };
+        let bits = |a: &[Vec<f64>]| -> Vec<Vec<u64>> {
+            a.iter()
+                .map(|v| v.iter().map(|x| x.to_bits()).collect())
+                .collect()
+        };
+        for (seed, boxed, walls, ratio) in [
+            (1, "[30.0,30.0]", false, 4.0),
+            (2, "[27.3,31.7]", false, 4.0),
+            (3, "[30.0,24.4]", true, 2.5),
+            (4, "[30.0,41.9]", true, 7.0),
+        ] {
+            let mut set = vec![
+                format!("system.box={boxed}"),
+                format!("species.1.radius_ratio={ratio:?}"),
+                format!("seed={seed}"),
+            ];
+            if walls {
+                set.extend([
+                    "system.boundary=\"walls\"".into(),
+                    "fluid.flow=\"poiseuille\"".into(),
+                ]);
+            }
+            let config = crate::config::Config::load(None, &set).unwrap();
+            let sys = crate::recipe::random_state(&config);
+            assert_eq!(sys.cell.y_periodic, !walls);
+            for height in [1.0, 0.7, 2.3] {
+                let strips = Strips::measure(&sys, height);
+                assert_eq!(bits(&strips.area_fraction), bits(&direct(&sys, height)));
+            }
         }
     }
 
