@@ -2,7 +2,7 @@
 //! Velocities: id vx vy vz wx wy wz), written with 17 significant digits and read back here:
 //! chemfiles 0.10 skips the diameter and density columns of sphere-style files.
 
-use super::g17;
+use super::{g17, push_g17, push_int};
 use crate::boundary::{Cell, Vec2};
 use crate::error::{Error, Result};
 use crate::system::System;
@@ -38,24 +38,31 @@ pub fn to_data_string(sys: &System) -> String {
     }
     let _ = writeln!(s, "\nAtoms # sphere\n");
     let wrapped: Vec<_> = sys.wrapped_states().collect();
+    // The lines' numbers appended to the text (not formatted into strings of their own):
+    // "id type diameter density x y 0 ix iy 0", then "id vx vy 0 0 0 0".
     for (i, (x, _, image)) in wrapped.iter().enumerate() {
         let r = sys.radius[i];
-        let _ = writeln!(
-            s,
-            "{} {} {} {} {} {} 0 {} {} 0",
-            i + 1,
-            sys.kind[i] as usize + 1,
-            g17(2.0 * r),
-            g17(density_for_mass(r, sys.mass[i])),
-            g17(x.x),
-            g17(x.y),
-            image[0],
-            image[1]
-        );
+        push_int(&mut s, i + 1);
+        s.push(' ');
+        push_int(&mut s, sys.kind[i] as usize + 1);
+        for value in [2.0 * r, density_for_mass(r, sys.mass[i]), x.x, x.y] {
+            s.push(' ');
+            push_g17(&mut s, value);
+        }
+        s.push_str(" 0 ");
+        push_int(&mut s, image[0]);
+        s.push(' ');
+        push_int(&mut s, image[1]);
+        s.push_str(" 0\n");
     }
     let _ = writeln!(s, "\nVelocities\n");
     for (i, (_, v, _)) in wrapped.iter().enumerate() {
-        let _ = writeln!(s, "{} {} {} 0 0 0 0", i + 1, g17(v.x), g17(v.y));
+        push_int(&mut s, i + 1);
+        for value in [v.x, v.y] {
+            s.push(' ');
+            push_g17(&mut s, value);
+        }
+        s.push_str(" 0 0 0 0\n");
     }
     s
 }

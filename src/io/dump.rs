@@ -62,9 +62,10 @@ pub fn write_frame_in(
     // their own), then written.
     let mut line = String::with_capacity(200);
     for (i, (x, v, image)) in states.enumerate() {
-        use std::fmt::Write as _;
         line.clear();
-        let _ = write!(line, "{} {}", i + 1, sys.kind[i] as usize + 1);
+        super::push_int(&mut line, i + 1);
+        line.push(' ');
+        super::push_int(&mut line, sys.kind[i] as usize + 1);
         for (k, value) in [sys.radius[i], sys.mass[i], x.x, x.y, 0.0, v.x, v.y, 0.0]
             .into_iter()
             .enumerate()
@@ -76,7 +77,11 @@ pub fn write_frame_in(
                 _ => super::push_g17(&mut line, value),
             }
         }
-        let _ = writeln!(line, " {} {}", image[0], image[1]);
+        line.push(' ');
+        super::push_int(&mut line, image[0]);
+        line.push(' ');
+        super::push_int(&mut line, image[1]);
+        line.push('\n');
         out.write_all(line.as_bytes())?;
     }
     Ok(())

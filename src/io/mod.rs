@@ -3,6 +3,7 @@
 //! atomic writes that keep a failed run from leaving half-written files.
 
 pub mod data;
+pub mod digits;
 pub mod dump;
 pub mod folder;
 pub mod text;
@@ -23,9 +24,13 @@ pub fn g17(x: f64) -> String {
     out
 }
 
+/// An integer's decimal text appended to `out` (as `{}` writes it).
+pub fn push_int(out: &mut String, i: impl itoa::Integer) {
+    out.push_str(itoa::Buffer::new().format(i));
+}
+
 /// [`g17`] appended to `out`.
 pub fn push_g17(out: &mut String, x: f64) {
-    use std::fmt::Write as _;
     if x == 0.0 || x.is_subnormal() {
         out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
         return;
@@ -40,55 +45,63 @@ pub fn push_g17(out: &mut String, x: f64) {
     }
     // The 17 significant digits, correctly rounded, once; the fixed form is made from the same
     // digits (rounding at the same decimal place gives the same ones), not formatted again.
-    let start = out.len();
-    let _ = write!(out, "{x:.16e}");
-    let e = out[start..].find('e').expect("exponent") + start;
-    let exp: i32 = out[e + 1..].parse().expect("integer exponent");
-    out.truncate(e);
-    if !(-4..17).contains(&exp) {
-        strip_zeros_in(out, start);
-        let sign = if exp < 0 { '-' } else { '+' };
-        let _ = write!(out, "e{sign}{:02}", exp.unsigned_abs());
-        return;
+    // The text is made in one buffer of bytes: the sign, the digits up to the last that is not
+    // a zero (C's %g drops trailing zeros, and the point when none follow it), the exponent.
+    let (digits, exp) = digits::seventeen(x.abs()).unwrap_or_else(|| formatted_digits(x.abs()));
+    let last = digits.iter().rposition(|&d| d != b'0').unwrap_or(0);
+    let mut buf = [0u8; 32];
+    let mut n = 0;
+    let mut put = |bytes: &[u8]| {
+        buf[n..n + bytes.len()].copy_from_slice(bytes);
+        n += bytes.len();
+    };
+    if x < 0.0 {
+        put(b"-");
     }
-    // The mantissa d.ddd...: its 17 digits after the sign, the point moved by the exponent.
-    let first = start + usize::from(out[start..].starts_with('-'));
-    let mut digits = [0u8; 17];
+    if !(-4..17).contains(&exp) {
+        put(&digits[..1]);
+        if last > 0 {
+            put(b".");
+            put(&digits[1..=last]);
+        }
+        put(if exp < 0 { b"e-" } else { b"e+" });
+        let e = exp.unsigned_abs();
+        match e {
+            100.. => put(&[
+                b'0' + (e / 100) as u8,
+                b'0' + (e / 10 % 10) as u8,
+                b'0' + (e % 10) as u8,
+            ]),
+            _ => put(&[b'0' + (e / 10) as u8, b'0' + (e % 10) as u8]),
+        }
+    } else if exp < 0 {
+        put(b"0.");
+        put(&b"000"[..(-exp - 1) as usize]);
+        put(&digits[..=last]);
+    } else {
+        let point = exp as usize + 1;
+        put(&digits[..point]);
+        if last >= point {
+            put(b".");
+            put(&digits[point..=last]);
+        }
+    }
+    out.push_str(std::str::from_utf8(&buf[..n]).expect("ASCII digits"));
+}
+
+/// The 17 digits and the exponent of `format!("{x:.16e}")` for a positive `x`, from the
+/// formatter: the numbers outside [`digits::seventeen`]'s range.
+fn formatted_digits(x: f64) -> ([u8; 17], i32) {
+    let s = format!("{x:.16e}");
+    let (mantissa, exp) = s.split_once('e').expect("exponent");
+    let mut digits = [b'0'; 17];
     for (d, c) in digits
         .iter_mut()
-        .zip(out[first..].bytes().filter(|c| *c != b'.'))
+        .zip(mantissa.bytes().filter(|c| *c != b'.'))
     {
         *d = c;
     }
-    out.truncate(first);
-    fn text(d: &[u8]) -> &str {
-        std::str::from_utf8(d).expect("ASCII digits")
-    }
-    if exp < 0 {
-        out.push_str("0.");
-        out.extend(std::iter::repeat_n('0', (-exp - 1) as usize));
-        out.push_str(text(&digits));
-    } else {
-        let (int, frac) = digits.split_at(exp as usize + 1);
-        out.push_str(text(int));
-        out.push('.');
-        out.push_str(text(frac));
-    }
-    strip_zeros_in(out, start);
-}
-
-/// [`strip_zeros`] of `out[start..]`, in place.
-fn strip_zeros_in(out: &mut String, start: usize) {
-    let kept = strip_zeros(&out[start..]).len();
-    out.truncate(start + kept);
-}
-
-fn strip_zeros(s: &str) -> &str {
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        s
-    }
+    (digits, exp.parse().expect("integer exponent"))
 }
 
 /// A file written under a temporary name in its folder ([`temp_name`]) and renamed to its own
@@ -387,6 +400,15 @@ pub fn temp_name(path: &Path) -> std::path::PathBuf {
 mod tests {
     use super::g17;
 
+    /// C's %g's trailing zeros dropped (and the point when none follow it).
+    fn strip_zeros(s: &str) -> &str {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            s
+        }
+    }
+
     #[test]
     fn matches_c_printf() {
         // Reference strings as printed by C's printf("%.17g").
@@ -419,7 +441,7 @@ mod tests {
                 return g17(x);
             }
             let fixed = format!("{:.*}", (16 - exp).max(0) as usize, x);
-            super::strip_zeros(&fixed).to_string()
+            strip_zeros(&fixed).to_string()
         };
         let mut rng = rand::rngs::StdRng::seed_from_u64(17);
         let mut checked = 0;
@@ -451,6 +473,50 @@ mod tests {
             }
         }
         assert!(checked > 200_000);
+    }
+
+    /// g17 is C's own `snprintf("%.17g")` (glibc's, called here) for random doubles of every
+    /// normal magnitude and sign, log-uniform ones of the magnitudes lanes writes, exact ties
+    /// (j 2^-n) and the neighbours of powers of ten.
+    #[test]
+    fn is_c_snprintf_of_every_magnitude() {
+        use rand::{RngExt, SeedableRng};
+        unsafe extern "C" {
+            fn snprintf(
+                s: *mut std::ffi::c_char,
+                n: usize,
+                format: *const std::ffi::c_char,
+                ...
+            ) -> i32;
+        }
+        let c = |x: f64| -> String {
+            let mut buf = [0u8; 64];
+            // SAFETY: the buffer holds any %.17g of a double (at most 24 bytes and the NUL).
+            let n = unsafe { snprintf(buf.as_mut_ptr().cast(), buf.len(), c"%.17g".as_ptr(), x) };
+            String::from_utf8(buf[..n as usize].to_vec()).unwrap()
+        };
+        let mut rng = rand::rngs::StdRng::seed_from_u64(2017);
+        let mut xs: Vec<f64> = vec![];
+        for _ in 0..100_000 {
+            xs.push(f64::from_bits(rng.random::<u64>()));
+            xs.push(
+                10f64.powf(rng.random_range(-20.0..40.0))
+                    * if rng.random_bool(0.5) { -1.0 } else { 1.0 },
+            );
+        }
+        for j in (1u64..2000).step_by(2) {
+            xs.extend((1..64).map(|n| j as f64 * 2f64.powi(-n)));
+        }
+        for k in -20..40 {
+            let p = 10f64.powi(k).to_bits() as i64;
+            xs.extend((-50..50).map(|d| f64::from_bits((p + d) as u64)));
+        }
+        let mut checked = 0;
+        for x in xs.into_iter().filter(|x| x.is_normal()) {
+            assert_eq!(g17(x), c(x), "{x:e}");
+            checked += 1;
+        }
+        assert!(checked > 150_000, "{checked}");
     }
 
     /// Subnormals become zeros of their sign; the smallest normal numbers are kept.
