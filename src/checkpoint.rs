@@ -111,9 +111,19 @@ pub fn from_json<T: serde::de::DeserializeOwned>(json: &str) -> std::result::Res
     serde_json::from_str(json).map_err(|e| e.to_string())
 }
 
-/// JSON text as a raw value.
+/// JSON text as a raw value (parsed to check it: text of any origin).
 pub fn raw(json: String) -> Result<Box<RawValue>> {
     RawValue::from_string(json).map_err(|e| Error::io("checkpoint", e))
+}
+
+/// A component's JSON as a raw value, serialised here and so not parsed again: [`raw`] of
+/// [`to_json`] without the check (for a checkpoint of the standard case the checks parsed
+/// its text three times over, 35 M of its 54 M instructions).
+pub fn raw_json<T: Serialize + ?Sized>(t: &T) -> Result<Box<RawValue>> {
+    let text = to_json(t)?;
+    // SAFETY: serde_json's serializer writes one well-formed JSON value without surrounding
+    // whitespace, what a RawValue holds (the example of from_string_unchecked's documentation).
+    Ok(unsafe { RawValue::from_string_unchecked(text) })
 }
 
 /// Write `body` to `path` (and the LAMMPS data file of `sys` beside it, first), each under a
@@ -121,7 +131,15 @@ pub fn raw(json: String) -> Result<Box<RawValue>> {
 pub fn write(path: &Path, body: &Body, sys: &System) -> Result<()> {
     let data = crate::io::data::to_data_string(&sys.by_id());
     crate::io::write_durable(&path.with_extension("data"), data.as_bytes())?;
-    crate::io::write_durable(path, seal(to_json(body)?)?.as_bytes())
+    let text = to_json(body)?;
+    let envelope = Envelope {
+        format: FORMAT.into(),
+        version: VERSION,
+        crc32: crc32fast::hash(text.as_bytes()),
+        // SAFETY: the text is serde_json's serialisation of the body (see raw_json).
+        body: unsafe { RawValue::from_string_unchecked(text) },
+    };
+    crate::io::write_durable(path, to_json(&envelope)?.as_bytes())
 }
 
 /// Remove the checkpoint `path` and its data file, when there.

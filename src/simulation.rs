@@ -208,16 +208,16 @@ impl Simulation {
             let saved = o.save(&view)?;
             observers.push(Part::new(o.name(), saved)?);
         }
-        use crate::checkpoint::{raw, to_json};
+        use crate::checkpoint::{raw, raw_json};
         let body = Body {
             config: plan.config.clone(),
             record: raw(plan.record.clone())?,
             step: k,
             steps,
-            state: raw(to_json(&self.state)?)?,
-            force: raw(to_json(&self.state.force)?)?,
+            state: raw_json(&self.state)?,
+            force: raw_json(&self.state.force)?,
             integrator: Part::new(self.integrator.name(), Some(self.integrator.save()?))?,
-            dynamics: raw(self.dynamics.save()?)?,
+            dynamics: self.dynamics.save()?,
             observers,
         };
         let plan = self.checkpoints.as_ref().expect("a plan");

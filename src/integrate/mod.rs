@@ -62,12 +62,12 @@ struct SavedDynamics {
 impl Dynamics {
     /// The tilt schedule, the force field's evolving state ([`ForceField::save`]), and the time
     /// step and sort interval (which a resumed run checks against its config), as JSON.
-    pub fn save(&self) -> crate::error::Result<String> {
-        crate::checkpoint::to_json(&SavedDynamics {
+    pub fn save(&self) -> crate::error::Result<Box<serde_json::value::RawValue>> {
+        crate::checkpoint::raw_json(&SavedDynamics {
             schedule: self.schedule.clone(),
             dt: self.dt,
             sort_every: self.sort_every,
-            forces: crate::checkpoint::raw(self.forces.save()?)?,
+            forces: self.forces.save()?,
         })
     }
 

@@ -228,9 +228,9 @@ struct Saved {
 impl ForceField {
     /// What changes from step to step (the neighbour list whole, the statistics, the contacts'
     /// history, a solved fluid's state) as JSON, for a checkpoint.
-    pub fn save(&self) -> crate::error::Result<String> {
+    pub fn save(&self) -> crate::error::Result<Box<serde_json::value::RawValue>> {
         let raw = |s: Option<String>| s.map(crate::checkpoint::raw).transpose();
-        crate::checkpoint::to_json(&SavedRef {
+        crate::checkpoint::raw_json(&SavedRef {
             list: &self.list,
             stats: &self.stats,
             full_stats: self.full_stats,
