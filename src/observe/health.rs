@@ -6,6 +6,7 @@ use crate::boundary::Vec2;
 use crate::error::{Error, Result};
 use crate::integrate::Dynamics;
 use crate::system::System;
+use wide::f64x4;
 
 /// Check a state after a step: finite positions and velocities, and (when `overlap_limit` is
 /// given) no overlap deeper than `overlap_limit` times the smaller radius of the pair.
@@ -41,18 +42,24 @@ fn speed(v: Vec2) -> f64 {
     larger(v.x.abs(), v.y.abs())
 }
 
+/// Two disks' vectors in one f64x4: (a.x, a.y, b.x, b.y), one load from a slice.
+#[inline(always)]
+fn two(a: Vec2, b: Vec2) -> f64x4 {
+    f64x4::new([a.x, a.y, b.x, b.y])
+}
+
 /// The sum of every coordinate (non-finite when one is) and the largest velocity component
-/// of the step, in one pass that vectorises; with `KICK` the velocities are the state's plus
-/// the pending kick `dtfm` f.
+/// of the step, in one pass over two disks at a time in vector lanes (a NaN, which the sum
+/// reports, may leave the largest component NaN: `fast_max`); with `KICK` the
+/// velocities are the state's plus the pending kick `dtfm` f, each component v + (dtfm f) as
+/// [`kicked`] rounds it. (The sum's order differs from a disk-by-disk sum: it only tells
+/// whether a coordinate is not finite, and an overflow of the sum alone is found out by the
+/// search for the disk.)
 fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
-    let (mut lanes, mut fastest) = ([0.0f64; 4], [0.0f64; 4]);
-    let mut add = |l: usize, x: Vec2, v: Vec2| {
-        lanes[l] += coordinate_sum(x, v);
-        fastest[l] = larger(fastest[l], speed(v));
-    };
+    let (mut sum, mut fastest) = ([f64x4::ZERO; 2], [f64x4::ZERO; 2]);
     let (pos, vel) = (sys.pos.chunks_exact(4), sys.vel.chunks_exact(4));
     let (pos_rest, vel_rest) = (pos.remainder(), vel.remainder());
-    // The last disks (fewer than 4) apart, so that the lanes stay in registers.
+    // The last disks (fewer than 4) one at a time.
     let (mut rest_sum, mut rest_max) = (0.0, 0.0f64);
     let mut add_rest = |x: Vec2, v: Vec2| {
         rest_sum += coordinate_sum(x, v);
@@ -63,8 +70,12 @@ fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
             let (force, kick) = (sys.force.chunks_exact(4), dtfm.chunks_exact(4));
             let (force_rest, kick_rest) = (force.remainder(), kick.remainder());
             for (((x, v), f), m) in pos.zip(vel).zip(force).zip(kick) {
-                for l in 0..4 {
-                    add(l, x[l], kicked(v[l], f[l], m[l]));
+                for h in 0..2 {
+                    let (a, b) = (2 * h, 2 * h + 1);
+                    let kick = f64x4::new([m[a], m[a], m[b], m[b]]);
+                    let v = two(v[a], v[b]) + kick * two(f[a], f[b]);
+                    sum[h] += two(x[a], x[b]) + v;
+                    fastest[h] = fastest[h].fast_max(v.abs());
                 }
             }
             let rest = pos_rest.iter().zip(vel_rest).zip(force_rest).zip(kick_rest);
@@ -74,8 +85,11 @@ fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
         }
         false => {
             for (x, v) in pos.zip(vel) {
-                for l in 0..4 {
-                    add(l, x[l], v[l]);
+                for h in 0..2 {
+                    let (a, b) = (2 * h, 2 * h + 1);
+                    let v = two(v[a], v[b]);
+                    sum[h] += two(x[a], x[b]) + v;
+                    fastest[h] = fastest[h].fast_max(v.abs());
                 }
             }
             for (x, v) in pos_rest.iter().zip(vel_rest) {
@@ -83,7 +97,10 @@ fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
             }
         }
     }
-    let v_max = fastest.iter().fold(rest_max, |a, &b| a.max(b));
+    let lanes = (sum[0] + sum[1]).to_array();
+    let v_max = (fastest[0].max(fastest[1]).to_array())
+        .iter()
+        .fold(rest_max, |a, &b| a.max(b));
     (lanes.iter().sum::<f64>() + rest_sum, v_max)
 }
 
@@ -325,6 +342,51 @@ mod tests {
                 let e = check_health(&s, &d, None).unwrap_err().to_string();
                 let id = format!("id {} ", n - i);
                 assert!(e.contains(&id), "{e} should name {id}");
+            }
+        }
+    }
+
+    /// A disk that would cross half the box in a step is named by its id, with its step and
+    /// speed: the state's velocities and those with a pending kick (v + dt/2m f, the disk's
+    /// speed only from the kick, or from the velocity against the kick), for a disk in the
+    /// blocks of four and one among the last disks; a speed just below the limit passes.
+    #[test]
+    fn check_step_names_the_disk_too_fast() {
+        let mut cfg = crate::config::Config::default();
+        cfg.system.box_size = [18.0, 18.0];
+        let mut sys = crate::recipe::random_state(&cfg);
+        let n = sys.len();
+        assert!(!n.is_multiple_of(4), "{n} disks: none past the blocks of four");
+        sys.force
+            .iter_mut()
+            .for_each(|f| *f = Vec2::new(1e-3, -2e-3));
+        let stage = crate::recipe::Stage::production(&cfg, 1);
+        let d = crate::recipe::dynamics(&cfg, &mut sys, stage).unwrap();
+        let dtfm: Vec<f64> = sys.mass.iter().map(|m| 0.5 * d.dt / m).collect();
+        let limit = 0.5 * sys.cell.lx.min(sys.cell.ly) / d.dt;
+        assert!(check_step(&sys, Some(&dtfm), &d, None).is_ok());
+        for i in [1, n / 2 + 1, n - 1] {
+            for (pending, v, f) in [
+                (false, Vec2::new(0.0, -1.01 * limit), Vec2::zeros()),
+                (true, Vec2::zeros(), Vec2::new(1.02 * limit / dtfm[i], 0.0)),
+                (
+                    true,
+                    Vec2::new(3.0 * limit, 0.0),
+                    Vec2::new(-1.5 * limit / dtfm[i], 0.0),
+                ),
+            ] {
+                let mut s = sys.clone();
+                s.id.reverse();
+                (s.vel[i], s.force[i]) = (v, f);
+                let kick = pending.then_some(&dtfm[..]);
+                let e = check_step(&s, kick, &d, None).unwrap_err().to_string();
+                let id = format!("id {} moves", n - i);
+                assert!(e.contains(&id), "{e} should name {id}");
+                // Just below the limit in the step's velocity: no blow-up.
+                let step_v = if pending { kicked(v, f, dtfm[i]) } else { v };
+                s.vel[i] = v * (0.98 * limit / step_v.norm());
+                s.force[i] = f * (0.98 * limit / step_v.norm());
+                assert!(check_step(&s, kick, &d, None).is_ok(), "{i} {pending}");
             }
         }
     }
