@@ -618,6 +618,10 @@ fn bench_command(a: BenchArgs) -> Result<()> {
         r.team_min_disks,
         r.parallel_min_disks
     );
+    println!(
+        "  lanes run      {:>12.3e} particle-steps/s  (verlet, one thread, its observers and outputs; {:.3} of the engine's rate)",
+        r.lanes_run, r.run_over_engine
+    );
     match (r.lammps, r.lammps_skin) {
         (Some(l), Some(s)) => println!(
             "  LAMMPS         {:>12.3e} particle-steps/s  (its default spatial sort on, best skin {s}); engine/LAMMPS: verlet {:.2}x, gear {:.2}x",

@@ -55,8 +55,13 @@ pub struct BenchResult {
     pub lammps_parallel: Option<f64>,
     /// The engine on `threads` threads over LAMMPS on as many ranks, median over the rounds.
     pub ratio_verlet_parallel: Option<f64>,
-    /// Each round's rates, in the order run: Verlet, Gear, Verlet on `threads` threads, LAMMPS,
-    /// LAMMPS on `threads` ranks.
+    /// `lanes run`'s particle-steps/s on the same state and steps (Verlet, one thread, with its
+    /// observers and outputs: [`timed_production`]), best of the rounds.
+    pub lanes_run: f64,
+    /// `lanes run`'s rate over the engine's Verlet rate, median over the rounds.
+    pub run_over_engine: f64,
+    /// Each round's rates, in the order run: Verlet, Gear, Verlet on `threads` threads,
+    /// `lanes run`, LAMMPS, LAMMPS on `threads` ranks.
     pub rounds: Vec<Round>,
 }
 
@@ -66,6 +71,8 @@ pub struct Round {
     pub verlet: f64,
     pub gear: f64,
     pub verlet_parallel: f64,
+    /// `lanes run` (Verlet, one thread) on the same state and steps: [`timed_production`].
+    pub run: f64,
     pub lammps: Option<f64>,
     pub lammps_parallel: Option<f64>,
 }
@@ -192,6 +199,36 @@ pub(crate) fn timed_run(
     (secs, builds)
 }
 
+/// `steps` steps of `lanes run` from `state` into `dir` (replaced): Verlet, the run's
+/// observers and outputs at the config's cadence (the health check after every step, a sample
+/// and the last good state every `output.sample_every` steps, a checkpoint every
+/// `output.checkpoint_every`), no trajectory frames and no pictures, no preparation: the run
+/// of `lanes run --initial STATE --set integrator.kind=verlet --set run.steps=STEPS --set
+/// output.trajectory_every=0 --set output.pictures=false --set preparation.enabled=false`.
+/// Its seconds are those the run itself times (its steps and observers, not the folder's
+/// set-up and final files).
+pub(crate) fn timed_production(
+    cfg: &Config,
+    state: &System,
+    steps: u64,
+    dir: &std::path::Path,
+) -> Result<f64> {
+    let mut c = cfg.clone();
+    c.integrator.kind = IntegratorKind::Verlet;
+    c.run.steps = steps;
+    c.output.trajectory_every = 0;
+    c.output.pictures = false;
+    c.preparation.enabled = false;
+    let opts = crate::run::RunOptions {
+        out_dir: dir.to_path_buf(),
+        progress: false,
+        replace: true,
+    };
+    let start = crate::run::Start::State(Box::new(state.clone()));
+    let summary = crate::run::execute(&c, start, &opts)?;
+    Ok(state.len() as f64 * steps as f64 / summary.particle_steps_per_second)
+}
+
 /// The least wall time each engine rate of a [`run`] round (and each time of `lanes bench
 /// --fluid`, [`fluid::run`]) is measured over. A run of the standard case's 5 000 steps takes
 /// about 0.08 s, and such runs of one binary on this
@@ -204,22 +241,36 @@ pub const ENGINE_SPAN_SECONDS: f64 = 1.0;
 /// than to time).
 pub(crate) const SPAN_MAX_RUNS: u32 = 200;
 
-/// One round's engine rates, particle-steps/s: Verlet and Gear on one thread and Verlet on
-/// `threads` threads, each a run of `steps` steps from `state`, the three taken in turn (so
-/// that each sees the machine as the others do) until each kind's runs span
-/// [`ENGINE_SPAN_SECONDS`] (at most [`SPAN_MAX_RUNS`] runs); each rate is the kind's
-/// particle-steps over its runs' total time. With the Verlet runs' builds per step.
-fn engine_round(cfg: &Config, state: &System, steps: u64, threads: usize) -> ([f64; 3], f64) {
+/// One round's engine rates, particle-steps/s: Verlet and Gear on one thread, Verlet on
+/// `threads` threads and `lanes run` on one thread ([`timed_production`], into `dir`), each a
+/// run of `steps` steps from `state`, the four taken in turn (so that each sees the machine as
+/// the others do) until each kind's runs span [`ENGINE_SPAN_SECONDS`] (at most
+/// [`SPAN_MAX_RUNS`] runs); each rate is the kind's particle-steps over its runs' total time.
+/// With the Verlet runs' builds per step.
+fn engine_round(
+    cfg: &Config,
+    state: &System,
+    steps: u64,
+    threads: usize,
+    dir: &std::path::Path,
+) -> Result<([f64; 4], f64)> {
     let kinds = [
-        (IntegratorKind::Verlet, 1),
-        (IntegratorKind::Gear, 1),
-        (IntegratorKind::Verlet, threads),
+        (Some(IntegratorKind::Verlet), 1),
+        (Some(IntegratorKind::Gear), 1),
+        (Some(IntegratorKind::Verlet), threads),
+        (None, 1),
     ];
-    let (mut secs, mut runs, mut builds) = ([0.0f64; 3], 0u32, 0.0);
+    let (mut secs, mut runs, mut builds) = ([0.0f64; 4], 0u32, 0.0);
     while runs < SPAN_MAX_RUNS && secs.iter().any(|&s| s < ENGINE_SPAN_SECONDS) {
         for (k, &(kind, t)) in kinds.iter().enumerate() {
             release_free_memory();
-            let (run_secs, b) = with_threads(t, || timed_run(cfg, state, kind, steps));
+            let (run_secs, b) = match kind {
+                Some(kind) => with_threads(t, || timed_run(cfg, state, kind, steps)),
+                None => (
+                    with_threads(t, || timed_production(cfg, state, steps, dir))?,
+                    0.0,
+                ),
+            };
             secs[k] += run_secs;
             if k == 0 {
                 builds += b;
@@ -228,7 +279,7 @@ fn engine_round(cfg: &Config, state: &System, steps: u64, threads: usize) -> ([f
         runs += 1;
     }
     let total = state.len() as f64 * steps as f64 * runs as f64;
-    (secs.map(|s| total / s), builds / runs as f64)
+    Ok((secs.map(|s| total / s), builds / runs as f64))
 }
 
 /// LAMMPS's particle-steps/s on the exported deck of the same state (`neigh_modify check yes`)
@@ -382,8 +433,11 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
     let (mut rounds, mut builds, mut lammps_skin) = (Vec::with_capacity(repeat), 0.0, None);
     let mut lammps_best = 0.0f64;
     let stolen_at_start = stolen_cpu_seconds();
+    // Apart from the LAMMPS runs' folder, which each of them removes.
+    let run_dir = std::env::temp_dir().join(format!("lanes-bench-run-{}", std::process::id()));
     for _ in 0..repeat {
-        let ([verlet, gear, verlet_parallel], b) = engine_round(&cfg, &state, steps, threads);
+        let ([verlet, gear, verlet_parallel, run], b) =
+            engine_round(&cfg, &state, steps, threads, &run_dir)?;
         if rounds.iter().all(|r: &Round| verlet > r.verlet) {
             builds = b;
         }
@@ -399,10 +453,12 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
             verlet,
             gear,
             verlet_parallel,
+            run,
             lammps,
             lammps_parallel,
         });
     }
+    let _ = std::fs::remove_dir_all(&run_dir);
     let best = |f: fn(&Round) -> f64| best(rounds.iter().map(f));
     let ratio = |f: fn(&Round) -> f64| median(rounds.iter().map(f));
     let vs_lammps = |f: fn(&Round) -> f64| {
@@ -425,6 +481,8 @@ pub fn run(o: &BenchOptions) -> Result<BenchResult> {
         stolen_seconds: stolen_since(stolen_at_start),
         engine_verlet_parallel: best(|r| r.verlet_parallel),
         parallel_speedup: ratio(|r| r.verlet_parallel / r.verlet),
+        lanes_run: best(|r| r.run),
+        run_over_engine: ratio(|r| r.run / r.verlet),
         parallel_min_disks: cfg.tuning.parallel_min_disks,
         team_min_disks: cfg.tuning.team_min_disks,
         peak_rss_bytes: peak_rss(),
