@@ -53,8 +53,35 @@ pub struct Simulation {
     pub integrator: Box<dyn Integrator>,
     observers: Vec<(Trigger, Box<dyn Observer>)>,
     checkpoints: Option<CheckpointPlan>,
+    /// The checkpoint being written.
+    pending: Pending,
     /// (steps done, steps) of the last run, for the observers' views after it.
     reached: (u64, u64),
+}
+
+/// A checkpoint being written on a thread of its own ([`Simulation::write_checkpoint`]):
+/// waited for before the next checkpoint, before the observers of a run end (so that a
+/// checkpoint never lands after the files it describes are renamed) and when dropped.
+#[derive(Default)]
+struct Pending(Option<std::thread::JoinHandle<Result<()>>>);
+
+impl Pending {
+    /// Wait for the checkpoint in flight, if any: its error, or the panic of its thread.
+    fn wait(&mut self) -> Result<()> {
+        match self.0.take().map(|h| h.join()) {
+            None => Ok(()),
+            Some(Ok(written)) => written,
+            Some(Err(panic)) => std::panic::resume_unwind(panic),
+        }
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        if let Some(h) = self.0.take() {
+            let _ = h.join();
+        }
+    }
 }
 
 impl Simulation {
@@ -72,6 +99,7 @@ impl Simulation {
             integrator,
             observers: vec![],
             checkpoints: None,
+            pending: Pending::default(),
             reached: (0, 0),
         }
     }
@@ -105,6 +133,7 @@ impl Simulation {
             integrator,
             observers: vec![],
             checkpoints: None,
+            pending: Pending::default(),
             reached: (body.step, body.steps),
         })
     }
@@ -197,35 +226,59 @@ impl Simulation {
     }
 
     /// The checkpoint after step `k` of a run of `steps`, written where the plan says (the
-    /// stop's path when `stop`).
+    /// stop's path when `stop`). What changes with the next step is taken here (the observers',
+    /// the integrator's and the dynamics' parts, a copy of the state); the state's JSON, the
+    /// data file and the files themselves are made on a thread of their own while the run goes
+    /// on ([`Pending`]), except for a stop's checkpoint, written before this returns. The one
+    /// in flight is waited for first, so that checkpoints land in order.
     fn write_checkpoint(&mut self, k: u64, steps: u64, stop: bool) -> Result<()> {
-        let Some(plan) = self.checkpoints.as_ref() else {
+        self.pending.wait()?;
+        if self.checkpoints.is_none() {
             return Ok(());
-        };
+        }
         let mut observers = vec![];
         for (_, o) in self.observers.iter_mut() {
             let view = View::new(&self.state, &self.dynamics, k, steps);
             let saved = o.save(&view)?;
             observers.push(Part::new(o.name(), saved)?);
         }
-        use crate::checkpoint::{raw, raw_json};
-        let body = Body {
-            config: plan.config.clone(),
-            record: raw(plan.record.clone())?,
-            step: k,
-            steps,
-            state: raw_json(&self.state)?,
-            force: raw_json(&self.state.force)?,
-            integrator: Part::new(self.integrator.name(), Some(self.integrator.save()?))?,
-            dynamics: self.dynamics.save()?,
-            observers,
-        };
         let plan = self.checkpoints.as_ref().expect("a plan");
+        let (record, integrator) = (
+            crate::checkpoint::raw(plan.record.clone())?,
+            Part::new(self.integrator.name(), Some(self.integrator.save()?))?,
+        );
+        let (dynamics, state, config) = (
+            self.dynamics.save()?,
+            self.state.clone(),
+            plan.config.clone(),
+        );
+        let (path, stop_path) = (plan.path.clone(), plan.stop_path.clone());
+        let write = move || -> Result<()> {
+            use crate::checkpoint::raw_json;
+            let body = Body {
+                config,
+                record,
+                step: k,
+                steps,
+                state: raw_json(&state)?,
+                force: raw_json(&state.force)?,
+                integrator,
+                dynamics,
+                observers,
+            };
+            match stop {
+                true => crate::checkpoint::write(&stop_path, &body, &state),
+                false => {
+                    crate::checkpoint::write(&path, &body, &state)?;
+                    crate::checkpoint::remove(&stop_path)
+                }
+            }
+        };
         match stop {
-            true => crate::checkpoint::write(&plan.stop_path, &body, &self.state),
+            true => write(),
             false => {
-                crate::checkpoint::write(&plan.path, &body, &self.state)?;
-                crate::checkpoint::remove(&plan.stop_path)
+                self.pending.0 = Some(std::thread::spawn(write));
+                Ok(())
             }
         }
     }
@@ -302,6 +355,11 @@ impl Simulation {
             }
         }
         self.reached = (k, steps);
+        // The last checkpoint on the disk before the observers' files take their names.
+        let written = self.pending.wait();
+        if outcome.is_ok() {
+            outcome = written;
+        }
         for (_, o) in self.observers.iter_mut() {
             let view = View::new(&self.state, &self.dynamics, k, steps);
             let ended = o.end(&view);
