@@ -356,7 +356,10 @@ mod tests {
         cfg.system.box_size = [18.0, 18.0];
         let mut sys = crate::recipe::random_state(&cfg);
         let n = sys.len();
-        assert!(!n.is_multiple_of(4), "{n} disks: none past the blocks of four");
+        assert!(
+            !n.is_multiple_of(4),
+            "{n} disks: none past the blocks of four"
+        );
         sys.force
             .iter_mut()
             .for_each(|f| *f = Vec2::new(1e-3, -2e-3));
