@@ -131,15 +131,7 @@ pub fn raw_json<T: Serialize + ?Sized>(t: &T) -> Result<Box<RawValue>> {
 pub fn write(path: &Path, body: &Body, sys: &System) -> Result<()> {
     let data = crate::io::data::to_data_string(&sys.by_id());
     crate::io::write_durable(&path.with_extension("data"), data.as_bytes())?;
-    let text = to_json(body)?;
-    let envelope = Envelope {
-        format: FORMAT.into(),
-        version: VERSION,
-        crc32: crc32fast::hash(text.as_bytes()),
-        // SAFETY: the text is serde_json's serialisation of the body (see raw_json).
-        body: unsafe { RawValue::from_string_unchecked(text) },
-    };
-    crate::io::write_durable(path, to_json(&envelope)?.as_bytes())
+    crate::io::write_durable(path, enveloped(raw_json(body)?)?.as_bytes())
 }
 
 /// Remove the checkpoint `path` and its data file, when there.
@@ -151,11 +143,17 @@ pub fn remove(path: &Path) -> Result<()> {
 /// The checkpoint file's text for a body's JSON text: the envelope with its format, version
 /// and the body's CRC-32.
 pub fn seal(body: String) -> Result<String> {
+    enveloped(raw(body)?)
+}
+
+/// The checkpoint file's text for a body: the envelope with its format, version and the CRC-32
+/// of the body's text.
+fn enveloped(body: Box<RawValue>) -> Result<String> {
     let envelope = Envelope {
         format: FORMAT.into(),
         version: VERSION,
-        crc32: crc32fast::hash(body.as_bytes()),
-        body: raw(body)?,
+        crc32: crc32fast::hash(body.get().as_bytes()),
+        body,
     };
     to_json(&envelope)
 }

@@ -15,27 +15,22 @@
 //! outside that range and the caller formats the number the slow way. k is estimated from the
 //! binary exponent, floor(log10 2^(e + 52)), and is that or one more.
 
-/// 5^p for p = 0..=32 (5^32 < 2^75, so m 5^p < 2^128 for every m < 2^53).
-const POW5: [u128; 33] = {
-    let mut t = [1u128; 33];
+/// base^j for j = 0..N.
+const fn powers<const N: usize>(base: u128) -> [u128; N] {
+    let mut t = [1u128; N];
     let mut i = 1;
-    while i < 33 {
-        t[i] = t[i - 1] * 5;
+    while i < N {
+        t[i] = t[i - 1] * base;
         i += 1;
     }
     t
-};
+}
+
+/// 5^p for p = 0..=32 (5^32 < 2^75, so m 5^p < 2^128 for every m < 2^53).
+const POW5: [u128; 33] = powers(5);
 
 /// 10^j for j = 0..=22 (the divisors of the k > 16 case up to x < 2^127, 10^38).
-const POW10: [u128; 23] = {
-    let mut t = [1u128; 23];
-    let mut i = 1;
-    while i < 23 {
-        t[i] = t[i - 1] * 10;
-        i += 1;
-    }
-    t
-};
+const POW10: [u128; 23] = powers(10);
 
 /// The digits' bounds: 10^16 <= N < 10^17.
 const LOW: u128 = 10_000_000_000_000_000;

@@ -318,16 +318,23 @@ impl Observer for LastGood {
 mod tests {
     use super::*;
 
+    /// A random state of the default species in an 18 x 18 box (not a multiple of four disks)
+    /// and its dynamics.
+    fn small_case() -> (System, Dynamics) {
+        let mut cfg = crate::config::Config::default();
+        cfg.system.box_size = [18.0, 18.0];
+        let mut sys = crate::recipe::random_state(&cfg);
+        let stage = crate::recipe::Stage::production(&cfg, 1);
+        let d = crate::recipe::dynamics(&cfg, &mut sys, stage).unwrap();
+        (sys, d)
+    }
+
     /// A NaN or an infinity in any coordinate of any disk (also among the last disks, past the
     /// blocks of four) is a blow-up naming that disk by its id.
     #[test]
     fn check_health_finds_every_non_finite_coordinate() {
-        let mut cfg = crate::config::Config::default();
-        cfg.system.box_size = [18.0, 18.0];
-        let mut sys = crate::recipe::random_state(&cfg);
+        let (sys, d) = small_case();
         let n = sys.len();
-        let stage = crate::recipe::Stage::production(&cfg, 1);
-        let d = crate::recipe::dynamics(&cfg, &mut sys, stage).unwrap();
         assert!(check_health(&sys, &d, None).is_ok());
         for (i, coord) in [(0, 0), (n / 2, 1), (n - 1, 2), (n - 2, 3)] {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -352,9 +359,7 @@ mod tests {
     /// blocks of four and one among the last disks; a speed just below the limit passes.
     #[test]
     fn check_step_names_the_disk_too_fast() {
-        let mut cfg = crate::config::Config::default();
-        cfg.system.box_size = [18.0, 18.0];
-        let mut sys = crate::recipe::random_state(&cfg);
+        let (mut sys, d) = small_case();
         let n = sys.len();
         assert!(
             !n.is_multiple_of(4),
@@ -363,8 +368,6 @@ mod tests {
         sys.force
             .iter_mut()
             .for_each(|f| *f = Vec2::new(1e-3, -2e-3));
-        let stage = crate::recipe::Stage::production(&cfg, 1);
-        let d = crate::recipe::dynamics(&cfg, &mut sys, stage).unwrap();
         let dtfm: Vec<f64> = sys.mass.iter().map(|m| 0.5 * d.dt / m).collect();
         let limit = 0.5 * sys.cell.lx.min(sys.cell.ly) / d.dt;
         assert!(check_step(&sys, Some(&dtfm), &d, None).is_ok());
