@@ -489,6 +489,9 @@ impl Flow for SolvedFluid {
     }
 
     fn velocities(&self, pos: &[Vec2], t: f64, out: &mut [Vec2]) {
+        if let Some(f) = self.filter {
+            return self.ns.filtered_velocities(f, pos, out);
+        }
         for (o, x) in out.iter_mut().zip(pos) {
             *o = self.velocity(*x, t);
         }

@@ -43,13 +43,28 @@
 //! over a fixed physical size: the fraction of 6 pi eta r a lone disk feels is a function of W
 //! (and of the box, the 2D Stokes paradox), no longer of h (docs/navier-stokes.md).
 //!
+//! ## Speed
+//!
+//! A pass over the disks (the drag, the spreading, the observers' velocities) makes each
+//! disk's four spans at once, one span to a lane of an f64x4; interpolates from a copy of the
+//! fields made once a pass whose rows repeat their first columns past the end (so that a
+//! span's columns are one run, read four at a time), the rows weighed into blocks of four;
+//! and spreads a span that does not wrap in blocks of four, masked past its end. Every sum
+//! keeps its order and operations, so the bits are those of the code one node at a time
+//! (kept as the reference and for wrapping spans; the test
+//! `the_fast_paths_keep_the_bits_of_one_node_at_a_time`). Measured on the paper's channel
+//! (callgrind, instructions a step): 1.34 M -> 1.02 M at W = 2h on 22 x 11, 2.04 M -> 1.52 M
+//! at W = 4h on 44 x 22.
+//!
 //! LAMMPS: none (a solved fluid is not exported, `lanes lammps export` refuses it). Tests: the
-//! weights' sums and moments and the checks below; momentum, the transpose and the grid
-//! independence of a kicked disk in tests/coupling.rs; the channel's budget in tests/fluid.rs.
+//! weights' sums and moments, the fast paths' bits and the checks below; momentum, the
+//! transpose and the grid independence of a kicked disk in tests/coupling.rs; the channel's
+//! budget in tests/fluid.rs.
 
 use super::{FluidBoundary, NavierStokes, PointForces, dot};
 use crate::boundary::Vec2;
 use serde::{Deserialize, Serialize};
+use wide::f64x4;
 
 /// The filter's size.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -78,13 +93,45 @@ fn rotation(filter: Filter, h: f64) -> (f64, f64) {
 /// The most nodes a point reaches along an axis (W <= 32 h: 2W/h + 1).
 pub const MAX_NODES: usize = 65;
 
+/// A span's room: [`MAX_NODES`] in whole blocks of four (the vector loops read the weights
+/// four at a time; the entries past `n` are never used).
+const ROOM: usize = MAX_NODES.div_ceil(4) * 4;
+
 /// A point's weights along one axis: the nodes k0, k0 + 1, ... (unwrapped, unmirrored) and
-/// their normalised weights.
+/// their normalised weights (the first `n` of `w`).
 #[derive(Debug, Clone, Copy)]
 pub struct Span {
     pub k0: i64,
     pub n: usize,
-    pub w: [f64; MAX_NODES],
+    pub w: [f64; ROOM],
+}
+
+impl Span {
+    const EMPTY: Span = Span {
+        k0: 0,
+        n: 0,
+        w: [0.0; ROOM],
+    };
+
+    /// The weights `4 q .. 4 q + 4` as one vector (past `n`: whatever the room holds).
+    #[inline(always)]
+    fn block(&self, q: usize) -> f64x4 {
+        load(&self.w[4 * q..])
+    }
+
+    /// Which lanes of block `q` are nodes of the span.
+    #[inline(always)]
+    fn mask(&self, q: usize) -> f64x4 {
+        let first = (4 * q) as f64;
+        f64x4::new([first, first + 1.0, first + 2.0, first + 3.0])
+            .simd_lt(f64x4::splat(self.n as f64))
+    }
+}
+
+/// Four consecutive numbers from the start of `s` as one vector.
+#[inline(always)]
+fn load(s: &[f64]) -> f64x4 {
+    f64x4::new([s[0], s[1], s[2], s[3]])
 }
 
 impl Axis {
@@ -93,11 +140,7 @@ impl Axis {
     /// recurrence's rounding over at most 65 nodes is some 1e-15, against 36% of the
     /// coupling's instructions for a cosine per node, callgrind of the paper's channel).
     pub fn span(self, filter: Filter, x: f64) -> Span {
-        let mut out = Span {
-            k0: 0,
-            n: 0,
-            w: [0.0; MAX_NODES],
-        };
+        let mut out = Span::EMPTY;
         let first = self.first(filter, x);
         let angle = self.first_angle(filter, first);
         self.span_from(filter, rotation(filter, self.h), first, angle, &mut out);
@@ -117,36 +160,60 @@ impl Axis {
         (std::f64::consts::PI / filter.half_width * (lo - g) * self.h).sin_cos()
     }
 
-    /// The spans of one point on the two lattices of an axis, `self` at offset 0 and `half` at
-    /// offset 1/2, with one sine and cosine: the first node of `half` lies a half spacing
-    /// above or below the first of `self`, so its angle is that one's rotated by
-    /// +- pi h / (2 W) (`half_rot`). (A sin_cos per span was a fifth of the coupling's
-    /// instructions.)
+    /// Where the spans of one point on the two lattices of an axis start, `self` at offset 0
+    /// and `half` at offset 1/2: each lattice's (g, lo) of [`first`](Self::first) and the
+    /// sine and cosine of pi d / W at its first node, with one sin_cos: the first node of
+    /// `half` lies a half spacing above or below the first of `self`, so its angle is that
+    /// one's rotated by +- pi h / (2 W) (`half_rot`). (A sin_cos per span was a fifth of the
+    /// coupling's instructions.)
     #[inline]
+    #[allow(clippy::type_complexity)]
+    fn pair_start(
+        self,
+        half: Axis,
+        filter: Filter,
+        (hs, hc): (f64, f64),
+        x: f64,
+    ) -> ([(f64, f64); 2], [(f64, f64); 2]) {
+        let first = self.first(filter, x);
+        let (s, c) = self.first_angle(filter, first);
+        let first_half = half.first(filter, x);
+        // lo_half is lo or lo - 1: the angle theta h (lo_half - g + 1/2) = the first's +- theta h / 2.
+        let hs = if first_half.1 == first.1 { hs } else { -hs };
+        (
+            [first, first_half],
+            [(s, c), (s * hc + c * hs, c * hc - s * hs)],
+        )
+    }
+
+    /// The spans of one point on the two lattices of an axis (see
+    /// [`pair_start`](Self::pair_start)), one after the other.
+    #[cfg(test)]
     #[allow(clippy::too_many_arguments)]
     fn span_pair(
         self,
         half: Axis,
         filter: Filter,
         rot: (f64, f64),
-        (hs, hc): (f64, f64),
+        half_rot: (f64, f64),
         x: f64,
         out: &mut Span,
         out_half: &mut Span,
     ) {
-        let first = self.first(filter, x);
-        let (s, c) = self.first_angle(filter, first);
-        self.span_from(filter, rot, first, (s, c), out);
-        let first_half = half.first(filter, x);
-        // lo_half is lo or lo - 1: the angle theta h (lo_half - g + 1/2) = the first's +- theta h / 2.
-        let hs = if first_half.1 == first.1 { hs } else { -hs };
-        half.span_from(
-            filter,
-            rot,
-            first_half,
-            (s * hc + c * hs, c * hc - s * hs),
-            out_half,
-        );
+        let (first, angle) = self.pair_start(half, filter, half_rot, x);
+        self.span_from(filter, rot, first[0], angle[0], out);
+        half.span_from(filter, rot, first[1], angle[1], out_half);
+    }
+
+    /// The span's first node and its number of nodes from the point's (g, lo) (within
+    /// MAX_NODES also for a NaN or an infinite position: the weights are then NaN, the nodes
+    /// valid).
+    #[inline(always)]
+    fn extent(self, filter: Filter, (g, lo): (f64, f64)) -> (i64, usize) {
+        let (h, w) = (self.h, filter.half_width);
+        let n = ((g + w / h).floor() - lo + 1.0).clamp(0.0, MAX_NODES as f64);
+        let n = if n.is_nan() { 1 } else { n as usize };
+        (if lo.is_finite() { lo as i64 } else { 0 }, n)
     }
 
     /// The span from the point's (g, lo) and the first node's sine and cosine of pi d / W.
@@ -155,16 +222,12 @@ impl Axis {
         self,
         filter: Filter,
         (sa, ca): (f64, f64),
-        (g, lo): (f64, f64),
+        first: (f64, f64),
         (s, c): (f64, f64),
         out: &mut Span,
     ) {
-        let (h, w) = (self.h, filter.half_width);
-        // Within MAX_NODES also for a NaN or an infinite position (the weights are then NaN,
-        // the nodes valid).
-        let n = ((g + w / h).floor() - lo + 1.0).clamp(0.0, MAX_NODES as f64);
-        let n = if n.is_nan() { 1 } else { n as usize };
-        out.k0 = if lo.is_finite() { lo as i64 } else { 0 };
+        let (k0, n) = self.extent(filter, first);
+        out.k0 = k0;
         out.n = n;
         let (mut s, mut c) = (s, c);
         let mut sum = 0.0;
@@ -221,6 +284,53 @@ impl Axis {
         for (i, &w) in sp.w[..sp.n].iter().enumerate() {
             out.push((self.node(sp.k0 + i as i64) as u32, w));
         }
+    }
+}
+
+/// The four spans of a point at once, lane l of an f64x4 making span l from its (g, lo)
+/// `first[l]` and its first node's sine and cosine `angle[l]` with the operations of
+/// [`Axis::span_from`] in the same order (so each span has the bits that function gives it);
+/// a lane's nodes past its own count add +0 to its sum. `phi` is scratch. (The four
+/// recurrences one after another were 0.23 of the filtered coupling's instructions.)
+#[inline]
+fn spans_in_lanes(
+    axes: [Axis; 4],
+    filter: Filter,
+    (sa, ca): (f64, f64),
+    first: [(f64, f64); 4],
+    angle: [(f64, f64); 4],
+    phi: &mut [f64x4; MAX_NODES],
+    out: [&mut Span; 4],
+) {
+    let extent: [(i64, usize); 4] = std::array::from_fn(|l| axes[l].extent(filter, first[l]));
+    let most = extent.iter().map(|e| e.1).max().unwrap_or(0);
+    let count = f64x4::new(extent.map(|e| e.1 as f64));
+    let (sa, ca) = (f64x4::splat(sa), f64x4::splat(ca));
+    let (mut s, mut c) = (
+        f64x4::new(angle.map(|a| a.0)),
+        f64x4::new(angle.map(|a| a.1)),
+    );
+    let (half, one) = (f64x4::splat(0.5), f64x4::splat(1.0));
+    let mut sum = f64x4::ZERO;
+    let mut k = f64x4::ZERO;
+    for p in phi[..most].iter_mut() {
+        // max(phi, 0) as f64::max takes it (NaN -> 0), then 0 past the lane's count.
+        let v = k
+            .simd_lt(count)
+            .select((half * (one + c)).fast_max(f64x4::ZERO), f64x4::ZERO);
+        *p = v;
+        sum += v;
+        (c, s) = (c * ca - s * sa, s * ca + c * sa);
+        k += one;
+    }
+    let inv = one / sum;
+    let [a, b, c, d] = out;
+    for (q, p) in phi[..most].iter().enumerate() {
+        let w = (*p * inv).to_array();
+        (a.w[q], b.w[q], c.w[q], d.w[q]) = (w[0], w[1], w[2], w[3]);
+    }
+    for (o, (k0, n)) in [a, b, c, d].into_iter().zip(extent) {
+        (o.k0, o.n) = (k0, n);
     }
 }
 
@@ -281,6 +391,8 @@ impl Filter {
 #[derive(Debug, Clone)]
 pub struct Weights {
     filter: Filter,
+    /// The grid's spacing.
+    h: f64,
     /// sin and cos of pi h / W and of pi h / (2 W).
     rot: (f64, f64),
     half: (f64, f64),
@@ -294,20 +406,20 @@ pub struct Weights {
     /// Lees-Edwards: the filtered mean shear at the point (0 otherwise).
     mean: f64,
     /// The interpolation's rows weighed into one (only the span's first nodes are used, each
-    /// cleared before).
+    /// cleared before), one at a time and in blocks of four.
     acc: [f64; MAX_NODES],
+    blocks: [f64x4; ROOM / 4],
+    /// The spans' kernel values, four spans in lanes.
+    phi: [f64x4; MAX_NODES],
 }
 
 impl Weights {
     /// The weights' scratch for `filter` on a grid of spacing `h`.
     fn new(filter: Filter, h: f64) -> Weights {
-        let span = Span {
-            k0: 0,
-            n: 0,
-            w: [0.0; MAX_NODES],
-        };
+        let span = Span::EMPTY;
         Weights {
             filter,
+            h,
             rot: rotation(filter, h),
             half: rotation(filter, 0.5 * h),
             ux: span,
@@ -318,6 +430,8 @@ impl Weights {
             v_rows: [0; MAX_NODES],
             mean: 0.0,
             acc: [0.0; MAX_NODES],
+            blocks: [f64x4::ZERO; ROOM / 4],
+            phi: [f64x4::ZERO; MAX_NODES],
         }
     }
 }
@@ -342,6 +456,159 @@ impl Columns {
     }
 }
 
+/// One lattice's interpolation from a padded field: the span `wx`'s columns from `first` in
+/// each of `rows` (weighed by `wy`).
+struct Rows<'a> {
+    field: &'a [f64],
+    stride: usize,
+    first: usize,
+    wx: &'a Span,
+    wy: &'a Span,
+    rows: &'a [u32],
+}
+
+impl Rows<'_> {
+    /// The rows weighed into one row of blocks of four (`acc`, one block per four columns),
+    /// then its dot with the column weights as [`dot`] sums it: the sums and operations of
+    /// [`NavierStokes::filtered_of`], so its bits. None if a row's blocks leave the field.
+    #[inline(always)]
+    fn weigh(&self, acc: &mut [f64x4]) -> Option<f64> {
+        acc.fill(f64x4::ZERO);
+        let b4 = 4 * acc.len();
+        for (&j, &b) in self.rows.iter().zip(&self.wy.w[..self.wy.n]) {
+            let start = j as usize * self.stride + self.first;
+            let (row, _) = self.field.get(start..start + b4)?.as_chunks::<4>();
+            let b = f64x4::splat(b);
+            for (q, a) in acc.iter_mut().enumerate() {
+                *a += b * f64x4::new(row[q]);
+            }
+        }
+        // dot(&wx.w[..n], acc[..n]): the whole fours in lanes, then the rest in turn.
+        let n = self.wx.n;
+        let whole = n / 4;
+        let mut lanes = f64x4::ZERO;
+        for (q, a) in acc[..whole].iter().enumerate() {
+            lanes += self.wx.block(q) * *a;
+        }
+        let l = lanes.to_array();
+        let sum = (l[0] + l[1]) + (l[2] + l[3]);
+        if n.is_multiple_of(4) {
+            return Some(sum);
+        }
+        let (wr, ar) = (self.wx.block(whole).to_array(), acc[whole].to_array());
+        let mut rest = 0.0;
+        for (w, a) in wr.iter().zip(&ar).take(n % 4) {
+            rest += w * a;
+        }
+        Some(sum + rest)
+    }
+
+    /// The same sums one column at a time.
+    #[inline(never)]
+    fn one_at_a_time(&self, acc: &mut [f64; MAX_NODES]) -> f64 {
+        let n = self.wx.n;
+        let acc = &mut acc[..n];
+        acc.fill(0.0);
+        for (&j, &b) in self.rows.iter().zip(&self.wy.w[..self.wy.n]) {
+            let row = &self.field[j as usize * self.stride + self.first..][..n];
+            for (a, u) in acc.iter_mut().zip(row) {
+                *a += b * u;
+            }
+        }
+        dot(&self.wx.w[..n], acc)
+    }
+}
+
+/// One lattice's spreading: f w_a onto the nodes of the span `wx` in each of `rows` (weighed
+/// by `wy`), per unit area (`f` is the force over h^2), onto the rows of `out` `shift` rows on.
+struct Spread<'a> {
+    nx: usize,
+    shift: usize,
+    columns: Columns,
+    wx: &'a Span,
+    wy: &'a Span,
+    rows: &'a [u32],
+    f: f64,
+}
+
+impl Spread<'_> {
+    /// Each node o of the span gets o + w_a (f b), b its row's weight, in the rows' order. A
+    /// span that does not wrap goes in `B` blocks of four (the block's lanes past the span
+    /// keep their values; B = 0: one node at a time), a wrapping span and a row whose blocks
+    /// would leave `out` one node at a time, with the same operations.
+    #[inline(always)]
+    fn add<const B: usize>(&self, out: &mut [f64]) {
+        let first = self.columns.first;
+        let blocks: [(f64x4, f64x4); B] =
+            std::array::from_fn(|q| (self.wx.block(q), self.wx.mask(q)));
+        let in_blocks = B > 0 && self.columns.len1 == self.wx.n;
+        for (&j, &b) in self.rows.iter().zip(&self.wy.w[..self.wy.n]) {
+            let start = (j as usize + self.shift) * self.nx;
+            let fb = self.f * b;
+            match out
+                .get_mut(start + first..start + first + 4 * B)
+                .filter(|_| in_blocks)
+            {
+                Some(run) => {
+                    let fb = f64x4::splat(fb);
+                    let (run, _) = run.as_chunks_mut::<4>();
+                    for (q, (w, mask)) in blocks.iter().enumerate() {
+                        let old = f64x4::new(run[q]);
+                        run[q] = mask.select(old + *w * fb, old).to_array();
+                    }
+                }
+                None => self.add_row(&mut out[start..][..self.nx], fb),
+            }
+        }
+    }
+
+    /// One row's nodes one at a time: o + w_a fb.
+    #[inline(never)]
+    fn add_row(&self, row: &mut [f64], fb: f64) {
+        let Columns { first, len1 } = self.columns;
+        let (w1, w2) = self.wx.w[..self.wx.n].split_at(len1);
+        let (tail, head) = row.split_at_mut(first);
+        for (a, o) in w1.iter().zip(head) {
+            *o += a * fb;
+        }
+        for (a, o) in w2.iter().zip(tail) {
+            *o += a * fb;
+        }
+    }
+}
+
+/// The fields a pass interpolates from (u and v, or under Lees-Edwards their banded rows),
+/// each row continued by `stride - nx` columns that repeat the row's first ones (x is
+/// periodic): every span's columns are then one run from its first column, read in blocks of
+/// four. A copy per pass (2 (nx + 4 b) rows numbers, b the blocks of the widest span) rather
+/// than the span's two runs per row.
+struct Padded {
+    u: Vec<f64>,
+    v: Vec<f64>,
+    stride: usize,
+}
+
+impl Padded {
+    fn of(u: &[f64], v: &[f64], nx: usize, filter: Filter, h: f64) -> Padded {
+        // The widest span: 2 W / h + 1 nodes, one more for the rounding of its ends.
+        let widest = ((2.0 * filter.half_width / h).floor() as usize + 2).min(MAX_NODES);
+        let stride = nx + widest.div_ceil(4) * 4;
+        let pad = |f: &[f64]| {
+            let mut out = Vec::with_capacity(f.len() / nx * stride);
+            for row in f.chunks_exact(nx) {
+                out.extend_from_slice(row);
+                out.extend((0..stride - nx).map(|c| row[c % nx]));
+            }
+            out
+        };
+        Padded {
+            u: pad(u),
+            v: pad(v),
+            stride,
+        }
+    }
+}
+
 impl NavierStokes {
     /// The four axes: u's x and y, v's x and y.
     fn filter_axes(&self) -> [Axis; 4] {
@@ -361,6 +628,31 @@ impl NavierStokes {
         ]
     }
 
+    /// A point's position as the kernel takes it, with the bilinear coupling's rules: x
+    /// wrapped into the period, y into the box (between the walls clamped to them, periodic
+    /// wrapped, Lees-Edwards the image's: x - n s, y - n L_y, and n).
+    #[inline(always)]
+    fn filter_position(&self, x: Vec2) -> (f64, f64, f64) {
+        let (lx, ly) = self.size();
+        let sheared = self.shear_rate();
+        let (x, n) = match sheared {
+            Some(_) => super::lees_edwards_image(x, self.offset(), ly),
+            None => (x, 0.0),
+        };
+        // (rem_euclid leaves a number in [0, l) as it is: the division only for the others.)
+        let wrap = |x: f64, l: f64| match (0.0..l).contains(&x) {
+            true => x,
+            false => x.rem_euclid(l).min(l),
+        };
+        let px = wrap(x.x, lx);
+        let py = match (self.walls(), sheared) {
+            (Some(_), _) => x.y.clamp(0.0, ly),
+            (None, Some(_)) => x.y,
+            (None, None) => wrap(x.y, ly),
+        };
+        (px, py, n)
+    }
+
     /// A point's weights with `w`'s filter into `w`.
     #[inline]
     ///
@@ -370,24 +662,22 @@ impl NavierStokes {
     /// mean shear is rate (sum_k w_k y_k + n L_y - L_y / 2) over u's y weights.
     fn filter_weights(&self, x: Vec2, w: &mut Weights) {
         let [ux, uy, vx, vy] = self.filter_axes();
-        // Positions as the bilinear coupling takes them: x wrapped into the period, y into the
-        // box (between the walls: clamped to them; Lees-Edwards: the image's).
-        let (lx, ly) = self.size();
+        let (px, py, n) = self.filter_position(x);
         let sheared = self.shear_rate();
-        let (x, n) = match sheared {
-            Some(_) => super::lees_edwards_image(x, self.offset(), ly),
-            None => (x, 0.0),
-        };
-        let px = x.x.rem_euclid(lx).min(lx);
-        let py = match (self.walls(), sheared) {
-            (Some(_), _) => x.y.clamp(0.0, ly),
-            (None, Some(_)) => x.y,
-            (None, None) => x.y.rem_euclid(ly).min(ly),
-        };
+        let ly = self.size().1;
         let h = self.params.h;
         let (filter, rot, half) = (w.filter, w.rot, w.half);
-        ux.span_pair(vx, filter, rot, half, px, &mut w.ux, &mut w.vx);
-        vy.span_pair(uy, filter, rot, half, py, &mut w.vy, &mut w.uy);
+        let (fx, ax) = ux.pair_start(vx, filter, half, px);
+        let (fy, ay) = vy.pair_start(uy, filter, half, py);
+        spans_in_lanes(
+            [ux, vx, vy, uy],
+            filter,
+            rot,
+            [fx[0], fx[1], fy[0], fy[1]],
+            [ax[0], ax[1], ay[0], ay[1]],
+            &mut w.phi,
+            [&mut w.ux, &mut w.vx, &mut w.vy, &mut w.uy],
+        );
         let (b, banded) = (self.band as i64, (self.params.ny + 2 * self.band) as i64);
         let node = |axis: Axis, k: i64| match sheared {
             Some(_) => (k + b).clamp(0, banded - 1) as u32,
@@ -446,27 +736,83 @@ impl NavierStokes {
         }
     }
 
+    /// [`filtered_of`](Self::filtered_of) from the padded fields of the pass: each row's
+    /// span in blocks of four (the rows weighed into one row of blocks, then its dot with the
+    /// column weights as [`dot`] sums it), every sum in the order and with the operations of
+    /// `filtered_of`, so with its bits.
+    #[inline]
+    fn filtered_of_padded(&self, w: &mut Weights, p: &Padded) -> Vec2 {
+        let nx = self.params.nx;
+        let sum = |blocks: &mut [f64x4; ROOM / 4],
+                   field: &[f64],
+                   wx: &Span,
+                   wy: &Span,
+                   rows: &[u32],
+                   scalar: &mut [f64; MAX_NODES]| {
+            let first = wx.k0.rem_euclid(nx as i64) as usize;
+            let rows = Rows {
+                field,
+                stride: p.stride,
+                first,
+                wx,
+                wy,
+                rows,
+            };
+            // Two to four blocks (W up to 7.5 h) with the block count known to the compiler.
+            let sum = match wx.n.div_ceil(4) {
+                1 => rows.weigh(&mut [f64x4::ZERO; 1]),
+                2 => rows.weigh(&mut [f64x4::ZERO; 2]),
+                3 => rows.weigh(&mut [f64x4::ZERO; 3]),
+                4 => rows.weigh(&mut [f64x4::ZERO; 4]),
+                b => rows.weigh(&mut blocks[..b]),
+            };
+            // (The padding holds the widest span, so the scalar sum is not reached.)
+            sum.unwrap_or_else(|| rows.one_at_a_time(scalar))
+        };
+        let (acc, scalar) = (&mut w.blocks, &mut w.acc);
+        let (u, v) = (
+            sum(acc, &p.u, &w.ux, &w.uy, &w.u_rows[..w.uy.n], scalar),
+            sum(acc, &p.v, &w.vx, &w.vy, &w.v_rows[..w.vy.n], scalar),
+        );
+        match self.shear_rate() {
+            Some(_) => Vec2::new(u + w.mean, v),
+            None => Vec2::new(u, v),
+        }
+    }
+
     /// Spread the force `f` of the weights' point onto `f_u` and `f_v` (the fluid's layout:
     /// between walls f_u has a row for each wall, which the filter never reaches), per unit
     /// area.
     #[inline]
     fn filtered_spread(&self, w: &Weights, f: Vec2, f_u: &mut [f64], f_v: &mut [f64]) {
+        self.spread(w, f, f_u, f_v, false)
+    }
+
+    /// [`filtered_spread`](Self::filtered_spread), or with `one_at_a_time` its reference: every
+    /// node one at a time.
+    #[inline(always)]
+    fn spread(&self, w: &Weights, f: Vec2, f_u: &mut [f64], f_v: &mut [f64], one_at_a_time: bool) {
         let nx = self.params.nx;
         let inv_area = 1.0 / (self.params.h * self.params.h);
         let below = usize::from(self.walls().is_some());
         let add = |out: &mut [f64], wx: &Span, wy: &Span, rows: &[u32], f: f64, shift| {
-            let Columns { first, len1 } = Columns::of(wx, nx);
-            let (w1, w2) = wx.w[..wx.n].split_at(len1);
-            for (&j, &b) in rows.iter().zip(&wy.w[..wy.n]) {
-                let row = &mut out[(j as usize + shift) * nx..][..nx];
-                let fb = f * inv_area * b;
-                let (tail, head) = row.split_at_mut(first);
-                for (a, o) in w1.iter().zip(head) {
-                    *o += a * fb;
-                }
-                for (a, o) in w2.iter().zip(tail) {
-                    *o += a * fb;
-                }
+            let columns = Columns::of(wx, nx);
+            let spread = Spread {
+                nx,
+                shift,
+                columns,
+                wx,
+                wy,
+                rows,
+                f: f * inv_area,
+            };
+            match wx.n.div_ceil(4) {
+                _ if one_at_a_time => spread.add::<0>(out),
+                1 => spread.add::<1>(out),
+                2 => spread.add::<2>(out),
+                3 => spread.add::<3>(out),
+                4 => spread.add::<4>(out),
+                _ => spread.add::<0>(out),
             }
         };
         add(f_u, &w.ux, &w.uy, &w.u_rows, f.x, below);
@@ -475,9 +821,41 @@ impl NavierStokes {
 
     /// The fluid velocity at `x` filtered with `filter`.
     pub fn filtered_velocity(&self, filter: Filter, x: Vec2) -> Vec2 {
+        // The scratch of one point kept per thread for the next (observers ask point by point:
+        // a new one, its 6 kB cleared and its rotations made, cost 5 times the point).
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<Option<Weights>> =
+                const { std::cell::RefCell::new(None) };
+        }
+        let h = self.params.h;
+        SCRATCH.with_borrow_mut(|slot| {
+            let w = match slot {
+                Some(w) if w.filter == filter && w.h == h => w,
+                _ => slot.insert(Weights::new(filter, h)),
+            };
+            self.filter_weights(x, w);
+            self.filtered_of(w)
+        })
+    }
+
+    /// The fluid velocity filtered with `filter` at each of `x` into `out` (the bits of
+    /// [`filtered_velocity`](Self::filtered_velocity) at each point, in one pass).
+    pub fn filtered_velocities(&self, filter: Filter, x: &[Vec2], out: &mut [Vec2]) {
         let mut w = Weights::new(filter, self.params.h);
-        self.filter_weights(x, &mut w);
-        self.filtered_of(&mut w)
+        let padded = self.padded(filter);
+        for (o, x) in out.iter_mut().zip(x) {
+            self.filter_weights(*x, &mut w);
+            *o = self.filtered_of_padded(&mut w, &padded);
+        }
+    }
+
+    /// The fields a pass of `filter` reads, padded ([`Padded`]).
+    fn padded(&self, filter: Filter) -> Padded {
+        let (u, v) = match self.shear_rate() {
+            Some(_) => (&self.u_band, &self.v_band),
+            None => (&self.u, &self.v),
+        };
+        Padded::of(u, v, self.params.nx, filter, self.params.h)
     }
 
     /// Add the point forces `f[i]` at `x[i]` to the fluid's own point forces, spread with
@@ -535,9 +913,10 @@ impl NavierStokes {
         forces.zeroed_like(self);
         let mut w = Weights::new(filter, self.params.h);
         let mut banded = self.banded_forces();
+        let padded = self.padded(filter);
         for (i, (x, v)) in pos.iter().zip(vel).enumerate() {
             self.filter_weights(*x, &mut w);
-            let u = self.filtered_of(&mut w);
+            let u = self.filtered_of_padded(&mut w, &padded);
             let drag = (u - v) * gamma(i);
             out[i] = drag;
             match &mut banded {
@@ -648,6 +1027,135 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The pass's fast paths (the four spans in lanes, the interpolation from the padded
+    /// fields in blocks, the spreading in blocks) give the bits of the one-at-a-time code:
+    /// between walls, periodic and under Lees-Edwards, for kernels of one to five blocks
+    /// (W from 2h to 9.3h), points inside, at the edges and beyond the box.
+    #[test]
+    fn the_fast_paths_keep_the_bits_of_one_node_at_a_time() {
+        use super::super::{FluidParams, ViscousScheme};
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let boundaries = [
+            FluidBoundary::Walls {
+                bottom: 0.0,
+                top: 0.0,
+            },
+            FluidBoundary::Periodic,
+            FluidBoundary::Sheared { rate: 0.01 },
+        ];
+        for boundary in boundaries {
+            for (nx, ny, wh) in [
+                (22, 11, 2.0),
+                (23, 12, 2.6),
+                (44, 22, 4.0),
+                (40, 40, 7.3),
+                (60, 44, 9.3),
+            ] {
+                let h = 40.0 / ny as f64;
+                let mut ns = NavierStokes::new(FluidParams {
+                    nx,
+                    ny,
+                    h,
+                    density: 0.25,
+                    viscosity: 0.01,
+                    body_force: [0.0, 0.0],
+                    boundary,
+                    viscous: ViscousScheme::Explicit,
+                });
+                let filter = Filter { half_width: wh * h };
+                if matches!(boundary, FluidBoundary::Sheared { .. }) {
+                    ns.set_band((filter.half_width / h).ceil() as usize + 1);
+                    ns.set_shift(0.37 * nx as f64 * h);
+                }
+                let (lx, ly) = ns.size();
+                ns.set_field(|p| {
+                    Vec2::new(
+                        (0.3 * p.x).sin() + 0.02 * p.y,
+                        if ns_walls(boundary) {
+                            0.0
+                        } else {
+                            (0.2 * p.y).cos() * 0.01
+                        },
+                    )
+                });
+                let mut pos: Vec<Vec2> = (0..300)
+                    .map(|_| {
+                        Vec2::new(
+                            (1.4 * rng.random::<f64>() - 0.2) * lx,
+                            (1.4 * rng.random::<f64>() - 0.2) * ly,
+                        )
+                    })
+                    .collect();
+                pos.extend([
+                    Vec2::new(0.0, 0.0),
+                    Vec2::new(lx - 1e-13, ly),
+                    Vec2::new(-1e-300, 0.5 * h),
+                    Vec2::new(3.0 * h, ly - 1e-12),
+                ]);
+                let what = format!("{boundary:?}, {nx} x {ny}, W = {wh} h");
+                let mut w = Weights::new(filter, h);
+                let padded = ns.padded(filter);
+                let [ux, uy, vx, vy] = ns.filter_axes();
+                for x in &pos {
+                    ns.filter_weights(*x, &mut w);
+                    // The spans against one at a time.
+                    let mut one = w.clone();
+                    let (rot, half) = (w.rot, w.half);
+                    let (px, py, _) = ns.filter_position(*x);
+                    ux.span_pair(vx, filter, rot, half, px, &mut one.ux, &mut one.vx);
+                    vy.span_pair(uy, filter, rot, half, py, &mut one.vy, &mut one.uy);
+                    for (a, b) in [
+                        (&w.ux, &one.ux),
+                        (&w.vx, &one.vx),
+                        (&w.vy, &one.vy),
+                        (&w.uy, &one.uy),
+                    ] {
+                        assert_eq!((a.k0, a.n), (b.k0, b.n), "{what}, {x:?}");
+                        assert!(
+                            a.w[..a.n]
+                                .iter()
+                                .zip(&b.w[..b.n])
+                                .all(|(p, q)| p.to_bits() == q.to_bits()),
+                            "{what}, {x:?}: spans"
+                        );
+                    }
+                    let fast = ns.filtered_of_padded(&mut w, &padded);
+                    let slow = ns.filtered_of(&mut w);
+                    assert_eq!(
+                        (fast.x.to_bits(), fast.y.to_bits()),
+                        (slow.x.to_bits(), slow.y.to_bits()),
+                        "{what}, {x:?}: {fast:?} against {slow:?}"
+                    );
+                    // The spreading onto forces already there.
+                    let f = Vec2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5);
+                    let (len_u, len_v) = match ns.banded_forces() {
+                        Some((bu, bv)) => (bu.len(), bv.len()),
+                        None => {
+                            let mut p = PointForces::default();
+                            p.zeroed_like(&ns);
+                            (p.u.len(), p.v.len())
+                        }
+                    };
+                    let start: Vec<f64> =
+                        (0..len_u.max(len_v)).map(|_| rng.random::<f64>()).collect();
+                    let (mut fu, mut fv) = (start[..len_u].to_vec(), start[..len_v].to_vec());
+                    ns.filtered_spread(&w, f, &mut fu, &mut fv);
+                    let (mut gu, mut gv) = (start[..len_u].to_vec(), start[..len_v].to_vec());
+                    ns.spread(&w, f, &mut gu, &mut gv, true);
+                    let same = |a: &[f64], b: &[f64]| {
+                        a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits())
+                    };
+                    assert!(same(&fu, &gu) && same(&fv, &gv), "{what}, {x:?}: spreading");
+                }
+            }
+        }
+    }
+
+    fn ns_walls(b: FluidBoundary) -> bool {
+        matches!(b, FluidBoundary::Walls { .. })
     }
 
     /// The grid's resolution and the box bound the width; the self-weight falls as h / W.
