@@ -842,20 +842,36 @@ impl NavierStokes {
     /// [`filtered_velocity`](Self::filtered_velocity) at each point, in one pass).
     pub fn filtered_velocities(&self, filter: Filter, x: &[Vec2], out: &mut [Vec2]) {
         let mut w = Weights::new(filter, self.params.h);
-        let padded = self.padded(filter);
+        let padded = self.padded(filter, x.len());
         for (o, x) in out.iter_mut().zip(x) {
             self.filter_weights(*x, &mut w);
-            *o = self.filtered_of_padded(&mut w, &padded);
+            *o = self.filtered_at(&mut w, &padded);
         }
     }
 
     /// The fields a pass of `filter` reads, padded ([`Padded`]).
-    fn padded(&self, filter: Filter) -> Padded {
+    /// None where the copy would cost more than it saves: `points` points that reach
+    /// (2W/h + 1)^2 nodes each on a lattice are read from the fields as they are when they
+    /// reach fewer nodes than the grid has (a lone disk on a fine grid).
+    fn padded(&self, filter: Filter, points: usize) -> Option<Padded> {
+        let reach = (2.0 * filter.half_width / self.params.h + 1.0).powi(2);
+        if (points as f64) * reach < (self.params.nx * self.params.ny) as f64 {
+            return None;
+        }
         let (u, v) = match self.shear_rate() {
             Some(_) => (&self.u_band, &self.v_band),
             None => (&self.u, &self.v),
         };
-        Padded::of(u, v, self.params.nx, filter, self.params.h)
+        Some(Padded::of(u, v, self.params.nx, filter, self.params.h))
+    }
+
+    /// The filtered velocity of the weights' point, from the padded fields if there are.
+    #[inline(always)]
+    fn filtered_at(&self, w: &mut Weights, padded: &Option<Padded>) -> Vec2 {
+        match padded {
+            Some(p) => self.filtered_of_padded(w, p),
+            None => self.filtered_of(w),
+        }
     }
 
     /// Add the point forces `f[i]` at `x[i]` to the fluid's own point forces, spread with
@@ -913,10 +929,10 @@ impl NavierStokes {
         forces.zeroed_like(self);
         let mut w = Weights::new(filter, self.params.h);
         let mut banded = self.banded_forces();
-        let padded = self.padded(filter);
+        let padded = self.padded(filter, pos.len());
         for (i, (x, v)) in pos.iter().zip(vel).enumerate() {
             self.filter_weights(*x, &mut w);
-            let u = self.filtered_of_padded(&mut w, &padded);
+            let u = self.filtered_at(&mut w, &padded);
             let drag = (u - v) * gamma(i);
             out[i] = drag;
             match &mut banded {
@@ -1097,7 +1113,9 @@ mod tests {
                 ]);
                 let what = format!("{boundary:?}, {nx} x {ny}, W = {wh} h");
                 let mut w = Weights::new(filter, h);
-                let padded = ns.padded(filter);
+                let padded = ns
+                    .padded(filter, usize::MAX)
+                    .expect("padded for many points");
                 let [ux, uy, vx, vy] = ns.filter_axes();
                 for x in &pos {
                     ns.filter_weights(*x, &mut w);
