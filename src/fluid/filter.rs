@@ -538,23 +538,41 @@ impl Spread<'_> {
     /// would leave `out` one node at a time, with the same operations.
     #[inline(always)]
     fn add<const B: usize>(&self, out: &mut [f64]) {
-        let first = self.columns.first;
         let blocks: [(f64x4, f64x4); B] =
             std::array::from_fn(|q| (self.wx.block(q), self.wx.mask(q)));
-        let in_blocks = B > 0 && self.columns.len1 == self.wx.n;
+        self.add_blocks(out, &blocks);
+    }
+
+    /// [`add`](Self::add) with the block count known only when run (any span).
+    fn add_any(&self, out: &mut [f64]) {
+        let mut blocks = [(f64x4::ZERO, f64x4::ZERO); ROOM / 4];
+        let blocks = &mut blocks[..self.wx.n.div_ceil(4)];
+        for (q, b) in blocks.iter_mut().enumerate() {
+            *b = (self.wx.block(q), self.wx.mask(q));
+        }
+        self.add_blocks(out, blocks);
+    }
+
+    /// The rows in the blocks `blocks` (the span's weights and masks; none: one node at a
+    /// time).
+    #[inline(always)]
+    fn add_blocks(&self, out: &mut [f64], blocks: &[(f64x4, f64x4)]) {
+        let first = self.columns.first;
+        let width = 4 * blocks.len();
+        let in_blocks = width > 0 && self.columns.len1 == self.wx.n;
         for (&j, &b) in self.rows.iter().zip(&self.wy.w[..self.wy.n]) {
             let start = (j as usize + self.shift) * self.nx;
             let fb = self.f * b;
             match out
-                .get_mut(start + first..start + first + 4 * B)
+                .get_mut(start + first..start + first + width)
                 .filter(|_| in_blocks)
             {
                 Some(run) => {
                     let fb = f64x4::splat(fb);
                     let (run, _) = run.as_chunks_mut::<4>();
-                    for (q, (w, mask)) in blocks.iter().enumerate() {
-                        let old = f64x4::new(run[q]);
-                        run[q] = mask.select(old + *w * fb, old).to_array();
+                    for (o, (w, mask)) in run.iter_mut().zip(blocks) {
+                        let old = f64x4::new(*o);
+                        *o = mask.select(old + *w * fb, old).to_array();
                     }
                 }
                 None => self.add_row(&mut out[start..][..self.nx], fb),
@@ -812,7 +830,7 @@ impl NavierStokes {
                 2 => spread.add::<2>(out),
                 3 => spread.add::<3>(out),
                 4 => spread.add::<4>(out),
-                _ => spread.add::<0>(out),
+                _ => spread.add_any(out),
             }
         };
         add(f_u, &w.ux, &w.uy, &w.u_rows, f.x, below);
