@@ -212,7 +212,8 @@ impl Axis {
     fn extent(self, filter: Filter, (g, lo): (f64, f64)) -> (i64, usize) {
         let (h, w) = (self.h, filter.half_width);
         let n = ((g + w / h).floor() - lo + 1.0).clamp(0.0, MAX_NODES as f64);
-        let n = if n.is_nan() { 1 } else { n as usize };
+        // (n is in [0, 65]: through i32, whose conversion is the cheaper one.)
+        let n = if n.is_nan() { 1 } else { n as i32 as usize };
         (if lo.is_finite() { lo as i64 } else { 0 }, n)
     }
 
@@ -251,7 +252,7 @@ impl Axis {
     pub fn node(self, k: i64) -> usize {
         let n = self.cells as i64;
         if !self.walls {
-            return k.rem_euclid(n) as usize;
+            return column(k, self.cells);
         }
         let k = match self.offset == 0.0 {
             true => match k {
@@ -436,6 +437,18 @@ impl Weights {
     }
 }
 
+/// Node k's column on a periodic axis of n columns, k mod n (without a division for k
+/// within a period of the row: a span's first node is, unless the point lies far outside).
+#[inline(always)]
+fn column(k: i64, n: usize) -> usize {
+    let n = n as i64;
+    match k {
+        k if (0..n).contains(&k) => k as usize,
+        k if (-n..0).contains(&k) => (k + n) as usize,
+        k => k.rem_euclid(n) as usize,
+    }
+}
+
 /// Where a periodic x span's nodes lie in a row: from column `first`, `len1` nodes to the
 /// row's end, the rest from column 0 (at most two runs of consecutive columns, so that the
 /// loops over a run read and write contiguous nodes).
@@ -448,7 +461,7 @@ struct Columns {
 impl Columns {
     #[inline(always)]
     fn of(span: &Span, nx: usize) -> Columns {
-        let first = span.k0.rem_euclid(nx as i64) as usize;
+        let first = column(span.k0, nx);
         Columns {
             first,
             len1: span.n.min(nx - first),
@@ -767,7 +780,7 @@ impl NavierStokes {
                    wy: &Span,
                    rows: &[u32],
                    scalar: &mut [f64; MAX_NODES]| {
-            let first = wx.k0.rem_euclid(nx as i64) as usize;
+            let first = column(wx.k0, nx);
             let rows = Rows {
                 field,
                 stride: p.stride,
