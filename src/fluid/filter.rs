@@ -53,7 +53,7 @@
 //! keeps its order and operations, so the bits are those of the code one node at a time
 //! (kept as the reference and for wrapping spans; the test
 //! `the_fast_paths_keep_the_bits_of_one_node_at_a_time`). Measured on the paper's channel
-//! (callgrind, instructions a step): 1.34 M -> 1.02 M at W = 2h on 22 x 11, 2.04 M -> 1.52 M
+//! (callgrind, instructions a step): 1.34 M -> 0.99 M at W = 2h on 22 x 11, 2.04 M -> 1.49 M
 //! at W = 4h on 44 x 22.
 //!
 //! LAMMPS: none (a solved fluid is not exported, `lanes lammps export` refuses it). Tests: the
