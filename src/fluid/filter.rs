@@ -482,7 +482,8 @@ struct Rows<'a> {
 
 impl Rows<'_> {
     /// The rows weighed into one row of blocks of four (`acc`, one block per four columns),
-    /// then its dot with the column weights as [`dot`] sums it: the sums and operations of
+    /// then its dot with the column weights as [`dot`] sums it (read from the blocks: laying
+    /// them out for `dot` itself cost 4% of the channel's step): the sums and operations of
     /// [`NavierStokes::filtered_of`], so its bits. None if a row's blocks leave the field.
     #[inline(always)]
     fn weigh(&self, acc: &mut [f64x4]) -> Option<f64> {
@@ -514,21 +515,6 @@ impl Rows<'_> {
             rest += w * a;
         }
         Some(sum + rest)
-    }
-
-    /// The same sums one column at a time.
-    #[inline(never)]
-    fn one_at_a_time(&self, acc: &mut [f64; MAX_NODES]) -> f64 {
-        let n = self.wx.n;
-        let acc = &mut acc[..n];
-        acc.fill(0.0);
-        for (&j, &b) in self.rows.iter().zip(&self.wy.w[..self.wy.n]) {
-            let row = &self.field[j as usize * self.stride + self.first..][..n];
-            for (a, u) in acc.iter_mut().zip(row) {
-                *a += b * u;
-            }
-        }
-        dot(&self.wx.w[..n], acc)
     }
 }
 
@@ -771,44 +757,48 @@ impl NavierStokes {
     /// span in blocks of four (the rows weighed into one row of blocks, then its dot with the
     /// column weights as [`dot`] sums it), every sum in the order and with the operations of
     /// `filtered_of`, so with its bits.
-    #[inline]
+    #[inline(always)]
     fn filtered_of_padded(&self, w: &mut Weights, p: &Padded) -> Vec2 {
         let nx = self.params.nx;
-        let sum = |blocks: &mut [f64x4; ROOM / 4],
-                   field: &[f64],
-                   wx: &Span,
-                   wy: &Span,
-                   rows: &[u32],
-                   scalar: &mut [f64; MAX_NODES]| {
-            let first = column(wx.k0, nx);
-            let rows = Rows {
-                field,
-                stride: p.stride,
-                first,
-                wx,
-                wy,
-                rows,
+        let sum =
+            |blocks: &mut [f64x4; ROOM / 4], field: &[f64], wx: &Span, wy: &Span, rows: &[u32]| {
+                let rows = Rows {
+                    field,
+                    stride: p.stride,
+                    first: column(wx.k0, nx),
+                    wx,
+                    wy,
+                    rows,
+                };
+                // One to four blocks (W below 8h) with the block count known to the compiler.
+                match wx.n.div_ceil(4) {
+                    1 => rows.weigh(&mut [f64x4::ZERO; 1]),
+                    2 => rows.weigh(&mut [f64x4::ZERO; 2]),
+                    3 => rows.weigh(&mut [f64x4::ZERO; 3]),
+                    4 => rows.weigh(&mut [f64x4::ZERO; 4]),
+                    b => rows.weigh(&mut blocks[..b]),
+                }
             };
-            // Two to four blocks (W up to 7.5 h) with the block count known to the compiler.
-            let sum = match wx.n.div_ceil(4) {
-                1 => rows.weigh(&mut [f64x4::ZERO; 1]),
-                2 => rows.weigh(&mut [f64x4::ZERO; 2]),
-                3 => rows.weigh(&mut [f64x4::ZERO; 3]),
-                4 => rows.weigh(&mut [f64x4::ZERO; 4]),
-                b => rows.weigh(&mut blocks[..b]),
-            };
-            // (The padding holds the widest span, so the scalar sum is not reached.)
-            sum.unwrap_or_else(|| rows.one_at_a_time(scalar))
-        };
-        let (acc, scalar) = (&mut w.blocks, &mut w.acc);
+        let blocks = &mut w.blocks;
         let (u, v) = (
-            sum(acc, &p.u, &w.ux, &w.uy, &w.u_rows[..w.uy.n], scalar),
-            sum(acc, &p.v, &w.vx, &w.vy, &w.v_rows[..w.vy.n], scalar),
+            sum(blocks, &p.u, &w.ux, &w.uy, &w.u_rows[..w.uy.n]),
+            sum(blocks, &p.v, &w.vx, &w.vy, &w.v_rows[..w.vy.n]),
         );
+        // (Not reached: the padding holds the widest span.)
+        let (Some(u), Some(v)) = (u, v) else {
+            return self.filtered_of_cold(w);
+        };
         match self.shear_rate() {
             Some(_) => Vec2::new(u + w.mean, v),
             None => Vec2::new(u, v),
         }
+    }
+
+    /// [`filtered_of`](Self::filtered_of) kept out of its callers' code.
+    #[cold]
+    #[inline(never)]
+    fn filtered_of_cold(&self, w: &mut Weights) -> Vec2 {
+        self.filtered_of(w)
     }
 
     /// Spread the force `f` of the weights' point onto `f_u` and `f_v` (the fluid's layout:
@@ -1121,7 +1111,7 @@ mod tests {
                 ns.set_field(|p| {
                     Vec2::new(
                         (0.3 * p.x).sin() + 0.02 * p.y,
-                        if ns_walls(boundary) {
+                        if matches!(boundary, FluidBoundary::Walls { .. }) {
                             0.0
                         } else {
                             (0.2 * p.y).cos() * 0.01
@@ -1201,10 +1191,6 @@ mod tests {
                 }
             }
         }
-    }
-
-    fn ns_walls(b: FluidBoundary) -> bool {
-        matches!(b, FluidBoundary::Walls { .. })
     }
 
     /// The grid's resolution and the box bound the width; the self-weight falls as h / W.
