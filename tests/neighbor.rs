@@ -311,3 +311,69 @@ fn shear_alone_never_hides_a_contact() {
     }
     assert!(touched > 50, "the rows must collide ({touched} contacts)");
 }
+
+/// A build lists exactly the pairs whose nearest images lie within r_i + r_j + skin, each once,
+/// with the image code of that image (Lees-Edwards at random tilts, walls; two skins): no pair
+/// missing, none extra, none twice.
+#[test]
+fn a_build_lists_exactly_the_pairs_within_the_cutoff() {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for (seed, boundary) in [
+        (0, BoundaryKind::LeesEdwards),
+        (1, BoundaryKind::LeesEdwards),
+        (2, BoundaryKind::LeesEdwards),
+        (3, BoundaryKind::Walls),
+        (4, BoundaryKind::Periodic),
+    ] {
+        let (_, mut sys) = common::dense(40.0, 36.0, 0.6, seed, boundary);
+        if boundary == BoundaryKind::LeesEdwards {
+            sys.set_tilt((rng.random::<f64>() - 0.5) * sys.cell.lx);
+        }
+        sys.wrap_all(&lanes::params::Tuning::default());
+        for skin in [0.3, 1.0] {
+            let mut list = lanes::neighbor::VerletList::new(skin, Default::default());
+            list.build(&sys);
+            let shifts = lanes::neighbor::ImageShifts::new(&sys.cell);
+            let cut = |i: usize, j: usize| sys.radius[i] + sys.radius[j] + skin;
+            let mut listed = std::collections::BTreeSet::new();
+            for (k, &[i, j]) in list.pairs.iter().enumerate() {
+                let (i, j) = (i as usize, j as usize);
+                assert!(
+                    listed.insert((i.min(j), i.max(j))),
+                    "seed {seed} skin {skin}: pair ({i}, {j}) listed twice"
+                );
+                let d = match list.codes.get(k) {
+                    Some(&c) => sys.pos[i] - sys.pos[j] - shifts.get(c).0,
+                    None => sys.cell.min_image(sys.pos[i] - sys.pos[j]).0,
+                };
+                assert!(
+                    d.norm() < cut(i, j) * (1.0 + 1e-12),
+                    "seed {seed} skin {skin}: pair ({i}, {j}) listed {} apart, cutoff {}",
+                    d.norm(),
+                    cut(i, j)
+                );
+            }
+            let mut within = 0;
+            for [i, j] in brute_pairs(sys.len()) {
+                let (i, j) = (i as usize, j as usize);
+                let d = sys.cell.min_image(sys.pos[i] - sys.pos[j]).0.norm();
+                if d < cut(i, j) * (1.0 - 1e-12) {
+                    within += 1;
+                    assert!(
+                        listed.contains(&(i, j)),
+                        "seed {seed} skin {skin}: pair ({i}, {j}) {d} apart not listed"
+                    );
+                }
+            }
+            assert!(
+                within > 100,
+                "seed {seed}: only {within} pairs within the cutoff"
+            );
+            assert!(
+                listed.len() <= within + 2,
+                "seed {seed} skin {skin}: {} pairs listed, {within} within the cutoff",
+                listed.len()
+            );
+        }
+    }
+}

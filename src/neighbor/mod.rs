@@ -1055,16 +1055,32 @@ fn take_run(
     codes: &mut Vec<u8>,
     take: impl Fn(f64, Vec2, u32) -> bool,
 ) {
-    for ((q, &j), &fj) in binned.iter().zip(items).zip(periods) {
+    // Without a branch on the verdict (found near half the time, unpredictably): every
+    // candidate is written past the found ones and kept by counting it.
+    let m = binned.len().min(items.len()).min(periods.len());
+    out.reserve(m);
+    codes.reserve(m);
+    let (found_pairs, found_codes) = (out.spare_capacity_mut(), codes.spare_capacity_mut());
+    let mut found = 0;
+    for ((q, &j), &fj) in binned[..m].iter().zip(&items[..m]).zip(&periods[..m]) {
         let rj = q[2];
         let d = Vec2::new(from.x.x - (q[0] + run.sx), from.x.y - (q[1] + run.sy));
         let rc = from.r + rj + from.skin;
-        if d.x * d.x + d.y * d.y < rc * rc && take(rj, d, j) {
-            // j's image: x_j + (w + fi - fj) a + up b.
-            let nx = run.w + from.period - fj as i64;
-            out.push([from.i, j]);
-            codes.push(image_code(nx, run.up).unwrap_or(NO_CODE));
-        }
+        // Non-short-circuit `&`: `take` is a pure test.
+        let keep = (d.x * d.x + d.y * d.y < rc * rc) & take(rj, d, j);
+        // j's image: x_j + (w + fi - fj) a + up b.
+        let nx = run.w + from.period - fj as i64;
+        // found <= the candidates before this one < m <= the spare capacity of both.
+        found_pairs[found].write([from.i, j]);
+        found_codes[found].write(image_code(nx, run.up).unwrap_or(NO_CODE));
+        found += keep as usize;
+    }
+    // SAFETY: the first `found` spare entries of both vectors were written above (each kept
+    // candidate at its count, before the count moved past it), and found <= m <= the spare
+    // capacity reserved.
+    unsafe {
+        out.set_len(out.len() + found);
+        codes.set_len(codes.len() + found);
     }
 }
 
