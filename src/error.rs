@@ -59,10 +59,15 @@ fn key_kind(key: &str) -> &'static str {
     }
 }
 
-/// A number for a message: as Rust writes it, or in exponent form when that is long.
+/// A number for a message: as Rust writes it, or in exponent form when that is long and the
+/// exponent form shorter (1e300, 1.234e-12; 5.862103817605491 stays as it is).
 pub fn num(x: f64) -> String {
     let s = x.to_string();
-    if s.len() > 16 { format!("{x:e}") } else { s }
+    if s.len() <= 16 {
+        return s;
+    }
+    let e = format!("{x:e}");
+    if e.len() < s.len() { e } else { s }
 }
 
 /// Text for a one-line message: control characters (a newline inside a value, a tab, a
@@ -86,7 +91,7 @@ pub fn compact(message: &str) -> String {
     let mut token = String::new();
     let flush = |token: &mut String, out: &mut String| {
         match token.parse::<f64>() {
-            Ok(x) if token.len() > 24 => out.push_str(&format!("{x:e}")),
+            Ok(x) if token.len() > 24 => out.push_str(&num(x)),
             _ => out.push_str(token),
         }
         token.clear();
@@ -115,7 +120,7 @@ impl Error {
         Error::Config {
             key: one_line(key),
             value,
-            allowed: one_line(&allowed.into()),
+            allowed: one_line(&compact(&allowed.into())),
         }
     }
 
@@ -152,6 +157,19 @@ mod tests {
             "atom 1 at (1e300, -1e40) and 0.272837045300392"
         );
         assert_eq!(compact("line 12: `58 1 1.75`"), "line 12: `58 1 1.75`");
+        assert_eq!(num(5.862103817605491), "5.862103817605491");
+        assert_eq!(num(1.234e-12), "1.234e-12");
+        assert_eq!(num(-1e300), "-1e300");
+        // A number in the allowed range's words too (a skin of 1e300 in the box's bound).
+        let e = Error::config(
+            "system.box[0]",
+            100.0,
+            format!("at least 2*(7 + {})", 1e300),
+        );
+        assert_eq!(
+            e.to_string(),
+            "config key `system.box[0]` = 100: at least 2*(7 + 1e300)"
+        );
         let e = Error::config(
             "contact.law",
             "\"\near\"",

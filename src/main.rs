@@ -104,8 +104,8 @@ struct BenchArgs {
     #[arg(long)]
     no_lammps: bool,
     /// Threads of the parallel engine run (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=4096))]
+    threads: Option<u64>,
     /// Rounds of all the runs; each rate is the best of its rounds, each ratio the median of
     /// its rounds' (a shared machine's speed varies from run to run).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=100))]
@@ -567,7 +567,7 @@ fn bench_command(a: BenchArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let threads = threads.unwrap_or_else(|| {
+    let threads = threads.map(|t| t as usize).unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)

@@ -154,6 +154,19 @@ fn bad_bench_flags_are_refused_by_name() {
             "'-3'",
         ),
         (&["--repeat", "0"][..], "--repeat", "'0'"),
+        (&["--threads", "0"][..], "--threads", "'0'"),
+        // Counts the scaled case cannot take (no disk; a box smaller than its biggest disks
+        // and skins), refused as a config is.
+        (
+            &["--particles", "0", "--no-lammps"][..],
+            "--particles",
+            "= 0:",
+        ),
+        (
+            &["--particles", "5", "--no-lammps"][..],
+            "--particles",
+            "= 5:",
+        ),
     ] {
         let mut all = vec!["bench".to_string()];
         all.extend(args.iter().map(|a| a.to_string()));

@@ -104,6 +104,21 @@ pub fn config_for(particles: Option<usize>) -> Config {
     cfg
 }
 
+/// [`config_for`], checked as a config file is ([`Config::validate`]): a disk count the scaled
+/// case cannot take (none, a box smaller than two big diameters and two skins, more than memory
+/// holds) is refused in one line naming the argument `arg` that asked for it.
+pub fn checked_config_for(particles: Option<usize>, arg: &str) -> Result<Config> {
+    let cfg = config_for(particles);
+    match (particles, cfg.validate()) {
+        (Some(n), Err(e)) => Err(Error::config(
+            arg,
+            n,
+            format!("the standard case scaled to {n} disks is refused: {e}"),
+        )),
+        (_, r) => r.map(|()| cfg),
+    }
+}
+
 /// A dense, relaxed starting state: random positions, a short damped stage (t = 5), v = u(y).
 pub fn bench_state(cfg: &Config) -> Result<System> {
     let mut c = cfg.clone();
@@ -427,7 +442,7 @@ fn lammps_round(
 /// engine on `threads` threads (Verlet), and LAMMPS on one core, in `repeat` rounds.
 pub fn run(o: &BenchOptions) -> Result<BenchResult> {
     let (steps, threads, repeat) = (o.steps, o.threads, o.repeat.max(1));
-    let cfg = config_for(o.particles);
+    let cfg = checked_config_for(o.particles, "--particles")?;
     let state = warmed_state(&cfg, o.warmup_steps, None)?;
     let lmp = o.with_lammps && runner::lmp_available();
     let (mut rounds, mut builds, mut lammps_skin) = (Vec::with_capacity(repeat), 0.0, None);
@@ -599,7 +614,7 @@ pub fn scaling(o: &ScalingOptions) -> Result<ScalingResult> {
     let repeat = o.repeat.max(1);
     let mut cases = Vec::with_capacity(o.sizes.len());
     for &n in &o.sizes {
-        let cfg = config_for(Some(n));
+        let cfg = checked_config_for(Some(n), "--scaling")?;
         let state = warmed_state(&cfg, o.warmup_steps, o.states.as_deref())?;
         let steps = ((o.particle_steps / state.len() as f64) as u64).max(o.min_steps);
         cases.push((cfg, state, steps));
