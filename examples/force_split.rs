@@ -41,16 +41,12 @@ fn main() {
         .collect();
     // The head, and of the tail the pairs with a gap below `within` skins, in order.
     let cut = |within: f64| {
+        let kept: Vec<usize> = (0..whole.pairs.len())
+            .filter(|&k| k < head || gaps[k - head] < within)
+            .collect();
         let mut list = whole.clone();
-        let keep = |k: usize| k < head || gaps[k - head] < within;
-        list.pairs = (0..whole.pairs.len())
-            .filter(|&k| keep(k))
-            .map(|k| whole.pairs[k])
-            .collect();
-        list.codes = (0..whole.pairs.len())
-            .filter(|&k| keep(k))
-            .map(|k| whole.codes[k])
-            .collect();
+        list.pairs = kept.iter().map(|&k| whole.pairs[k]).collect();
+        list.codes = kept.iter().map(|&k| whole.codes[k]).collect();
         list
     };
     let (heads, near) = (cut(f64::NEG_INFINITY), cut(margin));

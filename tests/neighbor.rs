@@ -313,8 +313,8 @@ fn shear_alone_never_hides_a_contact() {
 }
 
 /// A build lists exactly the pairs whose nearest images lie within r_i + r_j + skin, each once,
-/// with the image code of that image (Lees-Edwards at random tilts, walls; two skins): no pair
-/// missing, none extra, none twice.
+/// with the image code of that image (Lees-Edwards at random tilts, walls, periodic; two
+/// skins): no pair missing, none extra, none twice.
 #[test]
 fn a_build_lists_exactly_the_pairs_within_the_cutoff() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);

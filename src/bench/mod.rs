@@ -104,19 +104,18 @@ pub fn config_for(particles: Option<usize>) -> Config {
     cfg
 }
 
-/// [`config_for`], checked as a config file is ([`Config::validate`]): a disk count the scaled
-/// case cannot take (none, a box smaller than two big diameters and two skins, more than memory
+/// [`config_for`] with `particles` checked as a config file is ([`Config::validate`]; the
+/// standard case itself is the default config): a disk count the scaled case cannot take (none, a box smaller than two big diameters and two skins, more than memory
 /// holds) is refused in one line naming the argument `arg` that asked for it.
 pub fn checked_config_for(particles: Option<usize>, arg: &str) -> Result<Config> {
     let cfg = config_for(particles);
-    match (particles, cfg.validate()) {
-        (Some(n), Err(e)) => Err(Error::config(
-            arg,
-            n,
-            format!("the standard case scaled to {n} disks is refused: {e}"),
-        )),
-        (_, r) => r.map(|()| cfg),
+    if let Some(n) = particles {
+        cfg.validate().map_err(|e| {
+            let why = format!("the standard case scaled to {n} disks is refused: {e}");
+            Error::config(arg, n, why)
+        })?;
     }
+    Ok(cfg)
 }
 
 /// A dense, relaxed starting state: random positions, a short damped stage (t = 5), v = u(y).
