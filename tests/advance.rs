@@ -1,5 +1,6 @@
 //! `advance_by(n)` is `advance` n times, bit for bit, whatever the integrator leaves to the
-//! next step in between (Verlet folds each closing half kick into the next opening one): the
+//! next step in between (Verlet folds each closing half kick into the next opening one, Gear
+//! each corrector into the next predictor): the
 //! same state after 60 steps taken one at a time and in runs of 1, 23 and 36 steps, with
 //! renumberings inside the runs, for each boundary, flow and integrator, on one thread and on
 //! the multi-threaded path.
@@ -46,7 +47,10 @@ fn advance_by_equals_single_steps() {
         (800, BoundaryKind::Walls, IntegratorKind::Verlet),
         (800, BoundaryKind::Periodic, IntegratorKind::Verlet),
         (800, BoundaryKind::LeesEdwards, IntegratorKind::Gear),
+        (800, BoundaryKind::Walls, IntegratorKind::Gear),
+        (800, BoundaryKind::Periodic, IntegratorKind::Gear),
         (big, BoundaryKind::LeesEdwards, IntegratorKind::Verlet),
+        (big, BoundaryKind::LeesEdwards, IntegratorKind::Gear),
         (big, BoundaryKind::Walls, IntegratorKind::Verlet),
     ];
     for (disks, boundary, kind) in cases {
@@ -62,9 +66,10 @@ fn advance_by_equals_single_steps() {
     }
 }
 
-/// The health check runs between the steps Verlet folds (the velocities there lack the closing
-/// half kick, which the check adds as the kick would): a run that blows up stops at the same
-/// step, with the same words, as with a check that makes every step close.
+/// The health check runs between the steps Verlet and Gear fold (the state there lacks the
+/// closing half kick or the corrector, which the check adds as the integrator would): a run
+/// that blows up stops at the same step, with the same words, as with a check that makes every
+/// step close.
 #[test]
 fn the_health_check_between_folded_steps_sees_the_closed_steps() {
     use lanes::observe::{Health, Observer, Trigger, View};
@@ -95,8 +100,9 @@ fn the_health_check_between_folded_steps_sees_the_closed_steps() {
     // Pairs of small disks meeting head on, far apart at the start: with the model's contact
     // the overlap limit stops the run; with a contact far too stiff for the time step the
     // first collision throws the disks off faster than half the box per step.
-    let blow_up = |stiffness: f64, limit: Option<f64>, closing: bool| -> (String, u64) {
-        let set = ["system.box=[30.0,30.0]", "integrator.kind=\"verlet\""].map(String::from);
+    let blow_up = |kind: &str, stiffness: f64, limit: Option<f64>, closing: bool| {
+        let kind = format!("integrator.kind=\"{kind}\"");
+        let set = ["system.box=[30.0,30.0]".to_string(), kind];
         let mut cfg = Config::load(None, &set).unwrap();
         // (Past the time-step check, which lanes run makes and a Simulation does not.)
         cfg.contact.stiffness = stiffness;
@@ -124,10 +130,17 @@ fn the_health_check_between_folded_steps_sees_the_closed_steps() {
         (e, sim.state.step)
     };
     let model = Config::default().contact.stiffness;
-    for (stiffness, limit) in [(model, Some(0.5)), (1e12, None)] {
-        let folded = blow_up(stiffness, limit, false);
-        let closed = blow_up(stiffness, limit, true);
-        assert_eq!(folded, closed, "stiffness {stiffness}, limit {limit:?}");
+    let cases = [(model, Some(0.5)), (1e12, None)];
+    for (kind, (stiffness, limit)) in ["verlet", "gear"]
+        .into_iter()
+        .flat_map(|k| cases.map(|c| (k, c)))
+    {
+        let folded = blow_up(kind, stiffness, limit, false);
+        let closed = blow_up(kind, stiffness, limit, true);
+        assert_eq!(
+            folded, closed,
+            "{kind}, stiffness {stiffness}, limit {limit:?}"
+        );
         assert!(
             folded.0.starts_with("simulation blew up at step"),
             "{}",

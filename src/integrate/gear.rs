@@ -6,8 +6,13 @@
 //! five-value method, c = (19/90, 3/4, 1, 1/2, 1/12), with c0 = 19/90 instead of 19/120
 //! because the forces depend on velocity (Allen & Tildesley, Computer Simulation of Liquids,
 //! Table E.1 and its note on velocity-dependent forces).
+//!
+//! Within [`Integrator::advance_by`] (periodic in y) a step's corrector is left to the next
+//! step, whose predictor runs in the same pass over the disks (each disk loaded and stored
+//! once, the same operations in the same order: trajectories are bit-identical); the state is
+//! the step's whenever `advance_by` returns.
 
-use super::{Dynamics, Integrator, reflect_walls};
+use super::{Dynamics, Integrator, Pending, reflect_walls};
 use crate::boundary::Vec2;
 use crate::parallel;
 use crate::params::Tuning;
@@ -22,6 +27,11 @@ pub struct Gear {
     pub acc: Vec<Vec2>,
     pub jerk: Vec<Vec2>,
     pub snap: Vec<Vec2>,
+    /// The scaled corrector coefficients of the last step when it left its corrector to the
+    /// next one (see [`Gear::coefficients`]); never in a checkpoint, which is written after a
+    /// step whose state is whole.
+    #[serde(skip)]
+    pending: Option<[f64; 5]>,
 }
 
 impl Gear {
@@ -44,15 +54,23 @@ impl Integrator for Gear {
     }
 
     fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
+        self.step_then(sys, d, true);
+    }
+
+    fn step_then(&mut self, sys: &mut System, d: &mut Dynamics, sync: bool) {
         let dt = d.dt;
         let (dt2, dt3, dt4) = (dt * dt / 2.0, dt * dt * dt / 6.0, dt * dt * dt * dt / 24.0);
+        let steps = [dt, dt2, dt3, dt4];
         let tuning = d.forces.tuning;
         // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
-        let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &self.snap[..]);
-        let data = (&mut sys.pos[..], &mut sys.vel[..], acc, jerk, snap);
-        let steps = [dt, dt2, dt3, dt4];
-        parallel::blocks(&tuning, data, |_, (x, v, a, b, c)| {
-            predict(x, v, a, b, c, steps)
+        let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &mut self.snap[..]);
+        // The last step's corrector, when it left it to this one, then this step's predictor.
+        let k = self.pending.take();
+        let (f, m) = (&sys.force[..], &sys.mass[..]);
+        let data = (&mut sys.pos[..], &mut sys.vel[..], acc, jerk, snap, f, m);
+        parallel::blocks(&tuning, data, |_, run| match k {
+            Some(k) => pass::<true, true>(run, k, steps),
+            None => pass::<false, true>(run, [0.0; 5], steps),
         });
         self.reflect(sys);
         let n = sys.step + 1;
@@ -60,33 +78,48 @@ impl Integrator for Gear {
         d.forces.advance_flow(dt);
         // The forces of the step's end: the flow at its time (sys.time moves on below).
         d.forces.compute_at(sys, sys.time + dt);
-        let [c0, c1, c2, c3, c4] = GEAR_COEFFS;
-        let (k0, k1, k3, k4) = (
-            c0 * dt * dt / 2.0,
-            c1 * dt / 2.0,
-            c3 * 3.0 / dt,
-            c4 * 12.0 / (dt * dt),
-        );
-        // The corrector of each run of disks, from the forces f and masses m.
-        let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &mut self.snap[..]);
-        let (x, v, f, m) = (
-            &mut sys.pos[..],
-            &mut sys.vel[..],
-            &sys.force[..],
-            &sys.mass[..],
-        );
-        let k = [k0, k1, c2, k3, k4];
-        let data = (x, v, acc, jerk, snap, f, m);
-        parallel::blocks(&tuning, data, |_, (x, v, a, b, c, f, m)| {
-            correct(x, v, a, b, c, f, m, k)
-        });
-        self.reflect(sys);
+        let k = Gear::coefficients(dt);
+        // Between walls the corrected disks are reflected at once; else the next step may
+        // take the corrector.
+        if sync || !sys.cell.y_periodic {
+            self.correct(sys, &tuning, k);
+        } else {
+            self.pending = Some(k);
+        }
         sys.step = n;
         sys.time += dt;
         d.schedule.end_of_step(sys, n);
     }
 
-    super::state_is_self!();
+    fn pending(&self) -> Option<Pending<'_>> {
+        let [k0, k1, ..] = self.pending?;
+        Some(Pending::Correction {
+            acc: &self.acc,
+            k0,
+            k1,
+        })
+    }
+
+    fn sync(&mut self, sys: &mut System, d: &mut Dynamics) {
+        if let Some(k) = self.pending.take() {
+            self.correct(sys, &d.forces.tuning, k);
+        }
+    }
+
+    fn save(&self) -> crate::error::Result<String> {
+        if self.pending.is_some() {
+            let why = "a Gear state whose corrector is left to the next step";
+            return Err(crate::error::Error::io("checkpoint", why));
+        }
+        crate::checkpoint::to_json(self)
+    }
+
+    fn restore(&mut self, json: &str, sys: &System) -> Result<(), String> {
+        let saved: Self = crate::checkpoint::from_json(json)?;
+        saved.fits(sys)?;
+        *self = saved;
+        Ok(())
+    }
 
     fn name(&self) -> &'static str {
         "gear"
@@ -101,55 +134,142 @@ impl Integrator for Gear {
     }
 }
 
-/// The predictor over a run of disks: the Taylor series of x, v, a, b over dt, with
-/// `steps` = [dt, dt^2/2, dt^3/6, dt^4/24]. (Plain slice arguments, which the compiler knows do
-/// not overlap, so that the loop needs no overlap checks.)
+/// The arrays of a run of disks a pass reads and writes: x, v, a, b, c and the forces and
+/// masses.
+type Run<'a> = (
+    &'a mut [Vec2],
+    &'a mut [Vec2],
+    &'a mut [Vec2],
+    &'a mut [Vec2],
+    &'a mut [Vec2],
+    &'a [Vec2],
+    &'a [f64],
+);
+
+/// A pass over a run of disks: with CORRECT the corrector of the scaled coefficients `k`
+/// ([`Gear::coefficients`]) from the forces f and masses m, then with PREDICT the predictor,
+/// the Taylor series of x, v, a, b over dt with `steps` = [dt, dt^2/2, dt^3/6, dt^4/24]. Both
+/// in one pass when a step's corrector is left to the next step, each disk's values loaded and
+/// stored once. Two disks at a time in the lanes of an f64x4, (x.x, x.y) of one and of the
+/// next, the last one of an odd run in an f64x2: the operations of the formulas in their
+/// order, lane by lane (the compiler's own vectors of a loop over Vec2 values spent more
+/// instructions splitting and merging the x and y parts than computing, see
+/// docs/performance.md).
 #[inline(always)]
-fn predict(
-    x: &mut [Vec2],
-    v: &mut [Vec2],
-    a: &mut [Vec2],
-    b: &mut [Vec2],
-    c: &[Vec2],
-    [dt, dt2, dt3, dt4]: [f64; 4],
+fn pass<const CORRECT: bool, const PREDICT: bool>(
+    (x, v, a, b, c, f, m): Run,
+    k: [f64; 5],
+    steps: [f64; 4],
 ) {
-    let state = x.iter_mut().zip(v.iter_mut());
-    let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c);
-    for ((x, v), ((a, b), c)) in state.zip(derivatives) {
-        *x += *v * dt + *a * dt2 + *b * dt3 + *c * dt4;
-        *v += *a * dt + *b * dt2 + *c * dt3;
-        *a += *b * dt + *c * dt2;
-        *b += *c * dt;
+    use wide::{f64x2, f64x4};
+    fn flat(v: &mut [Vec2]) -> &mut [f64] {
+        bytemuck::cast_slice_mut(v)
+    }
+    let (x, v, a, b, c) = (flat(x), flat(v), flat(a), flat(b), flat(c));
+    let f: &[f64] = bytemuck::cast_slice(f);
+    let (k4, steps4) = (k.map(f64x4::splat), steps.map(f64x4::splat));
+    let load = |s: &[f64]| f64x4::new([s[0], s[1], s[2], s[3]]);
+    let state = (x.chunks_exact_mut(4).zip(v.chunks_exact_mut(4)))
+        .zip(a.chunks_exact_mut(4).zip(b.chunks_exact_mut(4)))
+        .zip(c.chunks_exact_mut(4));
+    let given = f.chunks_exact(4).zip(m.chunks_exact(2));
+    for ((((x, v), (a, b)), c), (f, m)) in state.zip(given) {
+        let mut r = [load(x), load(v), load(a), load(b), load(c)];
+        if CORRECT {
+            let m = f64x4::new([m[0], m[0], m[1], m[1]]);
+            correct(&mut r, load(f), m, k4);
+        }
+        if PREDICT {
+            predict(&mut r, steps4);
+        }
+        for (out, r) in [x, v, a, b, c].into_iter().zip(r) {
+            out.copy_from_slice(&r.to_array());
+        }
+    }
+    if m.len() % 2 == 1 {
+        let i = m.len() - 1;
+        let at = |s: &[f64]| f64x2::new([s[2 * i], s[2 * i + 1]]);
+        let mut r = [at(x), at(v), at(a), at(b), at(c)];
+        if CORRECT {
+            correct(&mut r, at(f), f64x2::splat(m[i]), k.map(f64x2::splat));
+        }
+        if PREDICT {
+            predict(&mut r, steps.map(f64x2::splat));
+        }
+        for (out, r) in [x, v, a, b, c].into_iter().zip(r) {
+            out[2 * i..2 * i + 2].copy_from_slice(&r.to_array());
+        }
     }
 }
 
-/// The corrector over a run of disks, from the forces f and masses m, with the scaled
-/// coefficients `k` (see [`Gear::step`]).
+/// Arithmetic lane by lane (`wide`'s f64x4 and f64x2).
+trait Lanes:
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+{
+}
+impl Lanes for wide::f64x4 {}
+impl Lanes for wide::f64x2 {}
+
+/// The corrector on lanes `r` = [x, v, a, b, c] from the force `f` and mass `m` of each lane's
+/// disk: da = f/m - a, r_k += k_k da.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn correct(
-    x: &mut [Vec2],
-    v: &mut [Vec2],
-    a: &mut [Vec2],
-    b: &mut [Vec2],
-    c: &mut [Vec2],
-    f: &[Vec2],
-    m: &[f64],
-    [k0, k1, c2, k3, k4]: [f64; 5],
-) {
-    let state = x.iter_mut().zip(v.iter_mut());
-    let derivatives = a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut());
-    for (((x, v), ((a, b), c)), (f, m)) in state.zip(derivatives).zip(f.iter().zip(m)) {
-        let da = *f / *m - *a;
-        *x += da * k0;
-        *v += da * k1;
-        *a += da * c2;
-        *b += da * k3;
-        *c += da * k4;
-    }
+fn correct<T: Lanes>(r: &mut [T; 5], f: T, m: T, [k0, k1, c2, k3, k4]: [T; 5]) {
+    let [x, v, a, b, c] = *r;
+    let da = f / m - a;
+    *r = [
+        x + da * k0,
+        v + da * k1,
+        a + da * c2,
+        b + da * k3,
+        c + da * k4,
+    ];
+}
+
+/// The predictor on lanes `r` = [x, v, a, b, c]: the Taylor series of x, v, a, b over dt.
+#[inline(always)]
+fn predict<T: Lanes>(r: &mut [T; 5], [dt, dt2, dt3, dt4]: [T; 4]) {
+    let [x, v, a, b, c] = *r;
+    *r = [
+        x + (((v * dt + a * dt2) + b * dt3) + c * dt4),
+        v + ((a * dt + b * dt2) + c * dt3),
+        a + (b * dt + c * dt2),
+        b + c * dt,
+        c,
+    ];
 }
 
 impl Gear {
+    /// The corrector's coefficients scaled to the values r_k of a step `dt`:
+    /// [c0 dt^2/2, c1 dt/2, c2, 3 c3/dt, 12 c4/dt^2].
+    fn coefficients(dt: f64) -> [f64; 5] {
+        let [c0, c1, c2, c3, c4] = GEAR_COEFFS;
+        [
+            c0 * dt * dt / 2.0,
+            c1 * dt / 2.0,
+            c2,
+            c3 * 3.0 / dt,
+            c4 * 12.0 / (dt * dt),
+        ]
+    }
+
+    /// The corrector of every disk with the coefficients `k`, then the walls' reflection.
+    fn correct(&mut self, sys: &mut System, tuning: &Tuning, k: [f64; 5]) {
+        let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &mut self.snap[..]);
+        let (x, v, f, m) = (
+            &mut sys.pos[..],
+            &mut sys.vel[..],
+            &sys.force[..],
+            &sys.mass[..],
+        );
+        let data = (x, v, acc, jerk, snap, f, m);
+        parallel::blocks(tuning, data, |_, run| pass::<true, false>(run, k, [0.0; 4]));
+        self.reflect(sys);
+    }
+
     /// Wall reflection mirrors the whole trajectory: every y derivative changes sign.
     fn reflect(&mut self, sys: &mut System) {
         let (acc, jerk, snap) = (&mut self.acc, &mut self.jerk, &mut self.snap);

@@ -29,8 +29,8 @@ impl Integrator for LammpsVerlet {
     fn step_then(&mut self, sys: &mut System, d: &mut Dynamics, sync: bool) {
         self.0.step_then(sys, d, sync)
     }
-    fn pending_kick(&self) -> Option<&[f64]> {
-        self.0.pending_kick()
+    fn pending(&self) -> Option<super::Pending<'_>> {
+        self.0.pending()
     }
     fn sync(&mut self, sys: &mut System, d: &mut Dynamics) {
         self.0.sync(sys, d)

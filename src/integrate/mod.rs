@@ -131,16 +131,16 @@ pub trait Integrator: Send {
         self.advance_by(sys, d, 1);
     }
 
-    /// The half kick the last step left to the next (dt/2m per disk) when it was taken
-    /// without `sync`: the step's velocities are then v + pending f, each component rounded as
-    /// the closing kick rounds it. None when the velocities are the step's.
-    fn pending_kick(&self) -> Option<&[f64]> {
+    /// The work the last step left to the next when it was taken without `sync` ([`Pending`]:
+    /// the step's state is the held one plus it, rounded as the integrator rounds it). None
+    /// when the state is the step's.
+    fn pending(&self) -> Option<Pending<'_>> {
         None
     }
 
-    /// Make the velocities the step's: the closing kick the last step left to the next, if
-    /// any (the next step then begins with its own kick only; the same roundings in the same
-    /// order, so the trajectory is unchanged to the bit).
+    /// Make the state the step's: the work the last step left to the next, if any (the next
+    /// step then begins with its own work only; the same roundings in the same order, so the
+    /// trajectory is unchanged to the bit).
     fn sync(&mut self, sys: &mut System, dyn_: &mut Dynamics) {
         let _ = (sys, dyn_);
     }
@@ -179,7 +179,7 @@ pub trait Integrator: Send {
                     step: k,
                     state: sys,
                     dynamics: d,
-                    pending: self.pending_kick(),
+                    pending: self.pending(),
                 });
                 if !matches!(seen, Ok(false)) {
                     self.sync(sys, d);
@@ -197,8 +197,51 @@ pub struct Between<'a> {
     pub step: u64,
     pub state: &'a System,
     pub dynamics: &'a Dynamics,
-    /// The kick the velocities lack ([`Integrator::pending_kick`]).
-    pub pending: Option<&'a [f64]>,
+    /// The work the state lacks ([`Integrator::pending`]).
+    pub pending: Option<Pending<'a>>,
+}
+
+/// What a step taken without `sync` left to the next one: the step's state is the held one
+/// plus this, each component rounded as the integrator rounds it.
+#[derive(Debug, Clone, Copy)]
+pub enum Pending<'a> {
+    /// Velocity Verlet's closing half kick, dt/2m per disk: the step's velocities are
+    /// v + dtfm f (positions as held).
+    Kick(&'a [f64]),
+    /// Gear's corrector with the accelerations `acc` it corrects: with da = f/m - a, the
+    /// step's positions are x + da k0 and its velocities v + da k1.
+    Correction {
+        acc: &'a [crate::boundary::Vec2],
+        k0: f64,
+        k1: f64,
+    },
+}
+
+impl Pending<'_> {
+    /// Disk `i`'s position and velocity at the step, from the held `x`, `v` and its force
+    /// `f` and mass `m`, rounded as the pending work rounds them.
+    #[inline(always)]
+    pub fn step_state(
+        &self,
+        i: usize,
+        x: crate::boundary::Vec2,
+        v: crate::boundary::Vec2,
+        f: crate::boundary::Vec2,
+        m: f64,
+    ) -> (crate::boundary::Vec2, crate::boundary::Vec2) {
+        match *self {
+            Pending::Kick(dtfm) => {
+                let mut v = v;
+                v.x += dtfm[i] * f.x;
+                v.y += dtfm[i] * f.y;
+                (x, v)
+            }
+            Pending::Correction { acc, k0, k1 } => {
+                let da = f / m - acc[i];
+                (x + da * k0, v + da * k1)
+            }
+        }
+    }
 }
 
 /// A check after each step of a stretch: `Ok(true)` stops it, an error ends it.

@@ -184,8 +184,8 @@ impl Integrator for VelocityVerlet {
         d.schedule.end_of_step(sys, n);
     }
 
-    fn pending_kick(&self) -> Option<&[f64]> {
-        self.kick_pending.then_some(&self.dtfm[..])
+    fn pending(&self) -> Option<super::Pending<'_>> {
+        (self.kick_pending).then_some(super::Pending::Kick(&self.dtfm[..]))
     }
 
     fn sync(&mut self, sys: &mut System, d: &mut Dynamics) {

@@ -4,7 +4,7 @@
 use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
 use crate::boundary::Vec2;
 use crate::error::{Error, Result};
-use crate::integrate::Dynamics;
+use crate::integrate::{Dynamics, Pending};
 use crate::system::System;
 use wide::f64x4;
 
@@ -12,15 +12,6 @@ use wide::f64x4;
 /// given) no overlap deeper than `overlap_limit` times the smaller radius of the pair.
 pub fn check_health(sys: &System, dyn_: &Dynamics, overlap_limit: Option<f64>) -> Result<()> {
     check_step(sys, None, dyn_, overlap_limit)
-}
-
-/// v + dtfm f, each component rounded as the closing kick rounds it.
-#[inline(always)]
-fn kicked(v: Vec2, f: Vec2, dtfm: f64) -> Vec2 {
-    let mut v = v;
-    v.x += dtfm * f.x;
-    v.y += dtfm * f.y;
-    v
 }
 
 /// The sum of a disk's coordinates: non-finite when one is.
@@ -50,52 +41,58 @@ fn two(a: Vec2, b: Vec2) -> f64x4 {
 
 /// The sum of every coordinate (non-finite when one is) and the largest velocity component
 /// of the step, in one pass over two disks at a time in vector lanes (a NaN, which the sum
-/// reports, may leave the largest component NaN: `fast_max`); with `KICK` the
-/// velocities are the state's plus the pending kick `dtfm` f, each component v + (dtfm f) as
-/// [`kicked`] rounds it. (The sum's order differs from a disk-by-disk sum: it only tells
-/// whether a coordinate is not finite, and an overflow of the sum alone is found out by the
-/// search for the disk.)
-fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
+/// reports, may leave the largest component NaN: `fast_max`); with a `pending` step's work the
+/// positions and velocities are the held ones plus it, each component rounded as
+/// [`Pending::step_state`] rounds it: Verlet's kick v + (dtfm f), Gear's corrector
+/// x + (f/m - a) k0, v + (f/m - a) k1. (The sum's order differs from a disk-by-disk sum: it
+/// only tells whether a coordinate is not finite, and an overflow of the sum alone is found
+/// out by the search for the disk.)
+fn scan(sys: &System, pending: Option<Pending>) -> (f64, f64) {
     let (mut sum, mut fastest) = ([f64x4::ZERO; 2], [f64x4::ZERO; 2]);
     let (pos, vel) = (sys.pos.chunks_exact(4), sys.vel.chunks_exact(4));
-    let (pos_rest, vel_rest) = (pos.remainder(), vel.remainder());
-    // The last disks (fewer than 4) one at a time.
-    let (mut rest_sum, mut rest_max) = (0.0, 0.0f64);
-    let mut add_rest = |x: Vec2, v: Vec2| {
-        rest_sum += coordinate_sum(x, v);
-        rest_max = rest_max.max(speed(v));
+    let (force, mass) = (sys.force.chunks_exact(4), sys.mass.chunks_exact(4));
+    let whole = 4 * pos.len();
+    let mut add = |h: usize, x: f64x4, v: f64x4| {
+        sum[h] += x + v;
+        fastest[h] = fastest[h].fast_max(v.abs());
     };
-    match KICK {
-        true => {
-            let (force, kick) = (sys.force.chunks_exact(4), dtfm.chunks_exact(4));
-            let (force_rest, kick_rest) = (force.remainder(), kick.remainder());
-            for (((x, v), f), m) in pos.zip(vel).zip(force).zip(kick) {
+    match pending {
+        Some(Pending::Kick(dtfm)) => {
+            for (((x, v), f), m) in pos.zip(vel).zip(force).zip(dtfm.chunks_exact(4)) {
                 for h in 0..2 {
                     let (a, b) = (2 * h, 2 * h + 1);
                     let kick = f64x4::new([m[a], m[a], m[b], m[b]]);
-                    let v = two(v[a], v[b]) + kick * two(f[a], f[b]);
-                    sum[h] += two(x[a], x[b]) + v;
-                    fastest[h] = fastest[h].fast_max(v.abs());
+                    add(h, two(x[a], x[b]), two(v[a], v[b]) + kick * two(f[a], f[b]));
                 }
             }
-            let rest = pos_rest.iter().zip(vel_rest).zip(force_rest).zip(kick_rest);
-            for (((x, v), f), m) in rest {
-                add_rest(*x, kicked(*v, *f, *m));
+        }
+        Some(Pending::Correction { acc, k0, k1 }) => {
+            let (k0, k1) = (f64x4::splat(k0), f64x4::splat(k1));
+            let state = pos.zip(vel).zip(force.zip(mass));
+            for (((x, v), (f, m)), acc) in state.zip(acc.chunks_exact(4)) {
+                for h in 0..2 {
+                    let (a, b) = (2 * h, 2 * h + 1);
+                    let m = f64x4::new([m[a], m[a], m[b], m[b]]);
+                    let da = two(f[a], f[b]) / m - two(acc[a], acc[b]);
+                    add(h, two(x[a], x[b]) + da * k0, two(v[a], v[b]) + da * k1);
+                }
             }
         }
-        false => {
+        None => {
             for (x, v) in pos.zip(vel) {
                 for h in 0..2 {
                     let (a, b) = (2 * h, 2 * h + 1);
-                    let v = two(v[a], v[b]);
-                    sum[h] += two(x[a], x[b]) + v;
-                    fastest[h] = fastest[h].fast_max(v.abs());
+                    add(h, two(x[a], x[b]), two(v[a], v[b]));
                 }
             }
-            for (x, v) in pos_rest.iter().zip(vel_rest) {
-                add_rest(*x, *v);
-            }
         }
+    }
+    // The last disks (fewer than 4) one at a time.
+    let (mut rest_sum, mut rest_max) = (0.0, 0.0f64);
+    for i in whole..sys.len() {
+        let (x, v) = step_state(sys, pending, i);
+        rest_sum += coordinate_sum(x, v);
+        rest_max = rest_max.max(speed(v));
     }
     let lanes = (sum[0] + sum[1]).to_array();
     let v_max = (fastest[0].max(fastest[1]).to_array())
@@ -104,28 +101,34 @@ fn scan<const KICK: bool>(sys: &System, dtfm: &[f64]) -> (f64, f64) {
     (lanes.iter().sum::<f64>() + rest_sum, v_max)
 }
 
+/// Disk `i`'s position and velocity at the step: the held ones plus the `pending` work.
+fn step_state(sys: &System, pending: Option<Pending>, i: usize) -> (Vec2, Vec2) {
+    let (x, v) = (sys.pos[i], sys.vel[i]);
+    match pending {
+        Some(p) => p.step_state(i, x, v, sys.force[i], sys.mass[i]),
+        None => (x, v),
+    }
+}
+
 /// [`check_health`] of the step's velocities: the state's, or the state's plus the kick
 /// `pending` (dt/2m per disk) the integrator left to the next step.
 fn check_step(
     sys: &System,
-    pending: Option<&[f64]>,
+    pending: Option<Pending>,
     dyn_: &Dynamics,
     overlap_limit: Option<f64>,
 ) -> Result<()> {
     // A NaN or an infinity in any coordinate makes the sum non-finite (the disk is looked for
     // only then); the same pass keeps the largest velocity component.
-    let (total, v_max) = match pending {
-        Some(dtfm) => scan::<true>(sys, dtfm),
-        None => scan::<false>(sys, &[]),
-    };
-    let step_velocity = |i: usize| match pending {
-        Some(dtfm) => kicked(sys.vel[i], sys.force[i], dtfm[i]),
-        None => sys.vel[i],
-    };
+    let (total, v_max) = scan(sys, pending);
+    let step_velocity = |i: usize| step_state(sys, pending, i).1;
     let bad = if total.is_finite() {
         None
     } else {
-        (0..sys.len()).find(|&i| !coordinate_sum(sys.pos[i], step_velocity(i)).is_finite())
+        (0..sys.len()).find(|&i| {
+            let (x, v) = step_state(sys, pending, i);
+            !coordinate_sum(x, v).is_finite()
+        })
     };
     if let Some(i) = bad {
         return Err(Error::BlowUp {
@@ -370,7 +373,7 @@ mod tests {
             .for_each(|f| *f = Vec2::new(1e-3, -2e-3));
         let dtfm: Vec<f64> = sys.mass.iter().map(|m| 0.5 * d.dt / m).collect();
         let limit = 0.5 * sys.cell.lx.min(sys.cell.ly) / d.dt;
-        assert!(check_step(&sys, Some(&dtfm), &d, None).is_ok());
+        assert!(check_step(&sys, Some(Pending::Kick(&dtfm)), &d, None).is_ok());
         for i in [1, n / 2 + 1, n - 1] {
             for (pending, v, f) in [
                 (false, Vec2::new(0.0, -1.01 * limit), Vec2::zeros()),
@@ -384,16 +387,70 @@ mod tests {
                 let mut s = sys.clone();
                 s.id.reverse();
                 (s.vel[i], s.force[i]) = (v, f);
-                let kick = pending.then_some(&dtfm[..]);
+                let kick = pending.then_some(Pending::Kick(&dtfm));
                 let e = check_step(&s, kick, &d, None).unwrap_err().to_string();
                 let id = format!("id {} moves", n - i);
                 assert!(e.contains(&id), "{e} should name {id}");
                 // Just below the limit in the step's velocity: no blow-up.
-                let step_v = if pending { kicked(v, f, dtfm[i]) } else { v };
+                let step_v = match kick {
+                    Some(p) => p.step_state(i, s.pos[i], v, f, s.mass[i]).1,
+                    None => v,
+                };
                 s.vel[i] = v * (0.98 * limit / step_v.norm());
                 s.force[i] = f * (0.98 * limit / step_v.norm());
                 assert!(check_step(&s, kick, &d, None).is_ok(), "{i} {pending}");
             }
+        }
+    }
+
+    /// The lanes of the scan give, for every kind of pending work (none, Verlet's kick, Gear's
+    /// corrector), the largest velocity component of the step's state disk by disk
+    /// ([`Pending::step_state`]), the sum finite; and a Gear step whose corrector alone makes
+    /// a disk too fast or non-finite is a blow-up naming it.
+    #[test]
+    fn the_scan_sees_the_step_state_of_each_pending_work() {
+        use rand::{RngExt, SeedableRng};
+        let (mut sys, d) = small_case();
+        let n = sys.len();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let mut random = |scale: f64| {
+            Vec2::new(
+                rng.random_range(-scale..scale),
+                rng.random_range(-scale..scale),
+            )
+        };
+        for i in 0..n {
+            sys.vel[i] = random(1.0);
+            sys.force[i] = random(50.0);
+        }
+        let acc: Vec<Vec2> = (0..n).map(|_| random(3.0)).collect();
+        let dtfm: Vec<f64> = sys.mass.iter().map(|m| 0.5 * d.dt / m).collect();
+        let (k0, k1) = (0.3, 0.8);
+        let correction = Pending::Correction { acc: &acc, k0, k1 };
+        for pending in [None, Some(Pending::Kick(&dtfm)), Some(correction)] {
+            let (total, v_max) = scan(&sys, pending);
+            let want = (0..n)
+                .map(|i| speed(step_state(&sys, pending, i).1))
+                .fold(0.0, f64::max);
+            assert!(total.is_finite());
+            assert_eq!(v_max, want, "{pending:?}");
+        }
+        let limit = 0.5 * sys.cell.lx.min(sys.cell.ly) / d.dt;
+        for i in [2, n / 2, n - 1] {
+            let mut s = sys.clone();
+            s.id.reverse();
+            // The corrector alone: v + (f/m - a) k1 beyond the limit.
+            s.vel[i] = Vec2::zeros();
+            s.force[i] = Vec2::new(0.0, 1.01 * limit / k1 * s.mass[i]);
+            let mut a = acc.clone();
+            a[i] = Vec2::zeros();
+            let p = Some(Pending::Correction { acc: &a, k0, k1 });
+            let e = check_step(&s, p, &d, None).unwrap_err().to_string();
+            assert!(e.contains(&format!("id {} moves", n - i)), "{e}");
+            assert!(check_step(&s, None, &d, None).is_ok());
+            s.force[i] = Vec2::new(f64::INFINITY, 0.0);
+            let e = check_step(&s, p, &d, None).unwrap_err().to_string();
+            assert!(e.contains(&format!("id {} has a non-finite", n - i)), "{e}");
         }
     }
 }

@@ -186,10 +186,10 @@ pub struct View<'a> {
     pub step: u64,
     /// Steps of this run.
     pub steps: u64,
-    /// The kick the state's velocities lack (dt/2m per disk: the step's are v + pending f),
-    /// within a stretch of steps an integrator folds; only for an observer that runs there
-    /// ([`Observer::between_steps`]).
-    pub pending: Option<&'a [f64]>,
+    /// The work the state lacks (Verlet's closing kick, Gear's corrector: the step's state is
+    /// the held one plus it), within a stretch of steps an integrator folds; only for an
+    /// observer that runs there ([`Observer::between_steps`]).
+    pub pending: Option<crate::integrate::Pending<'a>>,
 }
 
 impl<'a> View<'a> {
@@ -251,8 +251,8 @@ pub trait Observer: Send {
         k + 1
     }
 
-    /// Whether it can be called between the steps an integrator folds, where the velocities
-    /// may lack a pending kick (the view's `pending`), so that calling it after every step
+    /// Whether it can be called between the steps an integrator folds, where the state may
+    /// lack the step's pending work (the view's `pending`), so that calling it after every step
     /// does not make the integrator close every step. At a step it runs before the observers
     /// that cannot.
     fn between_steps(&self) -> bool {
