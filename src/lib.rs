@@ -44,6 +44,7 @@ pub mod lammps;
 pub mod model;
 pub mod neighbor;
 pub mod observe;
+pub mod pairwise;
 pub mod parallel;
 pub mod params;
 pub mod plot;

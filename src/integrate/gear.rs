@@ -14,6 +14,7 @@
 
 use super::{Dynamics, Integrator, Pending, reflect_walls};
 use crate::boundary::Vec2;
+use crate::model::DragKernel;
 use crate::parallel;
 use crate::params::Tuning;
 use crate::system::System;
@@ -64,20 +65,47 @@ impl Integrator for Gear {
         let tuning = d.forces.tuning;
         // Plain loops over runs of disks; the parallel path hands each thread blocks of them.
         let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &mut self.snap[..]);
+        // Without walls the pass also starts the next forces from the drag at the predicted
+        // state (walls reflect some disks after it: there the force evaluation sets the drag).
+        // The forces of the step's end: the flow at its time (sys.time moves on below).
+        let t = sys.time + dt;
+        let drag = d.forces.fused(t).filter(|_| sys.cell.y_periodic);
+        let fused = drag.is_some();
         // The last step's corrector, when it left it to this one, then this step's predictor.
         let k = self.pending.take();
-        let (f, m) = (&sys.force[..], &sys.mass[..]);
-        let data = (&mut sys.pos[..], &mut sys.vel[..], acc, jerk, snap, f, m);
-        parallel::blocks(&tuning, data, |_, run| match k {
-            Some(k) => pass::<true, true>(run, k, steps),
-            None => pass::<false, true>(run, [0.0; 5], steps),
+        let (m, kind) = (&sys.mass[..], &sys.kind[..]);
+        let data = (&mut sys.pos[..], &mut sys.vel[..], acc, jerk, snap);
+        let data = (
+            data.0,
+            data.1,
+            data.2,
+            data.3,
+            data.4,
+            &mut sys.force[..],
+            m,
+            kind,
+        );
+        let off = DragKernel::OFF;
+        parallel::blocks(&tuning, data, |_, run| match (k, drag) {
+            (Some(k), Some(dr)) => {
+                crate::with_drag_form!(dr.form, F => pass::<true, true, F>(run, k, steps, dr))
+            }
+            (None, Some(dr)) => {
+                crate::with_drag_form!(dr.form, F => pass::<false, true, F>(run, [0.0; 5], steps, dr))
+            }
+            (Some(k), None) => pass::<true, true, KEEP_FORCE>(run, k, steps, off),
+            (None, None) => pass::<false, true, KEEP_FORCE>(run, [0.0; 5], steps, off),
         });
         self.reflect(sys);
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, dt);
         d.forces.advance_flow(dt);
         // The forces of the step's end: the flow at its time (sys.time moves on below).
-        d.forces.compute_at(sys, sys.time + dt);
+        if fused {
+            d.forces.compute_fused(sys, t);
+        } else {
+            d.forces.compute_at(sys, t);
+        }
         let k = Gear::coefficients(dt);
         // Between walls the corrected disks are reflected at once; else the next step may
         // take the corrector.
@@ -134,56 +162,69 @@ impl Integrator for Gear {
     }
 }
 
-/// The arrays of a run of disks a pass reads and writes: x, v, a, b, c and the forces and
-/// masses.
+/// The arrays of a run of disks a pass reads and writes: x, v, a, b, c, the forces, the
+/// masses and the species bytes.
 type Run<'a> = (
     &'a mut [Vec2],
     &'a mut [Vec2],
     &'a mut [Vec2],
     &'a mut [Vec2],
     &'a mut [Vec2],
-    &'a [Vec2],
+    &'a mut [Vec2],
     &'a [f64],
+    &'a [u8],
 );
+
+/// The form of [`pass`] that leaves the forces alone (walls: the drag follows the reflections;
+/// a force field without a single fusable term).
+const KEEP_FORCE: u8 = u8::MAX;
 
 /// A pass over a run of disks: with CORRECT the corrector of the scaled coefficients `k`
 /// ([`Gear::coefficients`]) from the forces f and masses m, then with PREDICT the predictor,
-/// the Taylor series of x, v, a, b over dt with `steps` = [dt, dt^2/2, dt^3/6, dt^4/24]. Both
+/// the Taylor series of x, v, a, b over dt with `steps` = [dt, dt^2/2, dt^3/6, dt^4/24], and
+/// then, unless DRAG is [`KEEP_FORCE`], the force set to the `drag` of that form at the
+/// predicted state (the forces of the next evaluation start from it). Both
 /// in one pass when a step's corrector is left to the next step, each disk's values loaded and
 /// stored once. Two disks at a time in the lanes of an f64x4, (x.x, x.y) of one and of the
-/// next, the last one of an odd run in an f64x2: the operations of the formulas in their
-/// order, lane by lane (the compiler's own vectors of a loop over Vec2 values spent more
-/// instructions splitting and merging the x and y parts than computing, see
-/// docs/performance.md).
+/// next ([`crate::pairwise`]), the last one of an odd run in an f64x2: the operations of the
+/// formulas in their order, lane by lane.
 #[inline(always)]
-fn pass<const CORRECT: bool, const PREDICT: bool>(
-    (x, v, a, b, c, f, m): Run,
+fn pass<const CORRECT: bool, const PREDICT: bool, const DRAG: u8>(
+    (x, v, a, b, c, f, m, kind): Run,
     k: [f64; 5],
     steps: [f64; 4],
+    drag: DragKernel,
 ) {
+    use crate::pairwise::{flat_mut, load, spread, store};
     use wide::{f64x2, f64x4};
-    fn flat(v: &mut [Vec2]) -> &mut [f64] {
-        bytemuck::cast_slice_mut(v)
-    }
-    let (x, v, a, b, c) = (flat(x), flat(v), flat(a), flat(b), flat(c));
-    let f: &[f64] = bytemuck::cast_slice(f);
+    let (x, v, a, b, c) = (
+        flat_mut(x),
+        flat_mut(v),
+        flat_mut(a),
+        flat_mut(b),
+        flat_mut(c),
+    );
+    let f = flat_mut(f);
     let (k4, steps4) = (k.map(f64x4::splat), steps.map(f64x4::splat));
-    let load = |s: &[f64]| f64x4::new([s[0], s[1], s[2], s[3]]);
     let state = (x.chunks_exact_mut(4).zip(v.chunks_exact_mut(4)))
         .zip(a.chunks_exact_mut(4).zip(b.chunks_exact_mut(4)))
         .zip(c.chunks_exact_mut(4));
-    let given = f.chunks_exact(4).zip(m.chunks_exact(2));
-    for ((((x, v), (a, b)), c), (f, m)) in state.zip(given) {
+    let given = f
+        .chunks_exact_mut(4)
+        .zip(m.chunks_exact(2).zip(kind.chunks_exact(2)));
+    for ((((x, v), (a, b)), c), (f, (m, kind))) in state.zip(given) {
         let mut r = [load(x), load(v), load(a), load(b), load(c)];
         if CORRECT {
-            let m = f64x4::new([m[0], m[0], m[1], m[1]]);
-            correct(&mut r, load(f), m, k4);
+            correct(&mut r, load(f), spread(m), k4);
         }
         if PREDICT {
             predict(&mut r, steps4);
         }
+        if DRAG != KEEP_FORCE {
+            store(f, drag.at_two::<DRAG>([kind[0], kind[1]], r[1], r[0]));
+        }
         for (out, r) in [x, v, a, b, c].into_iter().zip(r) {
-            out.copy_from_slice(&r.to_array());
+            store(out, r);
         }
     }
     if m.len() % 2 == 1 {
@@ -198,6 +239,12 @@ fn pass<const CORRECT: bool, const PREDICT: bool>(
         }
         for (out, r) in [x, v, a, b, c].into_iter().zip(r) {
             out[2 * i..2 * i + 2].copy_from_slice(&r.to_array());
+        }
+        if DRAG != KEEP_FORCE {
+            let [vx, vy] = r[1].to_array();
+            let [_, y] = r[0].to_array();
+            let g = drag.at::<DRAG>(kind[i], Vec2::new(vx, vy), y);
+            f[2 * i..2 * i + 2].copy_from_slice(&[g.x, g.y]);
         }
     }
 }
@@ -259,14 +306,12 @@ impl Gear {
     /// The corrector of every disk with the coefficients `k`, then the walls' reflection.
     fn correct(&mut self, sys: &mut System, tuning: &Tuning, k: [f64; 5]) {
         let (acc, jerk, snap) = (&mut self.acc[..], &mut self.jerk[..], &mut self.snap[..]);
-        let (x, v, f, m) = (
-            &mut sys.pos[..],
-            &mut sys.vel[..],
-            &sys.force[..],
-            &sys.mass[..],
-        );
-        let data = (x, v, acc, jerk, snap, f, m);
-        parallel::blocks(tuning, data, |_, run| pass::<true, false>(run, k, [0.0; 4]));
+        let (x, v, f) = (&mut sys.pos[..], &mut sys.vel[..], &mut sys.force[..]);
+        let data = (x, v, acc, jerk, snap, f, &sys.mass[..], &sys.kind[..]);
+        let off = DragKernel::OFF;
+        parallel::blocks(tuning, data, |_, run| {
+            pass::<true, false, KEEP_FORCE>(run, k, [0.0; 4], off)
+        });
         self.reflect(sys);
     }
 

@@ -14,6 +14,7 @@ use crate::flow::{Flow, Profile, Shape};
 use crate::io::g17;
 use crate::params::Tuning;
 use crate::system::{Species, System};
+use wide::f64x4;
 
 /// Stokes drag f = -gamma_k v + gamma_k u e_x, gamma_k = 6 pi eta r_k.
 #[derive(Debug, Clone, PartialEq)]
@@ -109,6 +110,24 @@ impl DragKernel<'_> {
             f.x += (push * self.scale) * self.shape.at::<FORM>(y);
         }
         f
+    }
+
+    /// [`at`](Self::at) on two disks at once, of species bytes `k`, with their velocities `v`
+    /// and positions `x` in the lanes of an f64x4 ([`crate::pairwise`]): the same operations
+    /// lane by lane, so the same bits.
+    #[inline(always)]
+    pub fn at_two<const FORM: u8>(&self, k: [u8; 2], v: f64x4, x: f64x4) -> f64x4 {
+        if FORM == drag_form::OFF {
+            return f64x4::ZERO;
+        }
+        let ([ga, pa], [gb, pb]) = (self.coeffs[k[0] as usize], self.coeffs[k[1] as usize]);
+        let f = -(f64x4::new([ga, ga, gb, gb]) * v);
+        if FORM == drag_form::FLAT {
+            return f;
+        }
+        let (x, f) = (x.to_array(), f.to_array());
+        let push = |p: f64, y: f64| (p * self.scale) * self.shape.at::<FORM>(y);
+        f64x4::new([f[0] + push(pa, x[1]), f[1], f[2] + push(pb, x[3]), f[3]])
     }
 }
 

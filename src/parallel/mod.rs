@@ -61,6 +61,7 @@ blocks_for_tuple!(A 0, B 1, C 2, D 3);
 blocks_for_tuple!(A 0, B 1, C 2, D 3, E 4);
 blocks_for_tuple!(A 0, B 1, C 2, D 3, E 4, F 5);
 blocks_for_tuple!(A 0, B 1, C 2, D 3, E 4, F 5, G 6);
+blocks_for_tuple!(A 0, B 1, C 2, D 3, E 4, F 5, G 6, H 7);
 
 /// True when this thread steps `n` disks with a team's helper at hand
 /// ([`Tuning::team_sized`] and the team active): its passes go in two halves.
