@@ -149,3 +149,43 @@ fn the_health_check_between_folded_steps_sees_the_closed_steps() {
         assert!(folded.1 % 50 != 0, "at a folded step: {}", folded.1);
     }
 }
+
+/// Between folded steps the forces are those of the held (predicted) state: the drag that
+/// Gear's and Verlet's passes set as they move the disks, plus the contacts, is to the bit what
+/// a whole evaluation of the forces at that state gives, for every drag form of a box without
+/// walls (a sheared flow, a fluid at rest, no drag).
+#[test]
+fn the_drag_set_by_the_integrators_pass_is_the_force_fields() {
+    for kind in [IntegratorKind::Verlet, IntegratorKind::Gear] {
+        for (boundary, viscosity) in [
+            (BoundaryKind::LeesEdwards, 0.01),
+            (BoundaryKind::Periodic, 0.01),
+            (BoundaryKind::LeesEdwards, 0.0),
+        ] {
+            let mut c = config(800, boundary, kind);
+            c.fluid.viscosity = viscosity;
+            let mut sys = recipe::prepare(&c).unwrap();
+            let mut d = recipe::dynamics(&c, &mut sys, Stage::new(0.8, true, STEPS)).unwrap();
+            let mut integ = recipe::integrator(kind);
+            integ.setup(&mut sys, &mut d);
+            let mut compared = 0;
+            for k in 0..30 {
+                integ.step_then(&mut sys, &mut d, false);
+                assert!(integ.pending().is_some(), "{kind:?}: the step left no work");
+                let (mut whole, mut d2) = (sys.clone(), d.clone());
+                let builds = d2.forces.list.builds;
+                d2.forces.compute_at(&mut whole, sys.time);
+                // (An evaluation that rebuilds the list sums the contacts in another order.)
+                if d2.forces.list.builds == builds {
+                    compared += 1;
+                    let case = format!("{kind:?} {boundary:?} viscosity {viscosity}: step {k}");
+                    assert!(whole.force == sys.force, "{case}");
+                }
+            }
+            assert!(
+                compared >= 25,
+                "{kind:?} {boundary:?}: {compared} steps compared"
+            );
+        }
+    }
+}
