@@ -52,6 +52,7 @@ impl Integrator for Gear {
         self.acc = (0..n).map(|i| sys.force[i] / sys.mass[i]).collect();
         self.jerk = vec![Vec2::zeros(); n];
         self.snap = vec![Vec2::zeros(); n];
+        self.pending = None;
     }
 
     fn step(&mut self, sys: &mut System, d: &mut Dynamics) {
