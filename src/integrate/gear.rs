@@ -74,18 +74,8 @@ impl Integrator for Gear {
         let fused = drag.is_some();
         // The last step's corrector, when it left it to this one, then this step's predictor.
         let k = self.pending.take();
-        let (m, kind) = (&sys.mass[..], &sys.kind[..]);
-        let data = (&mut sys.pos[..], &mut sys.vel[..], acc, jerk, snap);
-        let data = (
-            data.0,
-            data.1,
-            data.2,
-            data.3,
-            data.4,
-            &mut sys.force[..],
-            m,
-            kind,
-        );
+        let (x, v, f) = (&mut sys.pos[..], &mut sys.vel[..], &mut sys.force[..]);
+        let data = (x, v, acc, jerk, snap, f, &sys.mass[..], &sys.kind[..]);
         let off = DragKernel::OFF;
         parallel::blocks(&tuning, data, |_, run| match (k, drag) {
             (Some(k), Some(dr)) => {
