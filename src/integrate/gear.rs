@@ -15,6 +15,7 @@
 use super::{Dynamics, Integrator, Pending, reflect_walls};
 use crate::boundary::Vec2;
 use crate::model::DragKernel;
+use crate::model::contact::Real;
 use crate::parallel;
 use crate::params::Tuning;
 use crate::system::System;
@@ -177,8 +178,8 @@ const KEEP_FORCE: u8 = u8::MAX;
 /// predicted state (the forces of the next evaluation start from it). Both
 /// in one pass when a step's corrector is left to the next step, each disk's values loaded and
 /// stored once. Two disks at a time in the lanes of an f64x4, (x.x, x.y) of one and of the
-/// next ([`crate::pairwise`]), the last one of an odd run in an f64x2: the operations of the
-/// formulas in their order, lane by lane.
+/// next ([`crate::pairwise`]), the last one of an odd run coordinate by coordinate: the
+/// operations of the formulas in their order, lane by lane.
 #[inline(always)]
 fn pass<const CORRECT: bool, const PREDICT: bool, const DRAG: u8>(
     (x, v, a, b, c, f, m, kind): Run,
@@ -187,7 +188,7 @@ fn pass<const CORRECT: bool, const PREDICT: bool, const DRAG: u8>(
     drag: DragKernel,
 ) {
     use crate::pairwise::{flat_mut, load, spread, store};
-    use wide::{f64x2, f64x4};
+    use wide::f64x4;
     let (x, v, a, b, c) = (
         flat_mut(x),
         flat_mut(v),
@@ -218,44 +219,30 @@ fn pass<const CORRECT: bool, const PREDICT: bool, const DRAG: u8>(
             store(out, r);
         }
     }
+    // The last disk of an odd run: its x and y parts one at a time.
     if m.len() % 2 == 1 {
         let i = m.len() - 1;
-        let at = |s: &[f64]| f64x2::new([s[2 * i], s[2 * i + 1]]);
-        let mut r = [at(x), at(v), at(a), at(b), at(c)];
-        if CORRECT {
-            correct(&mut r, at(f), f64x2::splat(m[i]), k.map(f64x2::splat));
-        }
-        if PREDICT {
-            predict(&mut r, steps.map(f64x2::splat));
-        }
-        for (out, r) in [x, v, a, b, c].into_iter().zip(r) {
-            out[2 * i..2 * i + 2].copy_from_slice(&r.to_array());
+        for j in [2 * i, 2 * i + 1] {
+            let mut r = [x[j], v[j], a[j], b[j], c[j]];
+            if CORRECT {
+                correct(&mut r, f[j], m[i], k);
+            }
+            if PREDICT {
+                predict(&mut r, steps);
+            }
+            [x[j], v[j], a[j], b[j], c[j]] = r;
         }
         if DRAG != KEEP_FORCE {
-            let [vx, vy] = r[1].to_array();
-            let [_, y] = r[0].to_array();
-            let g = drag.at::<DRAG>(kind[i], Vec2::new(vx, vy), y);
-            f[2 * i..2 * i + 2].copy_from_slice(&[g.x, g.y]);
+            let g = drag.at::<DRAG>(kind[i], Vec2::new(v[2 * i], v[2 * i + 1]), x[2 * i + 1]);
+            (f[2 * i], f[2 * i + 1]) = (g.x, g.y);
         }
     }
 }
 
-/// Arithmetic lane by lane (`wide`'s f64x4 and f64x2).
-trait Lanes:
-    Copy
-    + std::ops::Add<Output = Self>
-    + std::ops::Sub<Output = Self>
-    + std::ops::Mul<Output = Self>
-    + std::ops::Div<Output = Self>
-{
-}
-impl Lanes for wide::f64x4 {}
-impl Lanes for wide::f64x2 {}
-
-/// The corrector on lanes `r` = [x, v, a, b, c] from the force `f` and mass `m` of each lane's
-/// disk: da = f/m - a, r_k += k_k da.
+/// The corrector on lanes `r` = [x, v, a, b, c] (f64x4, or f64 for one coordinate) from the
+/// force `f` and mass `m` of each lane's disk: da = f/m - a, r_k += k_k da.
 #[inline(always)]
-fn correct<T: Lanes>(r: &mut [T; 5], f: T, m: T, [k0, k1, c2, k3, k4]: [T; 5]) {
+fn correct<T: Real>(r: &mut [T; 5], f: T, m: T, [k0, k1, c2, k3, k4]: [T; 5]) {
     let [x, v, a, b, c] = *r;
     let da = f / m - a;
     *r = [
@@ -269,7 +256,7 @@ fn correct<T: Lanes>(r: &mut [T; 5], f: T, m: T, [k0, k1, c2, k3, k4]: [T; 5]) {
 
 /// The predictor on lanes `r` = [x, v, a, b, c]: the Taylor series of x, v, a, b over dt.
 #[inline(always)]
-fn predict<T: Lanes>(r: &mut [T; 5], [dt, dt2, dt3, dt4]: [T; 4]) {
+fn predict<T: Real>(r: &mut [T; 5], [dt, dt2, dt3, dt4]: [T; 4]) {
     let [x, v, a, b, c] = *r;
     *r = [
         x + (((v * dt + a * dt2) + b * dt3) + c * dt4),

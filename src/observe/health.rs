@@ -5,6 +5,7 @@ use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
 use crate::boundary::Vec2;
 use crate::error::{Error, Result};
 use crate::integrate::{Dynamics, Pending};
+use crate::pairwise::spread;
 use crate::system::System;
 use wide::f64x4;
 
@@ -61,7 +62,7 @@ fn scan(sys: &System, pending: Option<Pending>) -> (f64, f64) {
             for (((x, v), f), m) in pos.zip(vel).zip(force).zip(dtfm.chunks_exact(4)) {
                 for h in 0..2 {
                     let (a, b) = (2 * h, 2 * h + 1);
-                    let kick = f64x4::new([m[a], m[a], m[b], m[b]]);
+                    let kick = spread(&m[a..=b]);
                     add(h, two(x[a], x[b]), two(v[a], v[b]) + kick * two(f[a], f[b]));
                 }
             }
@@ -72,8 +73,7 @@ fn scan(sys: &System, pending: Option<Pending>) -> (f64, f64) {
             for (((x, v), (f, m)), acc) in state.zip(acc.chunks_exact(4)) {
                 for h in 0..2 {
                     let (a, b) = (2 * h, 2 * h + 1);
-                    let m = f64x4::new([m[a], m[a], m[b], m[b]]);
-                    let da = two(f[a], f[b]) / m - two(acc[a], acc[b]);
+                    let da = two(f[a], f[b]) / spread(&m[a..=b]) - two(acc[a], acc[b]);
                     add(h, two(x[a], x[b]) + da * k0, two(v[a], v[b]) + da * k1);
                 }
             }
@@ -110,8 +110,8 @@ fn step_state(sys: &System, pending: Option<Pending>, i: usize) -> (Vec2, Vec2) 
     }
 }
 
-/// [`check_health`] of the step's velocities: the state's, or the state's plus the kick
-/// `pending` (dt/2m per disk) the integrator left to the next step.
+/// [`check_health`] of the step's state: the held one, or the held one plus the work
+/// `pending` the integrator left to the next step ([`Pending::step_state`]).
 fn check_step(
     sys: &System,
     pending: Option<Pending>,
