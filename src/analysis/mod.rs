@@ -2,6 +2,7 @@
 //! segregation parameter delta, velocity profiles, fluctuation kinetic energy, pressure tensor,
 //! and the viscous length zeta.
 
+use crate::boundary::{Cell, Vec2};
 use crate::flow::Flow;
 use crate::system::System;
 use std::f64::consts::PI;
@@ -33,19 +34,109 @@ pub struct Strips {
     pub count: Vec<usize>,
 }
 
+/// What a strip measurement reads of a state: the cell, the species count and the disks'
+/// positions, velocities, images, radii and species.
+#[derive(Debug, Clone, Copy)]
+pub struct StripDisks<'a> {
+    pub cell: &'a Cell,
+    pub species: usize,
+    pub pos: &'a [Vec2],
+    pub vel: &'a [Vec2],
+    pub image: &'a [[i32; 2]],
+    pub radius: &'a [f64],
+    pub kind: &'a [u8],
+}
+
+impl<'a> StripDisks<'a> {
+    /// The parts of `sys` a strip measurement reads.
+    pub fn of(sys: &'a System) -> StripDisks<'a> {
+        StripDisks {
+            cell: &sys.cell,
+            species: sys.species.len(),
+            pos: &sys.pos,
+            vel: &sys.vel,
+            image: &sys.image,
+            radius: &sys.radius,
+            kind: &sys.kind,
+        }
+    }
+}
+
+/// A copy of what a strip measurement reads of a state ([`StripDisks`]), to measure apart from
+/// it (on another thread while the run goes on); copied into the same buffers each time.
+#[derive(Debug, Clone)]
+pub struct StripCopy {
+    cell: Cell,
+    species: usize,
+    pos: Vec<Vec2>,
+    vel: Vec<Vec2>,
+    image: Vec<[i32; 2]>,
+    radius: Vec<f64>,
+    kind: Vec<u8>,
+}
+
+impl StripCopy {
+    /// A copy of the parts of `sys` a strip measurement reads.
+    pub fn of(sys: &System) -> StripCopy {
+        let d = StripDisks::of(sys);
+        StripCopy {
+            cell: sys.cell.clone(),
+            species: d.species,
+            pos: d.pos.to_vec(),
+            vel: d.vel.to_vec(),
+            image: d.image.to_vec(),
+            radius: d.radius.to_vec(),
+            kind: d.kind.to_vec(),
+        }
+    }
+
+    /// Copy the parts of `sys` a strip measurement reads into this copy's buffers.
+    pub fn copy_from(&mut self, sys: &System) {
+        self.cell = sys.cell.clone();
+        self.species = sys.species.len();
+        self.pos.clone_from(&sys.pos);
+        self.vel.clone_from(&sys.vel);
+        self.image.clone_from(&sys.image);
+        self.radius.clone_from(&sys.radius);
+        self.kind.clone_from(&sys.kind);
+    }
+
+    /// The copy as the disks [`Strips::measure_disks`] reads.
+    pub fn disks(&self) -> StripDisks<'_> {
+        StripDisks {
+            cell: &self.cell,
+            species: self.species,
+            pos: &self.pos,
+            vel: &self.vel,
+            image: &self.image,
+            radius: &self.radius,
+            kind: &self.kind,
+        }
+    }
+}
+
 impl Strips {
     /// Strips of height as close as possible to `height` (count = round(ly/height)).
     pub fn measure(sys: &System, height: f64) -> Strips {
-        let ly = sys.cell.ly;
+        Strips::measure_disks(StripDisks::of(sys), height)
+    }
+
+    /// [`measure`](Self::measure) of the disks `d` (of a state or of a copy of it: the same
+    /// bits).
+    pub fn measure_disks(d: StripDisks, height: f64) -> Strips {
+        let ly = d.cell.ly;
         let n = ((ly / height).round() as usize).max(1);
         let h = ly / n as f64;
-        let strip_area = sys.cell.lx * h;
-        let mut area_fraction = vec![vec![0.0; n]; sys.species.len()];
+        let strip_area = d.cell.lx * h;
+        let mut area_fraction = vec![vec![0.0; n]; d.species];
         let mut vx_sum = vec![0.0; n];
         let mut count = vec![0usize; n];
-        let periodic = sys.cell.y_periodic;
-        for (i, (x, v, _)) in sys.wrapped_states().enumerate() {
-            let (y, r, k) = (x.y, sys.radius[i], sys.kind[i] as usize);
+        let periodic = d.cell.y_periodic;
+        let w = crate::boundary::Wrapper::new(d.cell);
+        let states =
+            (d.pos.iter().zip(d.vel).zip(d.image)).map(|((x, v), im)| w.wrapped(*x, *v, *im));
+        for (i, (x, v, _)) in states.enumerate() {
+            let (y, r, k) = (x.y, d.radius[i], d.kind[i] as usize);
             let first = ((y - r) / h).floor() as i64;
             let last = ((y + r) / h).floor() as i64;
             // A strip's top is the next one's bottom: its area below is reused when the two

@@ -12,6 +12,7 @@
 //! [`Setup`] of plain values, with the files it appends to (which a resumed run continues):
 //! adding an observer is its file and a line there.
 
+mod apart;
 mod fluid;
 mod health;
 mod sampler;

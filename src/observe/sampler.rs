@@ -2,8 +2,9 @@
 //! averaged over the end of a run (`profiles.csv`, with `profiles.png`, `velocity.png` and
 //! `delta.png`), with the progress bar's report.
 
+use super::apart::{self, Apart};
 use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
-use crate::analysis::{self, Strips};
+use crate::analysis::{self, StripCopy, Strips};
 use crate::error::Result;
 use crate::flow::Flow;
 use crate::integrate::Dynamics;
@@ -42,6 +43,14 @@ impl Sample {
     /// theirs: [`analysis::delta`] measures the same strips).
     pub fn with_strips(sys: &System, d: &Dynamics, gdot: f64, strips: &Strips) -> Sample {
         let radii: Vec<f64> = sys.species.iter().map(|s| s.radius).collect();
+        Sample {
+            delta: strips.delta_by_size(&radii),
+            ..Sample::without_delta(sys, d, gdot)
+        }
+    }
+
+    /// [`measure`](Self::measure) but for delta (NaN), which the strips give.
+    pub fn without_delta(sys: &System, d: &Dynamics, gdot: f64) -> Sample {
         let st = &d.forces.stats;
         let flow = d.forces.flow.as_ref();
         let pc = st.virial[1] / sys.cell.area();
@@ -50,7 +59,7 @@ impl Sample {
             step: sys.step,
             time: sys.time,
             strain: gdot * sys.time,
-            delta: strips.delta_by_size(&radii),
+            delta: f64::NAN,
             kinetic_energy: analysis::fluctuation_kinetic_energy(sys, flow),
             contacts: st.contacts,
             max_overlap: st.max_overlap_ratio,
@@ -190,6 +199,21 @@ pub struct Sampler {
     /// Where the profiles and pictures go at the end, whether pictures are drawn, and eta (for
     /// the profiles' drag columns).
     finals: Option<(Folder, bool, f64)>,
+    /// The radius of each species (for delta) and the number of disks.
+    radii: Vec<f64>,
+    disks: usize,
+    /// The thread that measures the strips of a sample, the costliest part of it (the disks'
+    /// areas in each strip, an asin and a square root per strip boundary a disk crosses), from
+    /// a copy of the state ([`super::apart`]; None where it is not worth one or could not be
+    /// started: then on the run's thread).
+    strips: Option<Apart<StripCopy, Strips>>,
+    /// The buffers of the last copy.
+    spare: Option<StripCopy>,
+    /// The sample whose strips that thread measures, and its step of the run.
+    in_flight: Option<(Sample, u64)>,
+    /// Whether the strips are measured on a thread of their own (else on the run's); None:
+    /// when the process may use more than one CPU.
+    strips_apart: Option<bool>,
 }
 
 /// The registry's sampler: `timeseries.csv` every `output.sample_every` steps and after the
@@ -230,6 +254,71 @@ impl Sampler {
             bar,
             started: Instant::now(),
             finals: None,
+            radii: vec![],
+            disks: 0,
+            strips: None,
+            spare: None,
+            in_flight: None,
+            strips_apart: None,
+        }
+    }
+
+    /// The same sampler measuring the strips on the run's thread.
+    pub fn strips_on_the_run_thread(mut self) -> Self {
+        self.strips_apart = Some(false);
+        self
+    }
+
+    /// The same sampler measuring the strips on a thread of their own, however many CPUs.
+    pub fn strips_on_their_own_thread(mut self) -> Self {
+        self.strips_apart = Some(true);
+        self
+    }
+
+    /// Record sample `s` taken after step `k` of the run with its `strips`: its delta, its
+    /// row, the profile window, the progress bar.
+    fn record(&mut self, mut s: Sample, k: u64, strips: &Strips) -> Result<()> {
+        s.delta = strips.delta_by_size(&self.radii);
+        self.row(&s)?;
+        if k >= self.window_start {
+            self.profiles.add(strips);
+            self.window_deltas.push(s.delta);
+        }
+        let elapsed = self.started.elapsed().as_secs_f64();
+        self.bar.set_message(format!(
+            "strain {:.1}  delta {:.4}  {:.2e} particle-steps/s",
+            s.strain,
+            s.delta,
+            self.rate(k, elapsed)
+        ));
+        Ok(())
+    }
+
+    /// Complete the sample in flight, if any.
+    fn complete(&mut self) -> Result<()> {
+        match (self.in_flight.take(), self.strips.as_mut()) {
+            (Some((s, k)), Some(t)) => {
+                let (copy, strips) = t.receive();
+                self.spare = Some(copy);
+                self.record(s, k, &strips)
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Particle-steps per second of `k` steps over `elapsed` seconds.
+    fn rate(&self, k: u64, elapsed: f64) -> f64 {
+        self.disks as f64 * k as f64 / elapsed.max(1e-9)
+    }
+
+    /// What the samples of a run of `sys` need: its species' radii, its disk count and the
+    /// strips' thread.
+    fn prepare(&mut self, sys: &System) {
+        self.radii = sys.species.iter().map(|s| s.radius).collect();
+        self.disks = sys.len();
+        if self.strips.is_none() && self.strips_apart.unwrap_or_else(apart::worth_a_thread) {
+            let measure = |copy: &mut StripCopy| Strips::measure_disks(copy.disks(), 1.0);
+            self.strips = Apart::start("lanes-strips", measure);
         }
     }
 
@@ -258,6 +347,7 @@ impl Observer for Sampler {
     /// delta at the start, at the end and over the window; `profiles.csv`, and with pictures
     /// `profiles.png`, `velocity.png` and `delta.png`.
     fn finish(&mut self, v: &View, report: &mut Report) -> Result<()> {
+        self.complete()?;
         let first = self.first.expect("the sampler begins with the run");
         let deltas = &self.window_deltas;
         report.delta_initial = first.delta;
@@ -289,6 +379,7 @@ impl Observer for Sampler {
     }
 
     fn save(&mut self, _v: &View) -> Result<Option<String>> {
+        self.complete()?;
         crate::checkpoint::to_json(&SamplerState {
             file: self.out.mark()?,
             first: self.first,
@@ -315,6 +406,7 @@ impl Observer for Sampler {
         self.profiles = s.profiles;
         self.started = Instant::now();
         self.bar.set_position(v.step);
+        self.prepare(v.state);
         Ok(())
     }
 
@@ -324,31 +416,37 @@ impl Observer for Sampler {
         let s = Sample::measure(v.state, v.dynamics, self.gdot);
         self.first = Some(s);
         self.started = Instant::now();
+        self.prepare(v.state);
         self.row(&s)
     }
 
     fn observe(&mut self, v: &View) -> Result<()> {
-        // The strips once: the sample's delta and the profiles' window both read them.
-        let strips = Strips::measure(v.state, 1.0);
-        let s = Sample::with_strips(v.state, v.dynamics, self.gdot, &strips);
-        self.row(&s)?;
-        if v.step >= self.window_start {
-            self.profiles.add(&strips);
-            self.window_deltas.push(s.delta);
-        }
+        // The last sample's row first; this one's strips (measured once: the sample's delta
+        // and the profiles' window both read them) on their thread while the run goes on.
+        self.complete()?;
+        let s = Sample::without_delta(v.state, v.dynamics, self.gdot);
         self.bar.set_position(v.step);
-        let elapsed = self.started.elapsed().as_secs_f64().max(1e-9);
-        let rate = v.state.len() as f64 * v.step as f64 / elapsed;
-        self.bar.set_message(format!(
-            "strain {:.1}  delta {:.4}  {:.2e} particle-steps/s",
-            s.strain, s.delta, rate
-        ));
-        Ok(())
+        match self.strips.as_mut() {
+            Some(t) => {
+                let copy = match self.spare.take() {
+                    Some(mut c) => {
+                        c.copy_from(v.state);
+                        c
+                    }
+                    None => StripCopy::of(v.state),
+                };
+                t.send(copy);
+                self.in_flight = Some((s, v.step));
+                Ok(())
+            }
+            None => self.record(s, v.step, &Strips::measure(v.state, 1.0)),
+        }
     }
 
     fn end(&mut self, _v: &View) -> Result<()> {
+        let completed = self.complete();
         self.bar.finish_and_clear();
-        self.out.finish()
+        completed.and(self.out.finish())
     }
 
     fn reads_contact_stats(&self) -> bool {
@@ -419,4 +517,48 @@ fn profile_pictures(
             },
         ],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::recipe;
+
+    /// The strips measured on their own thread give the time series and the window's deltas
+    /// that measuring them on the run's thread gives, bit for bit (the profiles, which the
+    /// same strips feed, are compared in the run folders of `scripts/regression-outputs`).
+    #[test]
+    fn the_strips_thread_changes_no_bit() {
+        let [apart, inline] = apart::both_ways(330, 40, |path, apart| {
+            let bar = indicatif::ProgressBar::hidden();
+            let sampler = Sampler::new(path, 0.01, 150, bar);
+            Box::new(match apart {
+                true => sampler.strips_on_their_own_thread(),
+                false => sampler.strips_on_the_run_thread(),
+            })
+        });
+        let numbers = |r: &Report| {
+            [r.delta_initial, r.delta_final, r.delta_final_window_mean].map(f64::to_bits)
+        };
+        assert_eq!(apart.0.iter().filter(|&&b| b == b'\n').count(), 11);
+        assert!(apart.0 == inline.0, "the time series differ");
+        assert_eq!(numbers(&apart.1), numbers(&inline.1));
+    }
+
+    /// A copy of the state measures as the state does.
+    #[test]
+    fn strips_of_a_copy_are_the_strips_of_the_state() {
+        let set = ["system.box=[20.0,20.0]".to_string()];
+        let cfg = Config::load(None, &set).unwrap();
+        let sys = recipe::prepare(&cfg).unwrap();
+        let mut copy = StripCopy::of(&System::new(sys.cell.clone(), vec![]));
+        copy.copy_from(&sys);
+        let (a, b) = (
+            Strips::measure(&sys, 1.0),
+            Strips::measure_disks(copy.disks(), 1.0),
+        );
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        assert!(a.area_fraction.iter().flatten().any(|&x| x > 0.0));
+    }
 }
