@@ -10,33 +10,33 @@ use crate::system::System;
 
 /// Appends a frame at the start and at the steps it observes; the file gets its name at the end.
 pub struct Trajectory {
-    out: AtomicFile,
-    /// The thread that writes a frame's text (`%.17g` of six numbers a disk, the costliest
-    /// part of a frame) from a copy of the state ([`super::apart`]; None where it is not worth
-    /// one or could not be started: then on the run's thread).
+    /// The file; with the frames' thread while a frame is in flight.
+    out: Option<AtomicFile>,
+    /// The thread that writes a frame (`%.17g` of six numbers a disk, the costliest part of
+    /// it) from a copy of the state into the file, which it holds meanwhile
+    /// ([`super::apart`]; None where it is not worth one or could not be started: then on the
+    /// run's thread).
     text: Option<Apart<Frame, std::io::Result<()>>>,
-    /// The buffers of the last frame.
-    spare: Option<Frame>,
-    /// A frame is in flight.
-    in_flight: bool,
+    /// The copy of the last frame, for its buffers.
+    spare: Option<(System, Option<Cell>)>,
     /// Whether frames are written apart (None: when the process may use more than one CPU).
     apart: Option<bool>,
 }
 
-/// A frame to write: a copy of the state, the cell its positions are wrapped into, the step,
-/// and the text.
+/// A frame to write: a copy of the state, the cell its positions are wrapped into, and the
+/// file.
 struct Frame {
     state: System,
     wrap: Option<Cell>,
-    text: Vec<u8>,
+    out: AtomicFile,
 }
 
 impl Frame {
-    /// The frame's text.
+    /// Append the frame to the file.
     fn write(&mut self) -> std::io::Result<()> {
-        self.text.clear();
         let step = self.state.step;
-        dump::write_frame_in(&mut self.text, &self.state, self.wrap.as_ref(), step)
+        let out = self.out.writer();
+        dump::write_frame_in(out, &self.state, self.wrap.as_ref(), step)
     }
 }
 
@@ -44,10 +44,9 @@ impl Trajectory {
     /// Write the file `out` (under a temporary name until the end).
     pub fn new(out: impl Into<std::path::PathBuf>) -> Trajectory {
         Trajectory {
-            out: AtomicFile::new(out),
+            out: Some(AtomicFile::new(out)),
             text: None,
             spare: None,
-            in_flight: false,
             apart: None,
         }
     }
@@ -59,42 +58,44 @@ impl Trajectory {
         self
     }
 
+    /// The file, back from the frames' thread ([`complete`](Self::complete) first).
+    fn file(&mut self) -> &mut AtomicFile {
+        self.out
+            .as_mut()
+            .expect("the file is back from the frames' thread")
+    }
+
     fn frame(&mut self, v: &View) -> Result<()> {
         self.complete()?;
         let wrap = v.dynamics.frame_cell(&v.state.cell);
         let Some(text) = self.text.as_mut() else {
             let sys = v.state;
-            return dump::write_frame_in(self.out.writer(), sys, wrap.as_ref(), sys.step)
-                .map_err(|e| self.out.err(e));
+            let out = self.file();
+            let written = dump::write_frame_in(out.writer(), sys, wrap.as_ref(), sys.step);
+            return written.map_err(|e| out.err(e));
         };
-        let frame = match self.spare.take() {
-            Some(mut f) => {
-                f.state.clone_from(v.state);
-                f.wrap = wrap;
-                f
+        let state = match self.spare.take() {
+            Some((mut state, _)) => {
+                state.clone_from(v.state);
+                state
             }
-            None => Frame {
-                state: v.state.clone(),
-                wrap,
-                text: vec![],
-            },
+            None => v.state.clone(),
         };
-        text.send(frame);
-        self.in_flight = true;
+        let out = self.out.take().expect("back before the next frame");
+        text.send(Frame { state, wrap, out });
         Ok(())
     }
 
-    /// Append the frame in flight, if any.
+    /// Take the file back from the frame in flight, if any.
     fn complete(&mut self) -> Result<()> {
-        let Some(text) = self.text.as_mut().filter(|_| self.in_flight) else {
+        let Some(text) = self.text.as_mut().filter(|_| self.out.is_none()) else {
             return Ok(());
         };
-        self.in_flight = false;
         let (frame, written) = text.receive();
-        let out = &mut self.out;
-        let appended = written.and_then(|()| out.writer().write_all(&frame.text));
-        self.spare = Some(frame);
-        appended.map_err(|e| self.out.err(e))
+        let Frame { state, wrap, out } = frame;
+        self.spare = Some((state, wrap));
+        let out = self.out.insert(out);
+        written.map_err(|e| out.err(e))
     }
 
     /// The frames' thread, where it is worth one.
@@ -121,17 +122,17 @@ impl Observer for Trajectory {
         ENTRY.name
     }
     fn begin(&mut self, v: &View) -> Result<()> {
-        self.out.start()?;
+        self.file().start()?;
         self.prepare();
         self.frame(v)
     }
     fn save(&mut self, _v: &View) -> Result<Option<String>> {
         self.complete()?;
-        crate::checkpoint::to_json(&self.out.mark()?).map(Some)
+        crate::checkpoint::to_json(&self.file().mark()?).map(Some)
     }
     fn resume(&mut self, saved: Option<&str>, _v: &View) -> Result<()> {
         let mark: FileMark = super::saved_state(self.name(), saved)?;
-        self.out.resume(&mark)?;
+        self.file().resume(&mark)?;
         self.prepare();
         Ok(())
     }
@@ -140,8 +141,9 @@ impl Observer for Trajectory {
     }
     fn end(&mut self, _v: &View) -> Result<()> {
         self.complete()?;
-        self.out.writer().flush().map_err(|e| self.out.err(e))?;
-        self.out.finish()
+        let out = self.file();
+        out.writer().flush().map_err(|e| out.err(e))?;
+        out.finish()
     }
 }
 
