@@ -1,9 +1,10 @@
 //! An observer's costly work done on a thread of its own while the run steps on: the strips of
-//! a sample ([`super::Sampler`]) and the text of a trajectory frame ([`super::Trajectory`]),
-//! each from a copy of what it reads, taken at the step. One piece of work is in flight at a
-//! time and is completed (its result written where it would have been written on the run's
-//! thread) before the next is sent, at a checkpoint and at the end, so that every file has the
-//! bits and the order it has without the thread.
+//! a sample ([`super::Sampler`]) and a trajectory frame ([`super::Trajectory`], written into
+//! the file the thread holds meanwhile), each from a copy of what it reads, taken at the step.
+//! One piece of work is in flight at a time and is completed (its result written where it would
+//! have been written on the run's thread, the file taken back) before the next is sent, at a
+//! checkpoint and at the end, so that every file has the bits and the order it has without the
+//! thread.
 
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::thread::JoinHandle;
