@@ -87,13 +87,13 @@ pub(super) fn both_ways(
     steps: u64,
     every: u64,
     make: impl Fn(&std::path::Path, bool) -> Box<dyn super::Observer>,
-) -> [(Vec<u8>, super::Report); 2] {
+) -> Vec<(Vec<u8>, super::Report)> {
     use crate::recipe::{self, Stage};
     let set = ["system.box=[30.0,30.0]".to_string()];
     let cfg = crate::config::Config::load(None, &set).unwrap();
     let start = recipe::prepare(&cfg).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    [true, false].map(|apart| {
+    let runs = [true, false].map(|apart| {
         let path = dir.path().join(format!("apart_{apart}"));
         let stage = Stage::new(0.8, true, steps);
         let mut sim = recipe::simulation(&cfg, start.clone(), stage).unwrap();
@@ -101,7 +101,8 @@ pub(super) fn both_ways(
         sim.run(steps).unwrap();
         let report = sim.finish().unwrap();
         (std::fs::read(&path).unwrap(), report)
-    })
+    });
+    runs.into()
 }
 
 #[cfg(test)]

@@ -530,7 +530,7 @@ mod tests {
     /// same strips feed, are compared in the run folders of `scripts/regression-outputs`).
     #[test]
     fn the_strips_thread_changes_no_bit() {
-        let [apart, inline] = apart::both_ways(330, 40, |path, apart| {
+        let runs = apart::both_ways(330, 40, |path, apart| {
             let bar = indicatif::ProgressBar::hidden();
             let sampler = Sampler::new(path, 0.01, 150, bar);
             Box::new(match apart {
@@ -538,6 +538,7 @@ mod tests {
                 false => sampler.strips_on_the_run_thread(),
             })
         });
+        let (apart, inline) = (&runs[0], &runs[1]);
         let numbers = |r: &Report| {
             [r.delta_initial, r.delta_final, r.delta_final_window_mean].map(f64::to_bits)
         };

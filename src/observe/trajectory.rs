@@ -155,9 +155,10 @@ mod tests {
     /// thread.
     #[test]
     fn the_frames_thread_changes_no_byte() {
-        let [apart, inline] = apart::both_ways(90, 20, |path, apart| {
+        let runs = apart::both_ways(90, 20, |path, apart| {
             Box::new(Trajectory::new(path).frames_apart(apart))
         });
+        let (apart, inline) = (&runs[0], &runs[1]);
         let frames = String::from_utf8_lossy(&apart.0)
             .matches("ITEM: TIMESTEP")
             .count();
