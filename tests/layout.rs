@@ -56,7 +56,23 @@ fn without_tests(text: &str) -> String {
     let (mut out, mut i) = (String::new(), 0);
     while let Some(k) = text[i..].find("#[cfg(test)]").map(|k| k + i) {
         out.push_str(&text[i..k]);
-        let (brace, semi) = (text[k..].find('{'), text[k..].find(';'));
+        // The item's body, or its end when it has none (`mod tests;`, a `use`): the first `{`
+        // or `;` outside brackets (an array type `[T; 2]` in a signature holds a `;`).
+        let mut nesting = 0i64;
+        let start = k + "#[cfg(test)]".len();
+        let first = text[start..].char_indices().find(|&(_, c)| {
+            nesting += match c {
+                '(' | '[' => 1,
+                ')' | ']' => -1,
+                _ => 0,
+            };
+            nesting == 0 && (c == '{' || c == ';')
+        });
+        let (brace, semi) = match first {
+            Some((n, '{')) => (Some(n + start - k), None),
+            Some((n, _)) => (None, Some(n + start - k)),
+            None => (None, None),
+        };
         let Some(j) = brace.filter(|&b| semi.is_none_or(|s| b < s)).map(|b| b + k) else {
             i = semi.map_or(text.len(), |s| s + k + 1);
             continue;
