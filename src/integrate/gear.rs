@@ -92,12 +92,7 @@ impl Integrator for Gear {
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, dt);
         d.forces.advance_flow(dt);
-        // The forces of the step's end: the flow at its time (sys.time moves on below).
-        if fused {
-            d.forces.compute_fused(sys, t);
-        } else {
-            d.forces.compute_at(sys, t);
-        }
+        d.forces.compute_after_pass(sys, t, fused);
         let k = Gear::coefficients(dt);
         // Between walls the corrected disks are reflected at once; else the next step may
         // take the corrector.

@@ -169,11 +169,7 @@ impl Integrator for VelocityVerlet {
         let n = sys.step + 1;
         d.schedule.before_forces(sys, n, d.dt);
         d.forces.advance_flow(d.dt);
-        if fused {
-            d.forces.compute_fused(sys, t);
-        } else {
-            d.forces.compute_at(sys, t);
-        }
+        d.forces.compute_after_pass(sys, t, fused);
         if sync {
             self.closing_kick(sys, &tuning);
         } else {

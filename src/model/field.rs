@@ -341,12 +341,12 @@ impl ForceField {
         }
     }
 
-    /// [`compute`](Self::compute) when every force already holds [`fused`](Self::fused) at its
-    /// disk's current state (set by the integrator's pass that moved the disks, which saves a
-    /// pass over memory): the terms are redone only when the list's rebuild wrapped the disks
-    /// into the cell. The same bits as `compute`.
-    pub fn compute_fused(&mut self, sys: &mut System, t: f64) {
-        if self.update_list(sys) {
+    /// [`compute_at`](Self::compute_at) after an integrator's pass over the disks; when
+    /// `drag_set`, every force already holds [`fused`](Self::fused) at its disk's current state
+    /// (set by that pass, which saves a pass over memory), and the terms are redone only when
+    /// the list's rebuild wrapped the disks into the cell. The same bits as `compute_at`.
+    pub fn compute_after_pass(&mut self, sys: &mut System, t: f64, drag_set: bool) {
+        if self.update_list(sys) || !drag_set {
             self.apply_terms(sys, t);
         }
         self.add_pair_forces(sys);

@@ -11,7 +11,7 @@ use std::thread::JoinHandle;
 
 /// Whether work apart can gain: the process may use more than one CPU (on one, a copy and a
 /// hand-off on the same core cost without a gain).
-pub(super) fn worth_a_thread() -> bool {
+fn worth_a_thread() -> bool {
     std::thread::available_parallelism().map_or(1, |n| n.get()) > 1
 }
 
@@ -24,6 +24,20 @@ pub(super) struct Apart<I, O> {
 }
 
 impl<I: Send + 'static, O: Send + 'static> Apart<I, O> {
+    /// [`start`](Self::start) when `apart` says so (None: when the process may use more than
+    /// one CPU); None where the work stays on the caller's thread.
+    pub(super) fn start_if(
+        apart: Option<bool>,
+        name: &str,
+        work: impl Fn(&mut I) -> O + Send + 'static,
+    ) -> Option<Apart<I, O>> {
+        if apart.unwrap_or_else(worth_a_thread) {
+            Apart::start(name, work)
+        } else {
+            None
+        }
+    }
+
     /// The thread `name` doing `work`, or None when the system refuses a thread.
     pub(super) fn start(
         name: &str,

@@ -2,7 +2,7 @@
 //! averaged over the end of a run (`profiles.csv`, with `profiles.png`, `velocity.png` and
 //! `delta.png`), with the progress bar's report.
 
-use super::apart::{self, Apart};
+use super::apart::Apart;
 use super::{Built, Entry, Observer, Report, Setup, Trigger, View};
 use crate::analysis::{self, StripCopy, Strips};
 use crate::error::Result;
@@ -263,15 +263,10 @@ impl Sampler {
         }
     }
 
-    /// The same sampler measuring the strips on the run's thread.
-    pub fn strips_on_the_run_thread(mut self) -> Self {
-        self.strips_apart = Some(false);
-        self
-    }
-
-    /// The same sampler measuring the strips on a thread of their own, however many CPUs.
-    pub fn strips_on_their_own_thread(mut self) -> Self {
-        self.strips_apart = Some(true);
+    /// The same sampler measuring the strips on the run's thread (`false`) or on a thread of
+    /// their own however many CPUs (`true`).
+    pub fn strips_apart(mut self, apart: bool) -> Self {
+        self.strips_apart = Some(apart);
         self
     }
 
@@ -316,9 +311,9 @@ impl Sampler {
     fn prepare(&mut self, sys: &System) {
         self.radii = sys.species.iter().map(|s| s.radius).collect();
         self.disks = sys.len();
-        if self.strips.is_none() && self.strips_apart.unwrap_or_else(apart::worth_a_thread) {
+        if self.strips.is_none() {
             let measure = |copy: &mut StripCopy| Strips::measure_disks(copy.disks(), 1.0);
-            self.strips = Apart::start("lanes-strips", measure);
+            self.strips = Apart::start_if(self.strips_apart, "lanes-strips", measure);
         }
     }
 
@@ -523,6 +518,7 @@ fn profile_pictures(
 mod tests {
     use super::*;
     use crate::config::Config;
+    use crate::observe::apart;
     use crate::recipe;
 
     /// The strips measured on their own thread give the time series and the window's deltas
@@ -533,10 +529,7 @@ mod tests {
         let runs = apart::both_ways(330, 40, |path, apart| {
             let bar = indicatif::ProgressBar::hidden();
             let sampler = Sampler::new(path, 0.01, 150, bar);
-            Box::new(match apart {
-                true => sampler.strips_on_their_own_thread(),
-                false => sampler.strips_on_the_run_thread(),
-            })
+            Box::new(sampler.strips_apart(apart))
         });
         let (apart, inline) = (&runs[0], &runs[1]);
         let numbers = |r: &Report| {

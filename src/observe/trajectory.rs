@@ -1,7 +1,7 @@
 //! The trajectory: LAMMPS dump frames (`lanes run`'s `trajectory.lammpstrj`), the first before
 //! the first step.
 
-use super::apart::{self, Apart};
+use super::apart::Apart;
 use super::{Built, Entry, Observer, Setup, Trigger, View};
 use crate::boundary::Cell;
 use crate::error::Result;
@@ -17,8 +17,6 @@ pub struct Trajectory {
     /// ([`super::apart`]; None where it is not worth one or could not be started: then on the
     /// run's thread).
     text: Option<Apart<Frame, std::io::Result<()>>>,
-    /// The copy of the last frame, for its buffers.
-    spare: Option<(System, Option<Cell>)>,
     /// Whether frames are written apart (None: when the process may use more than one CPU).
     apart: Option<bool>,
 }
@@ -46,7 +44,6 @@ impl Trajectory {
         Trajectory {
             out: Some(AtomicFile::new(out)),
             text: None,
-            spare: None,
             apart: None,
         }
     }
@@ -74,15 +71,12 @@ impl Trajectory {
             let written = dump::write_frame_in(out.writer(), sys, wrap.as_ref(), sys.step);
             return written.map_err(|e| out.err(e));
         };
-        let state = match self.spare.take() {
-            Some((mut state, _)) => {
-                state.clone_from(v.state);
-                state
-            }
-            None => v.state.clone(),
-        };
         let out = self.out.take().expect("back before the next frame");
-        text.send(Frame { state, wrap, out });
+        text.send(Frame {
+            state: v.state.clone(),
+            wrap,
+            out,
+        });
         Ok(())
     }
 
@@ -92,16 +86,14 @@ impl Trajectory {
             return Ok(());
         };
         let (frame, written) = text.receive();
-        let Frame { state, wrap, out } = frame;
-        self.spare = Some((state, wrap));
-        let out = self.out.insert(out);
+        let out = self.out.insert(frame.out);
         written.map_err(|e| out.err(e))
     }
 
     /// The frames' thread, where it is worth one.
     fn prepare(&mut self) {
-        if self.text.is_none() && self.apart.unwrap_or_else(apart::worth_a_thread) {
-            self.text = Apart::start("lanes-frames", Frame::write);
+        if self.text.is_none() {
+            self.text = Apart::start_if(self.apart, "lanes-frames", Frame::write);
         }
     }
 }
@@ -150,6 +142,7 @@ impl Observer for Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::observe::apart;
 
     /// Frames written on their own thread are the bytes of frames written on the run's
     /// thread.
