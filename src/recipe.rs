@@ -449,10 +449,19 @@ pub fn check_coupling(
     }
 }
 
-/// [`check_time_step`] for the production and the preparation stages of `config`, on one disk
-/// of each species with its species' mass (a state read from a file, whose masses may differ,
+/// The time steps of `config` against its integrator's arithmetic
+/// ([`Integrator::refuses_time_step`]), then [`check_time_step`] for the production and the
+/// preparation stages, on one disk of each species with its species' mass (a state read from a file, whose masses may differ,
 /// is checked again when the run starts).
 pub fn check_config_time_steps(config: &Config) -> Result<()> {
+    let stepper = integrator(config.integrator.kind);
+    let p = &config.preparation;
+    let steps = [("integrator.dt", config.integrator.dt, true), ("preparation.dt", p.dt, p.enabled)];
+    for (key, dt, used) in steps {
+        if let Some(why) = stepper.refuses_time_step(dt).filter(|_| used) {
+            return Err(Error::config(key, dt, why));
+        }
+    }
     let mut sys = System::new(cell(config), species(config));
     let (lx, ly) = (sys.cell.lx, sys.cell.ly);
     for k in 0..sys.species.len() {

@@ -46,7 +46,21 @@ impl Gear {
     }
 }
 
+/// The time steps Gear's arithmetic takes: its predictor's powers up to dt^4 and its
+/// corrector's coefficients from dt^2 to 1/dt^2 ([`Gear::coefficients`]) stay finite and normal.
+pub const GEAR_TIME_STEPS: std::ops::RangeInclusive<f64> = 1e-150..=1e75;
+
 impl Integrator for Gear {
+    fn refuses_time_step(&self, dt: f64) -> Option<String> {
+        (!GEAR_TIME_STEPS.contains(&dt)).then(|| {
+            format!(
+                "the Gear integrator scales by dt^4 and 1/dt^2, which leave the range of f64; must lie in [{:e}, {:e}]",
+                GEAR_TIME_STEPS.start(),
+                GEAR_TIME_STEPS.end()
+            )
+        })
+    }
+
     fn setup(&mut self, sys: &mut System, d: &mut Dynamics) {
         d.forces.compute(sys);
         let n = sys.len();

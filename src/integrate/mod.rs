@@ -103,6 +103,12 @@ pub trait Integrator: Send {
     }
     /// Name for reports.
     fn name(&self) -> &'static str;
+    /// Why this integrator's arithmetic cannot take steps of `dt` (a finite dt > 0), in words
+    /// for the config key's error; None when it can.
+    fn refuses_time_step(&self, dt: f64) -> Option<String> {
+        let _ = dt;
+        None
+    }
     /// Move the integrator's per-particle state as [`System::reorder`] moves the particles.
     fn reorder(&mut self, order: &[u32], tuning: &Tuning);
 
