@@ -456,7 +456,10 @@ pub fn check_coupling(
 pub fn check_config_time_steps(config: &Config) -> Result<()> {
     let stepper = integrator(config.integrator.kind);
     let p = &config.preparation;
-    let steps = [("integrator.dt", config.integrator.dt, true), ("preparation.dt", p.dt, p.enabled)];
+    let steps = [
+        ("integrator.dt", config.integrator.dt, true),
+        ("preparation.dt", p.dt, p.enabled),
+    ];
     for (key, dt, used) in steps {
         if let Some(why) = stepper.refuses_time_step(dt).filter(|_| used) {
             return Err(Error::config(key, dt, why));
