@@ -70,6 +70,17 @@ pub fn num(x: f64) -> String {
     if e.len() < s.len() { e } else { s }
 }
 
+/// `x` with `decimals` decimals, or in e-notation with four where it is below the last
+/// decimal's unit (or a million or more), so that a message never says 0.0000 for a number
+/// that is not zero.
+pub fn decimals(x: f64, decimals: usize) -> String {
+    let tiny = x != 0.0 && x.abs() < 10f64.powi(-(decimals as i32));
+    match tiny || x.abs() >= 1e6 {
+        true => format!("{x:.4e}"),
+        false => format!("{x:.decimals$}"),
+    }
+}
+
 /// Text for a one-line message: control characters (a newline inside a value, a tab, a
 /// carriage return) written as escapes, `\n`, `\t`, `\r`, `\u{1b}`.
 pub fn one_line(text: &str) -> String {

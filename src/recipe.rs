@@ -333,9 +333,10 @@ pub fn check_time_step(key: &str, dt: f64, sys: &System, d: &Dynamics, eta: f64)
             key,
             dt,
             format!(
-                "resolves the {sa}-{sb} contact (it lasts {tc:.4}) with {:.1} steps; at most {:.4} (t_c / {MIN_STEPS_PER_CONTACT}) is allowed",
-                tc / dt,
-                tc / MIN_STEPS_PER_CONTACT
+                "resolves the {sa}-{sb} contact (it lasts {}) with {} steps; at most {} (t_c / {MIN_STEPS_PER_CONTACT}) is allowed",
+                crate::error::decimals(tc, 4),
+                crate::error::decimals(tc / dt, 1),
+                crate::error::decimals(tc / MIN_STEPS_PER_CONTACT, 4)
             ),
         ));
     }
