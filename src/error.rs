@@ -70,14 +70,14 @@ pub fn num(x: f64) -> String {
     if e.len() < s.len() { e } else { s }
 }
 
-/// `x` with `decimals` decimals, or in e-notation with four where it is below the last
+/// `x` with `places` decimals, or in e-notation with four where it is below the last
 /// decimal's unit (or a million or more), so that a message never says 0.0000 for a number
 /// that is not zero.
-pub fn decimals(x: f64, decimals: usize) -> String {
-    let tiny = x != 0.0 && x.abs() < 10f64.powi(-(decimals as i32));
+pub fn decimals(x: f64, places: usize) -> String {
+    let tiny = x != 0.0 && x.abs() < 10f64.powi(-(places as i32));
     match tiny || x.abs() >= 1e6 {
         true => format!("{x:.4e}"),
-        false => format!("{x:.decimals$}"),
+        false => format!("{x:.places$}"),
     }
 }
 

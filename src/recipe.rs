@@ -452,17 +452,17 @@ pub fn check_coupling(
 
 /// The time steps of `config` against its integrator's arithmetic
 /// ([`Integrator::refuses_time_step`]), then [`check_time_step`] for the production and the
-/// preparation stages, on one disk of each species with its species' mass (a state read from a file, whose masses may differ,
-/// is checked again when the run starts).
+/// preparation stages, on one disk of each species with its species' mass (a state read from
+/// a file, whose masses may differ, is checked again when the run starts).
 pub fn check_config_time_steps(config: &Config) -> Result<()> {
     let stepper = integrator(config.integrator.kind);
     let p = &config.preparation;
-    let steps = [
-        ("integrator.dt", config.integrator.dt, true),
-        ("preparation.dt", p.dt, p.enabled),
-    ];
-    for (key, dt, used) in steps {
-        if let Some(why) = stepper.refuses_time_step(dt).filter(|_| used) {
+    let mut steps = vec![("integrator.dt", config.integrator.dt)];
+    if p.enabled {
+        steps.push(("preparation.dt", p.dt));
+    }
+    for (key, dt) in steps {
+        if let Some(why) = stepper.refuses_time_step(dt) {
             return Err(Error::config(key, dt, why));
         }
     }
